@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.25)
+project(hacfrl VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Actor runtime and HAC-FRL warehouse fleet system")
+
+set(CMAKE_CXX_STANDARD 23)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HAC_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(HAC_BUILD_BENCH "Build the benchmarks (and CAF peers)" ON)
+option(HAC_BUILD_APPS "Build the hacfrl command" ON)
+option(HAC_RUNTIME_ONLY "Build only the runtime and its tests (sanitizer builds)" OFF)
+set(HAC_MODULES "runtime;mapping;planning;learning;transport;actors;apps;examples" CACHE STRING
+    "Modules to build, in dependency order (a developer may build a subset)")
+set(HAC_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
+include(HacModule)
+include(HacSanitizers)
+
+find_package(Threads REQUIRED)
+find_package(spdlog REQUIRED)
+if(HAC_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  enable_testing()
+endif()
+
+if(HAC_RUNTIME_ONLY)
+  set(HAC_MODULES runtime)
+endif()
+if(NOT HAC_BUILD_APPS)
+  list(REMOVE_ITEM HAC_MODULES apps)
+endif()
+foreach(module IN LISTS HAC_MODULES)
+  add_subdirectory(${module})
+endforeach()
+
+if(HAC_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(HAC_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+hac_install_package()

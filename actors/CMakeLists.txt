@@ -1,0 +1,1 @@
+# actors: filled in by its module's work; empty until then.

@@ -1,0 +1,5 @@
+find_package(CLI11 CONFIG REQUIRED)
+add_executable(hacfrl main.cpp)
+target_link_libraries(hacfrl PRIVATE hac::runtime CLI11::CLI11)
+target_compile_options(hacfrl PRIVATE ${HAC_WARNINGS})
+install(TARGETS hacfrl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,61 @@
+#pragma once
+/// \file
+/// A deterministic generator of warehouse layouts: a grid of solid shelf blocks separated by
+/// aisles, ringed by a corridor, with drop stations on the left and right edges, chargers along
+/// the top edge and pick stations on shelf faces. 3 x 3 blocks of 2 x 5, aisle 1, border 2,
+/// 6 picks, 4 drops, 4 chargers (the output of write_movingai_map):
+///
+///     ....C...C...C...C....      C  charger: top edge, between the border corners
+///     ..........E..........      @  shelf block (shelf_block_height x shelf_block_width)
+///     ..@@@@@.@@@@@.@@@@@..      E  pick station: a free cell beside a shelf
+///     ..@@@@@.@@@@@E@@@@@..      S  drop station: left and right edges, alternately
+///     S...............E...S
+///     ..@@@@@.@@@@@.@@@@@..
+///     ..@@@@@.@@@@@.@@@@@..
+///     .....E...............
+///     S.@@@@@.@@@@@E@@@@@.S
+///     ..@@@@@.@@@@@.@@@@@..
+///     ...........E.........
+///     .....................
+///
+/// Every free cell reaches every other one (aisles and border are at least one cell wide).
+
+#include <cstdint>
+#include <expected>
+#include <string>
+
+#include "hac/mapping/grid_map.hpp"
+#include "hac/mapping/load_error.hpp"
+
+namespace hac::mapping {
+
+/// Sizes in cells; counts of stations. The defaults are default_warehouse_params().
+struct WarehouseParams {
+  std::int32_t shelf_block_rows = 18;   ///< shelf blocks stacked top to bottom
+  std::int32_t shelf_block_cols = 8;    ///< shelf blocks side by side
+  std::int32_t shelf_block_height = 2;  ///< rows of one block
+  std::int32_t shelf_block_width = 10;  ///< columns of one block
+  std::int32_t aisle_width = 2;         ///< free cells between neighbouring blocks (>= 1)
+  std::int32_t border_width = 3;        ///< free corridor between the blocks and the edges (>= 1)
+  std::int32_t pick_stations = 200;     ///< Terrain::pick cells, spread over the shelf faces
+  std::int32_t drop_stations = 40;      ///< Terrain::drop cells, alternately left and right edge
+  std::int32_t chargers = 60;           ///< Terrain::charger cells along the top edge
+  std::string name = "hac_warehouse";   ///< GridMap::name()
+};
+
+/// 76 x 100 cells, 144 blocks of 2 x 10 shelves, 4,720 passable cells: 1,000 robots fill 21%
+/// of them (the HAC-FRL fleet size at a realistic density).
+WarehouseParams default_warehouse_params();
+
+/// Checks the parameters: positive sizes, at most max_map_cells cells, chargers <= the border's
+/// top-edge cells between the corners (cols - 2 * border), drops <= 2 * (rows - 2 * border).
+/// LoadErrc::bad_param, `field` names the parameter. (generate_warehouse additionally checks
+/// that the pick stations fit on the shelf faces.)
+std::expected<void, LoadError> validate_warehouse_params(const WarehouseParams& p);
+
+/// Builds the layout. Deterministic: the same parameters give the same map, cell for cell.
+/// Stations are spread evenly (centred in equal shares of their candidate cells).
+/// Thread-safe (no shared state).
+std::expected<GridMap, LoadError> generate_warehouse(const WarehouseParams& p);
+
+}  // namespace hac::mapping

@@ -1,0 +1,1349 @@
+#include "hac/runtime/actor_system.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <barrier>
+#include <bit>
+#include <cassert>
+#include <map>
+#include <queue>
+#include <thread>
+
+#include "hac/runtime/run_queue.hpp"
+#include "hac/runtime/transport.hpp"
+
+namespace hac {
+
+std::string_view to_string(RuntimeErrc e) {
+  switch (e) {
+    case RuntimeErrc::dead_actor: return "dead actor";
+    case RuntimeErrc::unknown_node: return "unknown node";
+    case RuntimeErrc::not_serialisable: return "message type is not serialisable";
+    case RuntimeErrc::malformed_envelope: return "malformed envelope";
+    case RuntimeErrc::unknown_type: return "unknown message type";
+    case RuntimeErrc::request_failed: return "request failed";
+    case RuntimeErrc::timeout: return "timeout";
+    case RuntimeErrc::wrong_mode: return "not available in this clock mode";
+  }
+  return "unknown error";
+}
+
+// Down and RequestError carry strings; they cross processes with a small codec.
+bool Codec<Down>::encode(const Down& d, ByteWriter& w) {
+    const auto n = static_cast<std::uint32_t>(d.reason.what.size());
+    return w.write(d.source.bits()) && w.write(static_cast<std::uint8_t>(d.reason.kind)) &&
+           w.write(n) && w.write(d.reason.what.data(), n);
+}
+bool Codec<Down>::decode(ByteReader& r, Down& d) {
+    std::uint64_t bits = 0;
+    std::uint8_t kind = 0;
+    std::uint32_t n = 0;
+    if (!r.read(bits) || !r.read(kind) || !r.read(n) || n != r.remaining()) return false;
+    if (kind > static_cast<std::uint8_t>(ExitReason::Kind::shutdown)) return false;
+    d.source = ActorRef::from_bits(bits);
+    d.reason.kind = static_cast<ExitReason::Kind>(kind);
+    d.reason.what.resize(n);
+    return r.read(d.reason.what.data(), n);
+}
+bool Codec<RequestError>::encode(const RequestError& e, ByteWriter& w) {
+    const auto n = static_cast<std::uint32_t>(e.what.size());
+    return w.write(static_cast<std::uint8_t>(e.code)) && w.write(n) && w.write(e.what.data(), n);
+}
+bool Codec<RequestError>::decode(ByteReader& r, RequestError& e) {
+    std::uint8_t code = 0;
+    std::uint32_t n = 0;
+    if (!r.read(code) || !r.read(n) || n != r.remaining()) return false;
+    if (code > static_cast<std::uint8_t>(RuntimeErrc::wrong_mode)) return false;
+    e.code = static_cast<RuntimeErrc>(code);
+    e.what.resize(n);
+    return r.read(e.what.data(), n);
+}
+
+namespace detail {
+
+namespace {
+
+/// Type id -> metadata, for decoding envelopes. Open addressing over atomic slots:
+/// lock-free lookups on the receive path; inserts are rare (actor types, first use).
+class TypeRegistry {
+ public:
+  static TypeRegistry& get() {
+    static TypeRegistry* r = new TypeRegistry;  // leaked: used until process exit
+    return *r;
+  }
+  void insert(const MessageMeta* meta) {
+    std::size_t i = meta->id & mask;
+    for (std::size_t probes = 0; probes < size; ++probes, i = (i + 1) & mask) {
+      // acquire: a non-null slot's metadata is fully visible.
+      const MessageMeta* cur = slots_[i].load(std::memory_order_acquire);
+      if (cur == meta) return;
+      if (cur == nullptr) {
+        // acq_rel: publish meta to lookups; on failure see the winner's meta.
+        if (slots_[i].compare_exchange_strong(cur, meta, std::memory_order_acq_rel)) return;
+        if (cur == meta) return;
+      }
+      if (cur->id == meta->id && cur->name != meta->name) {
+        spdlog::critical("hac: message types '{}' and '{}' have the same type id {:#x}; give one "
+                         "a `static constexpr std::string_view hac_type_name`",
+                         cur->name, meta->name, meta->id);
+        std::abort();
+      }
+    }
+    spdlog::critical("hac: message type registry full");
+    std::abort();
+  }
+  const MessageMeta* find(TypeId id) const {
+    std::size_t i = id & mask;
+    for (std::size_t probes = 0; probes < size; ++probes, i = (i + 1) & mask) {
+      const MessageMeta* cur = slots_[i].load(std::memory_order_acquire);
+      if (cur == nullptr) return nullptr;
+      if (cur->id == id) return cur;
+    }
+    return nullptr;
+  }
+
+ private:
+  static constexpr std::size_t size = 8192;
+  static constexpr std::size_t mask = size - 1;
+  std::array<std::atomic<const MessageMeta*>, size> slots_{};
+};
+
+/// Owner-written counter that other threads may read.
+struct Counter {
+  std::atomic<std::uint64_t> v{0};
+  // relaxed load+store, not fetch_add: a single writer, so no locked instruction is needed.
+  void inc(std::uint64_t n = 1) { v.store(v.load(std::memory_order_relaxed) + n, std::memory_order_relaxed); }
+  std::uint64_t get() const { return v.load(std::memory_order_relaxed); }
+};
+
+thread_local Worker* tl_worker = nullptr;
+
+bool mail_before(const MailNode* a, const MailNode* b) {
+  if (a->time != b->time) return a->time < b->time;
+  if (a->from_logical != b->from_logical) return a->from_logical < b->from_logical;
+  return a->seq < b->seq;
+}
+bool mail_after(const MailNode* a, const MailNode* b) { return mail_before(b, a); }  // heaps
+
+std::uint64_t delivery_hash(const ActorCell* c, const MailNode* n) {
+  std::uint64_t h = mix64(c->logical_id);
+  h = mix64(h ^ static_cast<std::uint64_t>(n->time));
+  h = mix64(h ^ n->from_logical);
+  h = mix64(h ^ n->seq);
+  h = mix64(h ^ n->meta->id ^ (static_cast<std::uint64_t>(n->kind) << 32));
+  if (n->meta->hash) h = mix64(h ^ n->meta->hash(n->payload()));
+  return h;
+}
+
+}  // namespace
+
+/// One scheduler thread (or, in virtual and manual mode, worker 0 is the calling thread).
+struct alignas(64) Worker {
+  ActorSystem* sys = nullptr;
+  unsigned index = 0;
+  StealableRing<ActorCell> ring;
+  ActorCell* lifo = nullptr;  // the actor made ready last: runs next, not stealable
+  unsigned lifo_streak = 0;
+  std::uint32_t tick = 0;
+  std::atomic<std::uint32_t> wake{0};
+  SplitMix64 rng{1};
+  Context ctx;
+  Counter delivered, dead_letters, unhandled, failed;
+  std::atomic<std::uint64_t> trace{0};  // owner-written sum of delivery hashes
+  std::vector<std::pair<std::int64_t, ActorCell*>> due_buf;  // virtual: registrations
+  std::vector<MailNode*> batch;                              // virtual: this epoch's mail
+  std::vector<std::uint32_t> freed;                          // virtual: slots freed this epoch
+  std::thread thread;
+
+  void add_trace(std::uint64_t h) {
+    trace.store(trace.load(std::memory_order_relaxed) + h, std::memory_order_relaxed);
+  }
+};
+
+}  // namespace detail
+
+using detail::ActorCell;
+using detail::Counter;
+using detail::Lifecycle;
+using detail::Worker;
+
+// ---------------------------------------------------------------------------------------
+
+/// Wall-time timers: one thread, a heap of due nodes. Not on the send path of actors that
+/// do not use timers.
+class TimerService {
+ public:
+  explicit TimerService(ActorSystem& sys) : sys_(sys) {}
+  ~TimerService() { stop(); }
+
+  void add(Time due, MailNode* node, std::function<void(MailNode*)> fire) {
+    std::unique_lock lock(mutex_);
+    if (!fire_) fire_ = std::move(fire);
+    if (!thread_.joinable()) thread_ = std::thread([this] { loop(); });
+    heap_.push(Entry{due.count(), order_++, node});
+    pending_.store(heap_.size(), std::memory_order_relaxed);
+    cv_.notify_one();
+  }
+  std::size_t pending() const { return pending_.load(std::memory_order_relaxed); }
+  void stop() {
+    {
+      std::lock_guard lock(mutex_);
+      stopping_ = true;
+      cv_.notify_one();
+    }
+    if (thread_.joinable()) thread_.join();
+    std::lock_guard lock(mutex_);
+    while (!heap_.empty()) {
+      MailNode* n = heap_.top().node;
+      heap_.pop();
+      n->destroy_payload();
+      MessagePool::release(n);
+    }
+    pending_.store(0, std::memory_order_relaxed);
+  }
+
+ private:
+  struct Entry {
+    std::int64_t due;
+    std::uint64_t order;
+    MailNode* node;
+    bool operator>(const Entry& o) const { return due != o.due ? due > o.due : order > o.order; }
+  };
+  void loop() {
+    std::unique_lock lock(mutex_);
+    while (!stopping_) {
+      if (heap_.empty()) {
+        cv_.wait(lock);
+        continue;
+      }
+      const Time now = sys_.now();
+      if (heap_.top().due > now.count()) {
+        cv_.wait_for(lock, Time{heap_.top().due} - now);
+        continue;
+      }
+      MailNode* n = heap_.top().node;
+      heap_.pop();
+      pending_.store(heap_.size() + 1, std::memory_order_relaxed);  // still counts as pending
+      lock.unlock();
+      fire_(n);
+      lock.lock();
+      pending_.store(heap_.size(), std::memory_order_relaxed);
+    }
+  }
+
+  ActorSystem& sys_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> heap_;
+  std::uint64_t order_ = 0;
+  std::atomic<std::size_t> pending_{0};
+  std::function<void(MailNode*)> fire_;
+  bool stopping_ = false;
+  std::thread thread_;
+};
+
+struct ActorSystem::Impl {
+  explicit Impl(ActorSystem& s) : timers(s) {}
+
+  // Actor table: chunks of cells, allocated on demand, never freed before the system.
+  static constexpr std::uint32_t chunk_bits = 14;
+  static constexpr std::uint32_t chunk_size = 1u << chunk_bits;
+  static constexpr std::uint32_t max_chunks = 4096;  // 67 M actors
+  std::array<std::atomic<ActorCell*>, max_chunks> chunks{};
+  std::mutex spawn_mutex;  // spawn and stop only, never the send or receive path
+  std::vector<std::uint32_t> free_slots;
+  std::uint32_t next_slot = 1;  // slot 0 unused
+  std::vector<std::unique_ptr<ActorCell[]>> chunk_owner;
+
+  // Actor states: size classes of 16 bytes up to 256, carved from 64 KiB slabs.
+  static constexpr std::size_t state_classes = 16;
+  std::array<void*, state_classes> state_free{};
+  std::vector<void*> state_slabs;
+
+  std::atomic<std::uint64_t> spawned{0}, alive{0}, failed_ext{0}, dead_ext{0};
+  std::atomic<std::uint64_t> env_in{0}, env_out{0}, env_rejected{0}, epochs{0};
+  std::atomic<std::uint64_t> ext_seq{0}, ext_spawn_seq{0};
+
+  // Wall-time scheduling.
+  detail::InjectionQueue<ActorCell, &ActorCell::next_ready> injection;
+  std::atomic<std::uint64_t> sleepers{0};   // bit i: worker i is parked
+  std::atomic<std::uint32_t> searching{0};  // workers looking for work
+  std::atomic<bool> stopping{false};
+  WallClock wall_clock;
+  TimerService timers;
+
+  // Virtual time.
+  VirtualClock virtual_clock;
+  std::map<std::int64_t, std::vector<ActorCell*>> calendar;
+  std::mutex external_mutex;  // registrations from non-worker threads
+  std::vector<std::pair<std::int64_t, ActorCell*>> external_due;
+  std::vector<ActorCell*> due;
+  std::atomic<std::size_t> due_next{0};
+  std::size_t due_chunk = 1;
+  std::int64_t epoch_time = 0;
+  bool epoch_done = false;
+  bool quiescent = false;
+  Time run_until{};
+  std::uint64_t run_epochs = 0;
+  std::unique_ptr<std::barrier<std::function<void()>>> barrier;
+  std::atomic<std::uint64_t> run_generation{0};
+  bool running = false;
+
+  // Manual time.
+  struct Timed {
+    std::int64_t due;
+    std::uint64_t order;
+    MailNode* node;
+  };
+  std::vector<Timed> manual_timers;
+  std::uint64_t manual_order = 0;
+  std::int64_t manual_now = 0;
+
+  // Transports, by destination node.
+  std::mutex route_mutex;
+  std::vector<std::shared_ptr<Transport>> route_owner;
+  std::array<std::atomic<Transport*>, max_node_id + 1> routes{};
+
+  ActorCell* find(std::uint32_t index) const {
+    const std::uint32_t ci = index >> chunk_bits;
+    if (ci >= max_chunks) return nullptr;
+    // acquire: pairs with the release store that published the chunk.
+    ActorCell* chunk = chunks[ci].load(std::memory_order_acquire);
+    return chunk ? &chunk[index & (chunk_size - 1)] : nullptr;
+  }
+};
+
+// ---------------------------------------------------------------------------------------
+// Construction.
+
+ActorSystem::ActorSystem(SystemConfig config) : config_(std::move(config)), impl_(new Impl(*this)) {
+  if (config_.node == 0 || config_.node > max_node_id) {
+    spdlog::warn("{}: node id {} out of range 1..{}, using 1", config_.name, config_.node, max_node_id);
+    config_.node = 1;
+  }
+  unsigned n = config_.workers ? config_.workers : std::max(1u, std::thread::hardware_concurrency());
+  if (config_.mode == ClockMode::manual) n = 1;
+  n = std::min(n, 64u);
+  if (config_.max_batch == 0) config_.max_batch = 1;
+  if (config_.min_delay <= Duration::zero()) config_.min_delay = Duration{1};
+  for (unsigned i = 0; i < n; ++i) {
+    auto w = std::make_unique<Worker>();
+    w->sys = this;
+    w->index = i;
+    w->rng = SplitMix64(detail::mix64(config_.seed ^ (i + 1)));
+    w->ctx.sys_ = this;
+    w->ctx.worker_ = w.get();
+    workers_.push_back(std::move(w));
+  }
+  register_type(meta_of<Down>());
+  register_type(meta_of<RequestError>());
+  register_type(meta_of<Unit>());
+  register_type(meta_of<Stop>());
+  register_type(meta_of<detail::MonitorRequest>());
+  register_type(meta_of<detail::DemonitorRequest>());
+
+  if (config_.mode == ClockMode::wall) {
+    for (auto& w : workers_) {
+      Worker* wp = w.get();
+      wp->thread = std::thread([this, wp] { wall_loop(*wp); });
+    }
+  } else if (config_.mode == ClockMode::virtual_) {
+    impl_->barrier = std::make_unique<std::barrier<std::function<void()>>>(
+        static_cast<std::ptrdiff_t>(n), std::function<void()>([this]() noexcept { coordinate(); }));
+    for (unsigned i = 1; i < n; ++i) {
+      Worker* wp = workers_[i].get();
+      wp->thread = std::thread([this, wp] { virtual_helper_loop(*wp); });
+    }
+  }
+}
+
+ActorSystem::~ActorSystem() {
+  impl_->stopping.store(true, std::memory_order_seq_cst);
+  impl_->timers.stop();
+  for (auto& w : workers_) {
+    w->wake.store(1, std::memory_order_release);
+    w->wake.notify_one();
+  }
+  impl_->run_generation.fetch_add(1, std::memory_order_release);
+  impl_->run_generation.notify_all();
+  for (auto& w : workers_)
+    if (w->thread.joinable()) w->thread.join();
+  // Every actor still alive stops with reason `shutdown`; no handler runs any more.
+  detail::tl_worker = nullptr;
+  for (std::uint32_t i = 1; i < impl_->next_slot; ++i) {
+    ActorCell* c = impl_->find(i);
+    MailNode* n = nullptr;
+    while (true) {
+      const auto r = c->mailbox.pop(n);
+      if (r != Mailbox::Pop::item) break;
+      n->destroy_payload();
+      MessagePool::release(n);
+    }
+    if (c->lifecycle.load(std::memory_order_acquire) == Lifecycle::alive) {
+      if (c->extras) {
+        for (MailNode* f : c->extras->future) {
+          f->destroy_payload();
+          MessagePool::release(f);
+        }
+        delete c->extras;
+        c->extras = nullptr;
+      }
+      c->vtable->destroy(c->state);
+      free_state(c->state, c->vtable->state_size, c->vtable->state_align);
+      c->lifecycle.store(Lifecycle::free, std::memory_order_release);
+    }
+  }
+  for (auto& t : impl_->manual_timers) {
+    t.node->destroy_payload();
+    MessagePool::release(t.node);
+  }
+  for (MailNode* n : manual_pending_) {
+    n->destroy_payload();
+    MessagePool::release(n);
+  }
+  for (void* slab : impl_->state_slabs) ::operator delete(slab, std::align_val_t{64});
+}
+
+void ActorSystem::register_type(const MessageMeta* meta) { detail::TypeRegistry::get().insert(meta); }
+
+std::uint64_t ActorSystem::external_seq() {
+  // relaxed: uniqueness is all that is needed; in virtual time only one thread sends.
+  return impl_->ext_seq.fetch_add(1, std::memory_order_relaxed) + 1;
+}
+
+std::uint64_t ActorSystem::external_spawn_logical() {
+  const std::uint64_t seq = impl_->ext_spawn_seq.fetch_add(1, std::memory_order_relaxed) + 1;
+  return detail::child_logical_id(0x6861632D726F6F74ull /* "hac-root" */, seq);
+}
+
+Time ActorSystem::now() const {
+  switch (config_.mode) {
+    case ClockMode::wall: return impl_->wall_clock.now();
+    case ClockMode::virtual_: return impl_->virtual_clock.now();
+    case ClockMode::manual: return Time{impl_->manual_now};
+  }
+  return {};
+}
+
+SystemStats ActorSystem::stats() const {
+  SystemStats s;
+  for (const auto& w : workers_) {
+    s.delivered += w->delivered.get();
+    s.dead_letters += w->dead_letters.get();
+    s.unhandled += w->unhandled.get();
+    s.actors_failed += w->failed.get();
+  }
+  s.dead_letters += impl_->dead_ext.load(std::memory_order_relaxed);
+  s.actors_failed += impl_->failed_ext.load(std::memory_order_relaxed);
+  s.actors_spawned = impl_->spawned.load(std::memory_order_relaxed);
+  s.actors_alive = impl_->alive.load(std::memory_order_relaxed);
+  s.envelopes_in = impl_->env_in.load(std::memory_order_relaxed);
+  s.envelopes_out = impl_->env_out.load(std::memory_order_relaxed);
+  s.envelopes_rejected = impl_->env_rejected.load(std::memory_order_relaxed);
+  s.epochs = impl_->epochs.load(std::memory_order_relaxed);
+  return s;
+}
+
+std::uint64_t ActorSystem::trace_hash() const {
+  std::uint64_t h = 0;
+  for (const auto& w : workers_) h += w->trace.load(std::memory_order_relaxed);
+  return h;
+}
+
+// ---------------------------------------------------------------------------------------
+// Spawning and state storage.
+
+void* ActorSystem::alloc_state(std::size_t size, std::size_t align) {
+  if (size == 0) size = 1;
+  if (align > 16 || size > Impl::state_classes * 16) {
+    return ::operator new(size, std::align_val_t{std::max<std::size_t>(align, 16)});
+  }
+  const std::size_t cls = (size - 1) / 16;
+  std::lock_guard lock(impl_->spawn_mutex);
+  void*& head = impl_->state_free[cls];
+  if (head == nullptr) {
+    constexpr std::size_t slab_bytes = 64 * 1024;
+    const std::size_t sz = (cls + 1) * 16;
+    auto* slab = static_cast<std::byte*>(::operator new(slab_bytes, std::align_val_t{64}));
+    impl_->state_slabs.push_back(slab);
+    for (std::size_t off = 0; off + sz <= slab_bytes; off += sz) {
+      void* p = slab + off;
+      *static_cast<void**>(p) = head;
+      head = p;
+    }
+  }
+  void* p = head;
+  head = *static_cast<void**>(p);
+  return p;
+}
+
+void ActorSystem::free_state(void* p, std::size_t size, std::size_t align) noexcept {
+  if (size == 0) size = 1;
+  if (align > 16 || size > Impl::state_classes * 16) {
+    ::operator delete(p, std::align_val_t{std::max<std::size_t>(align, 16)});
+    return;
+  }
+  const std::size_t cls = (size - 1) / 16;
+  std::lock_guard lock(impl_->spawn_mutex);
+  *static_cast<void**>(p) = impl_->state_free[cls];
+  impl_->state_free[cls] = p;
+}
+
+ActorRef ActorSystem::register_actor(const detail::ActorVTable* vt, void* state, std::uint64_t logical) {
+  vt->register_types();
+  std::uint32_t index;
+  ActorCell* cell;
+  {
+    std::lock_guard lock(impl_->spawn_mutex);
+    if (!impl_->free_slots.empty()) {
+      index = impl_->free_slots.back();
+      impl_->free_slots.pop_back();
+    } else {
+      index = impl_->next_slot++;
+      const std::uint32_t ci = index >> Impl::chunk_bits;
+      if (ci >= Impl::max_chunks) {
+        spdlog::critical("{}: actor table full ({} actors)", config_.name, index);
+        std::abort();
+      }
+      if (impl_->chunks[ci].load(std::memory_order_relaxed) == nullptr) {
+        impl_->chunk_owner.emplace_back(new ActorCell[Impl::chunk_size]);
+        // release: finders that acquire the chunk pointer see constructed cells.
+        impl_->chunks[ci].store(impl_->chunk_owner.back().get(), std::memory_order_release);
+      }
+    }
+    cell = &impl_->chunks[index >> Impl::chunk_bits].load(std::memory_order_relaxed)
+                [index & (Impl::chunk_size - 1)];
+  }
+  cell->vtable = vt;
+  cell->state = state;
+  cell->logical_id = logical;
+  cell->send_seq = 0;
+  cell->extras = nullptr;
+  const std::uint32_t gen = cell->generation.load(std::memory_order_relaxed);
+  impl_->spawned.fetch_add(1, std::memory_order_relaxed);
+  impl_->alive.fetch_add(1, std::memory_order_relaxed);
+  // release: a worker that sees `alive` (acquire) also sees the fields written above.
+  cell->lifecycle.store(Lifecycle::alive, std::memory_order_release);
+  const ActorRef ref(config_.node, index, gen);
+  if (vt->on_start) {
+    MailNode* n = make_node<detail::InitMsg>(detail::InitMsg{});
+    n->to = ref;
+    n->from = ref;
+    n->from_logical = logical;
+    n->seq = 0;
+    post(n, Duration::zero());
+  }
+  return ref;
+}
+
+// ---------------------------------------------------------------------------------------
+// Posting: where a filled node goes.
+
+namespace {
+void release_node(MailNode* n) {
+  n->destroy_payload();
+  MessagePool::release(n);
+}
+}  // namespace
+
+void ActorSystem::post(MailNode* n, Duration delay) {
+  if (n->to.node() != config_.node) {
+    send_remote(n, delay);
+    return;
+  }
+  ActorCell* c = n->to.valid() ? impl_->find(n->to.index()) : nullptr;
+  if (c == nullptr) {
+    dead_letter(n);
+    return;
+  }
+  switch (config_.mode) {
+    case ClockMode::wall: {
+      // Early rejection is only an optimisation here: a racing stop still dead-letters at
+      // delivery. (Not in virtual time, where it would make timing depend on threads.)
+      if (c->lifecycle.load(std::memory_order_relaxed) != Lifecycle::alive ||
+          c->generation.load(std::memory_order_relaxed) != n->to.generation()) {
+        dead_letter(n);
+        return;
+      }
+      if (delay > Duration::zero()) {
+        impl_->timers.add(now() + delay, n, [this](MailNode* due) { post(due, Duration::zero()); });
+        return;
+      }
+      if (c->mailbox.push(n)) schedule_wall(c);
+      return;
+    }
+    case ClockMode::virtual_: {
+      n->time = (now() + std::max(delay, config_.min_delay)).count();
+      c->mailbox.push(n);  // the tag protocol is unused in virtual time
+      register_due(c, n->time);
+      return;
+    }
+    case ClockMode::manual: {
+      if (delay > Duration::zero()) {
+        n->time = impl_->manual_now + delay.count();
+        impl_->manual_timers.push_back({n->time, impl_->manual_order++, n});
+      } else {
+        n->time = impl_->manual_now;
+        manual_pending_.push_back(n);
+      }
+      return;
+    }
+  }
+}
+
+void ActorSystem::dead_letter(MailNode* n) {
+  Worker* w = detail::tl_worker;
+  if (w && w->sys == this) {
+    w->dead_letters.inc();
+  } else {
+    impl_->dead_ext.fetch_add(1, std::memory_order_relaxed);
+  }
+  SPDLOG_TRACE("{}: dead letter {} to {:#x}", config_.name, n->meta->name, n->to.bits());
+  // Nobody may wait forever: a request gets an error reply, a monitor an immediate Down.
+  const ActorRef dead = n->to;
+  const std::uint64_t logical = detail::mix64(n->from_logical ^ detail::mix64(n->seq));
+  if (n->kind == MailKind::request && n->from.valid()) {
+    MailNode* e = make_node<RequestError>(RequestError{RuntimeErrc::dead_actor, "receiver is not alive"});
+    e->to = n->from;
+    e->from = dead;
+    e->from_logical = logical;
+    e->kind = MailKind::error_response;
+    e->request_id = n->request_id;
+    post(e, Duration::zero());
+  } else if (n->meta == meta_of<detail::MonitorRequest>()) {
+    MailNode* d = make_node<Down>(Down{dead, ExitReason{ExitReason::Kind::unknown, "not alive"}});
+    d->to = n->as<detail::MonitorRequest>().watcher;
+    d->from = dead;
+    d->from_logical = logical;
+    post(d, Duration::zero());
+  }
+  release_node(n);
+}
+
+// ---------------------------------------------------------------------------------------
+// Wall-time scheduling: LIFO slot, stealable ring, injection queue, parking.
+
+void ActorSystem::schedule_wall(ActorCell* c) {
+  Worker* w = detail::tl_worker;
+  if (w && w->sys == this) {
+    // The newly ready actor runs next on this worker (ping-pong stays on one core); the one
+    // it displaces becomes stealable.
+    ActorCell* displaced = w->lifo;
+    w->lifo = c;
+    if (displaced) push_ready(*w, displaced);
+    return;
+  }
+  impl_->injection.push(c);
+  notify_work();
+}
+
+void ActorSystem::push_ready(Worker& w, ActorCell* c) {
+  if (!w.ring.push(c)) impl_->injection.push(c);
+  notify_work();
+}
+
+void ActorSystem::notify_work() {
+  // seq_cst fence: orders "work published" before "read sleepers"; pairs with the fence in
+  // park() (Dekker), so either we see the sleeper or the sleeper sees the work.
+  std::atomic_thread_fence(std::memory_order_seq_cst);
+  if (impl_->searching.load(std::memory_order_relaxed) != 0) return;  // a searcher will find it
+  std::uint64_t m = impl_->sleepers.load(std::memory_order_relaxed);
+  while (m != 0) {
+    const std::uint64_t bit = m & (~m + 1);
+    // acq_rel: claim exactly one sleeper; only the claimer wakes it.
+    if (impl_->sleepers.compare_exchange_weak(m, m & ~bit, std::memory_order_acq_rel,
+                                              std::memory_order_relaxed)) {
+      impl_->searching.fetch_add(1, std::memory_order_acq_rel);  // it wakes up searching
+      Worker& target = *workers_[static_cast<std::size_t>(std::countr_zero(bit))];
+      // release: the woken worker sees the published work through its own acquire loads.
+      target.wake.store(1, std::memory_order_release);
+      target.wake.notify_one();
+      return;
+    }
+  }
+}
+
+ActorCell* ActorSystem::find_work(Worker& w) {
+  if (w.lifo) {
+    ActorCell* c = w.lifo;
+    w.lifo = nullptr;
+    if (++w.lifo_streak <= 32) return c;
+    // A chain of hand-offs has run long enough: let the ring's actors have a turn.
+    w.lifo_streak = 0;
+    push_ready(w, c);
+  } else {
+    w.lifo_streak = 0;
+  }
+  if ((++w.tick & 63) == 0) {  // now and then the shared queue first, so it cannot starve
+    if (ActorCell* c = impl_->injection.try_pop()) return c;
+  }
+  if (ActorCell* c = w.ring.pop()) return c;
+  return impl_->injection.try_pop();
+}
+
+ActorCell* ActorSystem::steal(Worker& w) {
+  const std::size_t n = workers_.size();
+  const std::size_t start = static_cast<std::size_t>(w.rng.below(n));
+  for (std::size_t k = 0; k < n; ++k) {
+    Worker& victim = *workers_[(start + k) % n];
+    if (&victim == &w) continue;
+    if (ActorCell* c = victim.ring.pop()) {
+      // Take up to half of what is left as well, so one steal balances a burst.
+      for (std::uint64_t more = victim.ring.size_hint() / 2; more > 0; --more) {
+        ActorCell* extra = victim.ring.pop();
+        if (!extra) break;
+        if (!w.ring.push(extra)) {
+          impl_->injection.push(extra);
+          break;
+        }
+      }
+      return c;
+    }
+  }
+  return impl_->injection.try_pop();
+}
+
+bool ActorSystem::work_visible() const {
+  if (!impl_->injection.empty_hint()) return true;
+  for (const auto& w : workers_)
+    if (w->ring.size_hint() != 0) return true;
+  return false;
+}
+
+void ActorSystem::park(Worker& w) {
+  const std::uint64_t bit = std::uint64_t{1} << w.index;
+  w.wake.store(0, std::memory_order_relaxed);
+  impl_->sleepers.fetch_or(bit, std::memory_order_seq_cst);
+  // seq_cst fence: pairs with notify_work's fence (see there).
+  std::atomic_thread_fence(std::memory_order_seq_cst);
+  if (work_visible() || impl_->stopping.load(std::memory_order_relaxed)) {
+    // Withdraw. If a waker claimed us meanwhile it also counted us as searching: undo that.
+    const std::uint64_t before = impl_->sleepers.fetch_and(~bit, std::memory_order_acq_rel);
+    if ((before & bit) == 0) impl_->searching.fetch_sub(1, std::memory_order_acq_rel);
+    return;
+  }
+  // acquire: pairs with the waker's release store; then the work is visible to us.
+  while (w.wake.load(std::memory_order_acquire) == 0) w.wake.wait(0, std::memory_order_acquire);
+  if (impl_->stopping.load(std::memory_order_relaxed)) {
+    impl_->sleepers.fetch_and(~bit, std::memory_order_acq_rel);
+    return;
+  }
+  // Woken by notify_work, which cleared our bit and counted us as searching.
+  if (ActorCell* c = steal_or_local(w)) {
+    found_while_searching(w, c);
+  } else {
+    impl_->searching.fetch_sub(1, std::memory_order_acq_rel);
+  }
+}
+
+ActorCell* ActorSystem::steal_or_local(Worker& w) {
+  for (int round = 0; round < 64; ++round) {
+    if (ActorCell* c = w.ring.pop()) return c;
+    if (ActorCell* c = steal(w)) return c;
+    if (round > 8) std::this_thread::yield();
+  }
+  return nullptr;
+}
+
+void ActorSystem::found_while_searching(Worker& w, ActorCell* c) {
+  // The last searcher to find work wakes another, so parallelism ramps up with the load.
+  if (impl_->searching.fetch_sub(1, std::memory_order_acq_rel) == 1) notify_work();
+  run_wall(w, c);
+}
+
+void ActorSystem::wall_loop(Worker& w) {
+  detail::tl_worker = &w;
+  while (!impl_->stopping.load(std::memory_order_relaxed)) {
+    if (ActorCell* c = find_work(w)) {
+      run_wall(w, c);
+      continue;
+    }
+    // Search a little before sleeping (other workers' rings, the injection queue).
+    impl_->searching.fetch_add(1, std::memory_order_acq_rel);
+    if (ActorCell* c = steal_or_local(w)) {
+      found_while_searching(w, c);
+      continue;
+    }
+    impl_->searching.fetch_sub(1, std::memory_order_acq_rel);
+    park(w);
+  }
+  detail::tl_worker = nullptr;
+}
+
+void ActorSystem::run_wall(Worker& w, ActorCell* c) {
+  std::uint32_t processed = 0;
+  int spins = 0;
+  while (processed < config_.max_batch) {
+    MailNode* n = nullptr;
+    switch (c->mailbox.pop(n)) {
+      case Mailbox::Pop::item:
+        process(w, c, n);
+        ++processed;
+        continue;
+      case Mailbox::Pop::empty:
+        if (c->mailbox.try_mark_empty()) return;  // unscheduled; the next push reschedules
+        continue;
+      case Mailbox::Pop::busy:
+        if (++spins > 64) break;  // a producer was preempted mid-push: come back later
+        continue;
+    }
+    break;
+  }
+  push_ready(w, c);  // still scheduled: back of the queue, after the others (fairness)
+}
+
+// ---------------------------------------------------------------------------------------
+// Processing one message (all modes).
+
+void detail::reply_unit(Context& ctx) {
+  if (ctx.is_request()) ctx.reply(Unit{});
+}
+
+void ActorSystem::process(Worker& w, ActorCell* c, MailNode* n) {
+  if (c->lifecycle.load(std::memory_order_acquire) != Lifecycle::alive ||
+      c->generation.load(std::memory_order_relaxed) != n->to.generation()) {
+    dead_letter(n);
+    return;
+  }
+  Context& ctx = w.ctx;
+  ctx.cell_ = c;
+  ctx.msg_ = n;
+  ctx.self_ = n->to;
+  ctx.replied_ = false;
+  ctx.stop_requested_ = false;
+  w.delivered.inc();
+  if (config_.mode != ClockMode::wall) w.add_trace(detail::delivery_hash(c, n));
+  try {
+    if (n->kind == MailKind::response || n->kind == MailKind::error_response) {
+      complete_request(ctx, *n);
+    } else if (n->meta->system) {
+      handle_system(ctx, *n);
+    } else if (!c->vtable->dispatch(c->state, ctx, *n)) {
+      w.unhandled.inc();
+      SPDLOG_DEBUG("{}: {} does not handle {}", config_.name, c->vtable->name, n->meta->name);
+      if (ctx.is_request()) {
+        ctx.replied_ = true;
+        send_error_reply(ctx, RuntimeErrc::request_failed, "message type not handled");
+      }
+    }
+  } catch (const std::exception& e) {
+    fail(w, ctx, e.what());
+  } catch (...) {
+    fail(w, ctx, "non-standard exception");
+  }
+  if (ctx.stop_requested_) finalize_stop(w, ctx);
+  release_node(n);
+  ctx.msg_ = nullptr;
+  ctx.cell_ = nullptr;
+}
+
+void ActorSystem::fail(Worker& w, Context& ctx, std::string_view what) {
+  w.failed.inc();
+  spdlog::warn("{}: actor {} ({}) failed: {}", config_.name, ctx.self_.bits(),
+               ctx.cell_->vtable->name, what);
+  if (ctx.is_request()) {
+    ctx.replied_ = true;
+    send_error_reply(ctx, RuntimeErrc::request_failed, std::string(what));
+  }
+  ctx.stop_requested_ = true;
+  ctx.stop_reason_ = ExitReason::error(std::string(what));
+}
+
+void ActorSystem::send_error_reply(Context& ctx, RuntimeErrc code, std::string what) {
+  MailNode* e = make_node<RequestError>(RequestError{code, std::move(what)});
+  e->to = ctx.msg_->from;
+  e->from = ctx.self_;
+  e->from_logical = ctx.self_logical();
+  e->seq = ctx.next_seq();
+  e->kind = MailKind::error_response;
+  e->request_id = ctx.msg_->request_id;
+  post(e, Duration::zero());
+}
+
+void ActorSystem::handle_system(Context& ctx, MailNode& n) {
+  ActorCell* c = ctx.cell_;
+  if (n.meta == meta_of<detail::InitMsg>()) {
+    c->vtable->on_start(c->state, ctx);
+  } else if (n.meta == meta_of<Stop>()) {
+    ctx.stop(ExitReason{n.as<Stop>().kind, {}});
+  } else if (n.meta == meta_of<detail::MonitorRequest>()) {
+    c->ensure_extras().watchers.push_back(n.as<detail::MonitorRequest>().watcher);
+  } else if (n.meta == meta_of<detail::DemonitorRequest>()) {
+    if (c->extras) std::erase(c->extras->watchers, n.as<detail::DemonitorRequest>().watcher);
+  } else if (n.meta == meta_of<detail::RequestTimeout>()) {
+    const std::uint64_t id = n.as<detail::RequestTimeout>().request_id;
+    MailNode* e = make_node<RequestError>(RequestError{RuntimeErrc::timeout, "request timed out"});
+    e->kind = MailKind::error_response;
+    e->request_id = id;
+    complete_request(ctx, *e);
+    release_node(e);
+  }
+}
+
+void ActorSystem::complete_request(Context& ctx, MailNode& n) {
+  detail::ActorExtras* x = ctx.cell_->extras;
+  if (!x || n.request_id < x->first_request_id) return;  // already completed (or timed out)
+  const std::uint64_t slot = n.request_id - x->first_request_id;
+  if (slot >= x->requests.size() || x->requests[slot].done) return;
+  auto fn = std::move(x->requests[slot].on_reply);
+  x->requests[slot].done = true;
+  while (!x->requests.empty() && x->requests.front().done) {
+    x->requests.pop_front();
+    ++x->first_request_id;
+  }
+  fn(ctx, n);
+}
+
+void ActorSystem::finalize_stop(Worker& w, Context& ctx) {
+  ActorCell* c = ctx.cell_;
+  const ExitReason reason = ctx.stop_reason_;
+  if (c->vtable->on_stop) {
+    try {
+      c->vtable->on_stop(c->state, ctx, reason);
+    } catch (const std::exception& e) {
+      spdlog::warn("{}: on_stop of {} threw: {}", config_.name, c->vtable->name, e.what());
+    } catch (...) {
+      spdlog::warn("{}: on_stop of {} threw", config_.name, c->vtable->name);
+    }
+  }
+  if (c->extras) {
+    for (ActorRef watcher : c->extras->watchers) ctx.send(watcher, Down{ctx.self_, reason});
+    for (MailNode* f : c->extras->future) dead_letter(f);
+    delete c->extras;
+    c->extras = nullptr;
+  }
+  c->vtable->destroy(c->state);
+  free_state(c->state, c->vtable->state_size, c->vtable->state_align);
+  c->state = nullptr;
+  c->vtable = nullptr;
+  // Next generation first, then `free` (release): later senders and runs see both.
+  c->generation.store((c->generation.load(std::memory_order_relaxed) + 1) & ActorRef::generation_mask,
+                      std::memory_order_relaxed);
+  if (c->generation.load(std::memory_order_relaxed) == 0) c->generation.store(1, std::memory_order_relaxed);
+  c->lifecycle.store(Lifecycle::free, std::memory_order_release);
+  const std::uint32_t index = ctx.self_.index();
+  if (config_.mode == ClockMode::virtual_) {
+    w.freed.push_back(index);  // recycled at the barrier, in a thread-independent order
+  } else {
+    std::lock_guard lock(impl_->spawn_mutex);
+    impl_->free_slots.push_back(index);
+  }
+  ctx.stop_requested_ = false;
+  // acq_rel: the last decrement publishes everything to await_all_actors_done.
+  if (impl_->alive.fetch_sub(1, std::memory_order_acq_rel) == 1) impl_->alive.notify_all();
+}
+
+// ---------------------------------------------------------------------------------------
+// Virtual time: epochs of parallel processing separated by a barrier.
+
+void ActorSystem::register_due(ActorCell* c, std::int64_t t) {
+  std::int64_t cur = c->next_due.load(std::memory_order_relaxed);
+  while (t < cur) {
+    // acq_rel: the lowering CAS is unique per (cell, lower time): only its winner records.
+    if (c->next_due.compare_exchange_weak(cur, t, std::memory_order_acq_rel, std::memory_order_relaxed)) {
+      Worker* w = detail::tl_worker;
+      if (w && w->sys == this && impl_->running) {
+        w->due_buf.emplace_back(t, c);
+      } else {
+        std::lock_guard lock(impl_->external_mutex);
+        impl_->external_due.emplace_back(t, c);
+      }
+      return;
+    }
+  }
+}
+
+void ActorSystem::coordinate() noexcept {
+  Impl& im = *impl_;
+  for (auto& w : workers_) {
+    for (auto [t, c] : w->due_buf) im.calendar[t].push_back(c);
+    w->due_buf.clear();
+  }
+  {
+    std::lock_guard lock(im.external_mutex);
+    for (auto [t, c] : im.external_due) im.calendar[t].push_back(c);
+    im.external_due.clear();
+  }
+  {
+    // Slots freed in the epoch go back sorted, so later spawns get the same slots at any
+    // worker count.
+    std::vector<std::uint32_t> freed;
+    for (auto& w : workers_) {
+      freed.insert(freed.end(), w->freed.begin(), w->freed.end());
+      w->freed.clear();
+    }
+    if (!freed.empty()) {
+      std::sort(freed.begin(), freed.end(), std::greater<>());
+      std::lock_guard lock(im.spawn_mutex);
+      im.free_slots.insert(im.free_slots.end(), freed.begin(), freed.end());
+    }
+  }
+  im.due.clear();
+  while (im.due.empty()) {
+    if (im.calendar.empty()) {
+      im.epoch_done = true;
+      im.quiescent = true;
+      return;
+    }
+    auto it = im.calendar.begin();
+    if (Time{it->first} > im.run_until) {
+      im.epoch_done = true;
+      im.quiescent = false;
+      return;
+    }
+    const std::int64_t t = it->first;
+    for (ActorCell* c : it->second) {
+      std::int64_t expected = t;
+      // Claim: a cell appears once per epoch even if registered several times.
+      if (c->next_due.compare_exchange_strong(expected, INT64_MAX, std::memory_order_acq_rel))
+        im.due.push_back(c);
+    }
+    im.calendar.erase(it);
+    im.epoch_time = t;
+  }
+  im.virtual_clock.advance_to(Time{im.epoch_time});
+  im.epochs.fetch_add(1, std::memory_order_relaxed);
+  ++im.run_epochs;
+  im.due_next.store(0, std::memory_order_relaxed);
+  im.due_chunk = std::max<std::size_t>(1, im.due.size() / (workers_.size() * 8));
+}
+
+void ActorSystem::virtual_work(Worker& w) {
+  Impl& im = *impl_;
+  const std::size_t n = im.due.size();
+  for (;;) {
+    // relaxed: the barrier orders the epoch setup before these claims.
+    const std::size_t i = im.due_next.fetch_add(im.due_chunk, std::memory_order_relaxed);
+    if (i >= n) return;
+    const std::size_t end = std::min(n, i + im.due_chunk);
+    for (std::size_t j = i; j < end; ++j) run_virtual(w, im.due[j], im.epoch_time);
+  }
+}
+
+void ActorSystem::run_virtual(Worker& w, ActorCell* c, std::int64_t t) {
+  auto& batch = w.batch;
+  batch.clear();
+  detail::ActorExtras* x = c->extras;
+  for (;;) {
+    MailNode* n = nullptr;
+    const Mailbox::Pop r = c->mailbox.pop(n);
+    if (r == Mailbox::Pop::empty) break;
+    if (r == Mailbox::Pop::busy) {
+      // A producer is between its exchange and its link. The node before its node may be
+      // mail due now, and Vyukov's queue cannot hand that one out until the link is made,
+      // so wait: every push of this epoch completes in a few instructions.
+      std::this_thread::yield();
+      continue;
+    }
+    if (n->time <= t) {
+      batch.push_back(n);
+    } else {
+      x = &c->ensure_extras();
+      x->future.push_back(n);
+      std::push_heap(x->future.begin(), x->future.end(), detail::mail_after);
+    }
+  }
+  if (x) {
+    while (!x->future.empty() && x->future.front()->time <= t) {
+      std::pop_heap(x->future.begin(), x->future.end(), detail::mail_after);
+      batch.push_back(x->future.back());
+      x->future.pop_back();
+    }
+  }
+  // The order of one actor's mail at one time depends only on senders, never on threads.
+  std::sort(batch.begin(), batch.end(), detail::mail_before);
+  for (MailNode* n : batch) process(w, c, n);
+  batch.clear();
+  if (c->lifecycle.load(std::memory_order_relaxed) == Lifecycle::alive && c->extras &&
+      !c->extras->future.empty()) {
+    register_due(c, c->extras->future.front()->time);
+  }
+}
+
+void ActorSystem::virtual_helper_loop(Worker& w) {
+  detail::tl_worker = &w;
+  std::uint64_t seen = 0;
+  for (;;) {
+    // acquire: pairs with run()'s release increment; the run's setup is visible.
+    impl_->run_generation.wait(seen, std::memory_order_acquire);
+    seen = impl_->run_generation.load(std::memory_order_acquire);
+    if (impl_->stopping.load(std::memory_order_acquire)) break;
+    for (;;) {
+      impl_->barrier->arrive_and_wait();
+      if (impl_->epoch_done) break;
+      virtual_work(w);
+    }
+  }
+  detail::tl_worker = nullptr;
+}
+
+RunSummary ActorSystem::run(Time until) {
+  RunSummary summary;
+  if (config_.mode != ClockMode::virtual_) {
+    spdlog::error("{}: run() needs virtual time", config_.name);
+    return summary;
+  }
+  Impl& im = *impl_;
+  im.run_until = until;
+  im.run_epochs = 0;
+  im.epoch_done = false;
+  im.running = true;
+  Worker& w0 = *workers_[0];
+  Worker* saved = detail::tl_worker;
+  detail::tl_worker = &w0;
+  if (workers_.size() == 1) {
+    for (;;) {
+      coordinate();
+      if (im.epoch_done) break;
+      virtual_work(w0);
+    }
+  } else {
+    im.run_generation.fetch_add(1, std::memory_order_release);
+    im.run_generation.notify_all();
+    for (;;) {
+      im.barrier->arrive_and_wait();
+      if (im.epoch_done) break;
+      virtual_work(w0);
+    }
+  }
+  im.running = false;
+  detail::tl_worker = saved;
+  if (!im.quiescent && until != Time::max()) im.virtual_clock.advance_to(std::max(now(), until));
+  summary.end_time = now();
+  summary.epochs = im.run_epochs;
+  summary.quiescent = im.quiescent;
+  return summary;
+}
+
+// ---------------------------------------------------------------------------------------
+// Manual time (the deterministic fixture).
+
+void ActorSystem::manual_deliver(std::size_t i) {
+  if (config_.mode != ClockMode::manual || i >= manual_pending_.size()) return;
+  MailNode* n = manual_pending_[i];
+  manual_pending_.erase(manual_pending_.begin() + static_cast<std::ptrdiff_t>(i));
+  Worker& w0 = *workers_[0];
+  Worker* saved = detail::tl_worker;
+  detail::tl_worker = &w0;
+  ActorCell* c = impl_->find(n->to.index());
+  if (c) {
+    process(w0, c, n);
+  } else {
+    dead_letter(n);
+  }
+  detail::tl_worker = saved;
+}
+
+void ActorSystem::manual_advance(Duration d) {
+  if (config_.mode != ClockMode::manual) return;
+  impl_->manual_now += d.count();
+  auto& timers = impl_->manual_timers;
+  std::stable_sort(timers.begin(), timers.end(), [](const Impl::Timed& a, const Impl::Timed& b) {
+    return a.due != b.due ? a.due < b.due : a.order < b.order;
+  });
+  std::size_t k = 0;
+  while (k < timers.size() && timers[k].due <= impl_->manual_now) manual_pending_.push_back(timers[k++].node);
+  timers.erase(timers.begin(), timers.begin() + static_cast<std::ptrdiff_t>(k));
+}
+
+// ---------------------------------------------------------------------------------------
+// Waiting (wall time).
+
+void ActorSystem::await_all_actors_done() {
+  for (std::uint64_t a = impl_->alive.load(std::memory_order_acquire); a != 0;
+       a = impl_->alive.load(std::memory_order_acquire)) {
+    impl_->alive.wait(a, std::memory_order_acquire);
+  }
+}
+
+bool ActorSystem::await_idle(Duration timeout) {
+  if (config_.mode != ClockMode::wall) return true;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const std::uint64_t all = workers_.size() == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << workers_.size()) - 1;
+  int stable = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    const bool idle = impl_->sleepers.load(std::memory_order_acquire) == all &&
+                      impl_->timers.pending() == 0 && !work_visible();
+    // Twice in a row, a little apart: a worker between claiming and running is not idle.
+    stable = idle ? stable + 1 : 0;
+    if (stable >= 2) return true;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  return false;
+}
+
+detail::ActorCell* ActorSystem::find_cell_for_inspection(ActorRef ref) const {
+  if (ref.node() != config_.node) return nullptr;
+  ActorCell* c = impl_->find(ref.index());
+  if (!c || c->lifecycle.load(std::memory_order_acquire) != Lifecycle::alive ||
+      c->generation.load(std::memory_order_relaxed) != ref.generation())
+    return nullptr;
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------
+// Envelopes: encoding for transports, validation and decoding on arrival.
+
+void ActorSystem::add_route(NodeId node, std::shared_ptr<Transport> transport) {
+  if (node > max_node_id) return;
+  std::lock_guard lock(impl_->route_mutex);
+  // release: senders that load the pointer see a constructed transport.
+  impl_->routes[node].store(transport.get(), std::memory_order_release);
+  impl_->route_owner.push_back(std::move(transport));
+}
+
+void ActorSystem::send_remote(MailNode* n, Duration delay) {
+  Transport* t = impl_->routes[n->to.node()].load(std::memory_order_acquire);
+  if (t == nullptr || n->meta->encode == nullptr) {
+    if (t && !n->meta->encode)
+      spdlog::warn("{}: {} cannot cross processes (no Codec)", config_.name, n->meta->name);
+    dead_letter(n);
+    return;
+  }
+  if (config_.mode == ClockMode::virtual_) n->time = (now() + std::max(delay, config_.min_delay)).count();
+  thread_local std::vector<std::byte> buf(sizeof(EnvelopeHeader) + EnvelopeHeader::max_payload);
+  ByteWriter payload(std::span<std::byte>(buf).subspan(sizeof(EnvelopeHeader)));
+  if (!n->meta->encode(n->payload(), payload)) {
+    spdlog::warn("{}: {} larger than an envelope allows", config_.name, n->meta->name);
+    dead_letter(n);
+    return;
+  }
+  EnvelopeHeader h;
+  h.kind = static_cast<std::uint8_t>(n->kind);
+  h.type_id = n->meta->id;
+  h.payload_size = static_cast<std::uint32_t>(payload.size());
+  h.to = n->to.bits();
+  h.from = n->from.bits();
+  h.from_logical = n->from_logical;
+  h.seq = n->seq;
+  h.time = n->time;
+  h.request_id = n->request_id;
+  std::memcpy(buf.data(), &h, sizeof h);
+  if (t->send(n->to.node(), std::span<const std::byte>(buf).first(sizeof h + payload.size()))) {
+    impl_->env_out.fetch_add(1, std::memory_order_relaxed);
+    release_node(n);
+  } else {
+    dead_letter(n);
+  }
+}
+
+std::expected<void, RuntimeErrc> ActorSystem::deliver_envelope(std::span<const std::byte> bytes) {
+  auto reject = [&](std::string_view why) -> std::expected<void, RuntimeErrc> {
+    impl_->env_rejected.fetch_add(1, std::memory_order_relaxed);
+    SPDLOG_DEBUG("{}: envelope rejected: {}", config_.name, why);
+    (void)why;
+    return std::unexpected(RuntimeErrc::malformed_envelope);
+  };
+  if (bytes.size() < sizeof(EnvelopeHeader)) return reject("shorter than a header");
+  EnvelopeHeader h;
+  std::memcpy(&h, bytes.data(), sizeof h);
+  if (h.magic != EnvelopeHeader::magic_value) return reject("bad magic");
+  if (h.version != EnvelopeHeader::current_version) return reject("unsupported version");
+  if (h.kind > static_cast<std::uint8_t>(MailKind::error_response)) return reject("bad kind");
+  if (h.payload_size > EnvelopeHeader::max_payload || h.payload_size != bytes.size() - sizeof h)
+    return reject("payload size does not match");
+  const ActorRef to = ActorRef::from_bits(h.to);
+  if (to.node() != config_.node) return reject("addressed to another node");
+  if (to.index() == 0 || impl_->find(to.index()) == nullptr) return reject("destination out of range");
+  const MessageMeta* meta = detail::TypeRegistry::get().find(h.type_id);
+  if (meta == nullptr || meta->decode == nullptr) {
+    impl_->env_rejected.fetch_add(1, std::memory_order_relaxed);
+    return std::unexpected(RuntimeErrc::unknown_type);
+  }
+  if (meta->system && meta != meta_of<Stop>() && meta != meta_of<detail::MonitorRequest>() &&
+      meta != meta_of<detail::DemonitorRequest>())
+    return reject("internal message type from outside");
+  if (config_.mode == ClockMode::virtual_ && h.time < now().count()) return reject("arrives in the past");
+  MailNode* n = MessagePool::local().allocate(meta->size, meta->align);
+  ByteReader r(bytes.subspan(sizeof h));
+  if (!meta->decode(r, n->payload())) {
+    MessagePool::release(n);
+    return reject("payload does not decode");
+  }
+  n->meta = meta;
+  n->to = to;
+  n->from = ActorRef::from_bits(h.from);
+  n->from_logical = h.from_logical;
+  n->seq = h.seq;
+  n->kind = static_cast<MailKind>(h.kind);
+  n->request_id = h.request_id;
+  impl_->env_in.fetch_add(1, std::memory_order_relaxed);
+  if (config_.mode == ClockMode::virtual_) {
+    ActorCell* c = impl_->find(to.index());
+    n->time = h.time;
+    c->mailbox.push(n);
+    register_due(c, n->time);
+  } else {
+    post(n, Duration::zero());
+  }
+  return {};
+}
+
+// ---------------------------------------------------------------------------------------
+// Context.
+
+std::uint64_t Context::self_logical() const { return cell_->logical_id; }
+ActorRef Context::sender() const { return msg_ ? msg_->from : ActorRef{}; }
+bool Context::is_request() const { return msg_ && msg_->kind == MailKind::request && !replied_; }
+Time Context::now() const { return sys_->now(); }
+std::uint64_t Context::next_seq() { return ++cell_->send_seq; }
+void Context::stop(ExitReason reason) {
+  stop_requested_ = true;
+  stop_reason_ = std::move(reason);
+}
+void Context::monitor(ActorRef target) { send(target, detail::MonitorRequest{self_}); }
+void Context::demonitor(ActorRef target) { send(target, detail::DemonitorRequest{self_}); }
+
+SplitMix64 Context::rng() const {
+  std::uint64_t s = detail::mix64(sys_->config_.seed ^ detail::mix64(cell_->logical_id));
+  if (msg_) s = detail::mix64(s ^ msg_->from_logical ^ detail::mix64(msg_->seq ^ static_cast<std::uint64_t>(msg_->time)));
+  return SplitMix64(s);
+}
+
+std::uint64_t Context::add_request(std::function<void(Context&, MailNode&)> on_reply) {
+  detail::ActorExtras& x = cell_->ensure_extras();
+  x.requests.push_back(detail::PendingRequest{std::move(on_reply), false});
+  return x.first_request_id + x.requests.size() - 1;
+}
+
+// ---------------------------------------------------------------------------------------
+// Loopback network.
+
+class LoopbackNetwork::Link final : public Transport {
+ public:
+  explicit Link(LoopbackNetwork& net) : net_(net) {}
+  bool send(NodeId node, std::span<const std::byte> envelope) override {
+    ActorSystem* target = nullptr;
+    {
+      std::lock_guard lock(net_.mutex_);
+      for (ActorSystem* m : net_.members_)
+        if (m->node() == node) target = m;
+    }
+    if (!target) return false;
+    // A copy, as a network makes: the receiver never sees the sender's buffer.
+    std::vector<std::byte> copy(envelope.begin(), envelope.end());
+    carried_.fetch_add(1, std::memory_order_relaxed);
+    return target->deliver_envelope(copy).has_value();
+  }
+  std::atomic<std::uint64_t> carried_{0};
+
+ private:
+  LoopbackNetwork& net_;
+};
+
+void LoopbackNetwork::join(ActorSystem& sys) {
+  std::lock_guard lock(mutex_);
+  if (!link_) link_ = std::make_shared<Link>(*this);
+  for (ActorSystem* m : members_) {
+    m->add_route(sys.node(), link_);
+    sys.add_route(m->node(), link_);
+  }
+  members_.push_back(&sys);
+}
+
+std::uint64_t LoopbackNetwork::carried() const {
+  return link_ ? link_->carried_.load(std::memory_order_relaxed) : 0;
+}
+
+}  // namespace hac

@@ -1,0 +1,245 @@
+#include "hac/mapping/warehouse_generator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <sstream>
+
+#include "hac/mapping/map_stats.hpp"
+#include "hac/mapping/movingai.hpp"
+
+namespace hac::mapping {
+namespace {
+
+bool beside_obstacle(const GridMap& map, CellIndex i) {
+  const Cell c = map.cell(i);
+  for (Cell n : {Cell{c.row - 1, c.col}, Cell{c.row + 1, c.col}, Cell{c.row, c.col - 1},
+                 Cell{c.row, c.col + 1}})
+    if (map.in_bounds(n) && map.terrain(map.index(n)) == Terrain::obstacle) return true;
+  return false;
+}
+
+TEST(WarehouseGenerator, DefaultFitsAThousandRobots) {
+  const auto map = generate_warehouse(default_warehouse_params());
+  ASSERT_TRUE(map.has_value()) << map.error().message();
+  EXPECT_EQ(map->rows(), 76);
+  EXPECT_EQ(map->cols(), 100);
+  EXPECT_EQ(map->name(), "hac_warehouse");
+  const std::size_t free_cells = map->passable_count();
+  EXPECT_GE(free_cells, 4000u);
+  EXPECT_LE(free_cells, 6000u);
+  EXPECT_EQ(free_cells, 4720u);       // 7600 cells - 144 blocks x 20 shelves
+  EXPECT_LE(1000u * 4u, free_cells);  // 1000 robots take at most 25% of the free cells
+  EXPECT_TRUE(is_connected(*map));
+}
+
+TEST(WarehouseGenerator, PlacesExactlyTheStationsAskedFor) {
+  const WarehouseParams p = default_warehouse_params();
+  const auto map = generate_warehouse(p);
+  ASSERT_TRUE(map.has_value());
+  const TerrainCounts c = count_terrain(*map);
+  EXPECT_EQ(c[Terrain::pick], static_cast<std::size_t>(p.pick_stations));
+  EXPECT_EQ(c[Terrain::drop], static_cast<std::size_t>(p.drop_stations));
+  EXPECT_EQ(c[Terrain::charger], static_cast<std::size_t>(p.chargers));
+  EXPECT_EQ(c[Terrain::obstacle], 2880u);
+  for (CellIndex i : map->cells_of(Terrain::pick)) EXPECT_TRUE(beside_obstacle(*map, i)) << i;
+  std::size_t left = 0, right = 0;
+  for (CellIndex i : map->cells_of(Terrain::drop)) {
+    const Cell cell = map->cell(i);
+    EXPECT_TRUE(cell.col == 0 || cell.col == map->cols() - 1) << i;
+    EXPECT_GE(cell.row, p.border_width);
+    EXPECT_LT(cell.row, map->rows() - p.border_width);
+    (cell.col == 0 ? left : right) += 1;
+  }
+  EXPECT_EQ(left, 20u);
+  EXPECT_EQ(right, 20u);
+  for (CellIndex i : map->cells_of(Terrain::charger)) EXPECT_EQ(map->cell(i).row, 0) << i;
+}
+
+TEST(WarehouseGenerator, IsDeterministic) {
+  const auto a = generate_warehouse(default_warehouse_params());
+  const auto b = generate_warehouse(default_warehouse_params());
+  ASSERT_TRUE(a && b);
+  EXPECT_TRUE(std::ranges::equal(a->terrain(), b->terrain()));
+  WarehouseParams other = default_warehouse_params();
+  other.pick_stations -= 1;
+  const auto c = generate_warehouse(other);
+  ASSERT_TRUE(c.has_value());
+  EXPECT_FALSE(std::ranges::equal(a->terrain(), c->terrain()));
+}
+
+TEST(WarehouseGenerator, ShelfBlocksSitWhereTheParametersSay) {
+  WarehouseParams p;
+  p.shelf_block_rows = 2;
+  p.shelf_block_cols = 3;
+  p.shelf_block_height = 2;
+  p.shelf_block_width = 4;
+  p.aisle_width = 1;
+  p.border_width = 2;
+  p.pick_stations = 0;
+  p.drop_stations = 0;
+  p.chargers = 0;
+  const auto map = generate_warehouse(p);
+  ASSERT_TRUE(map.has_value()) << map.error().message();
+  EXPECT_EQ(map->rows(), 2 * 2 + 2 * 2 + 1);  // 9
+  EXPECT_EQ(map->cols(), 2 * 2 + 3 * 4 + 2);  // 18
+  std::ostringstream out;
+  write_movingai_map(*map, out);
+  EXPECT_EQ(out.str(),
+            "type octile\nheight 9\nwidth 18\nmap\n"
+            "..................\n"
+            "..................\n"
+            "..@@@@.@@@@.@@@@..\n"
+            "..@@@@.@@@@.@@@@..\n"
+            "..................\n"
+            "..@@@@.@@@@.@@@@..\n"
+            "..@@@@.@@@@.@@@@..\n"
+            "..................\n"
+            "..................\n");
+}
+
+// The picture in warehouse_generator.hpp is this output; keep them in step.
+TEST(WarehouseGenerator, TheHeaderPictureIsItsOutput) {
+  WarehouseParams p;
+  p.shelf_block_rows = 3;
+  p.shelf_block_cols = 3;
+  p.shelf_block_height = 2;
+  p.shelf_block_width = 5;
+  p.aisle_width = 1;
+  p.border_width = 2;
+  p.pick_stations = 6;
+  p.drop_stations = 4;
+  p.chargers = 4;
+  const auto map = generate_warehouse(p);
+  ASSERT_TRUE(map.has_value()) << map.error().message();
+  std::ostringstream out;
+  write_movingai_map(*map, out);
+  EXPECT_EQ(out.str(),
+            "type octile\nheight 12\nwidth 21\nmap\n"
+            "....C...C...C...C....\n"
+            "..........E..........\n"
+            "..@@@@@.@@@@@.@@@@@..\n"
+            "..@@@@@.@@@@@E@@@@@..\n"
+            "S...............E...S\n"
+            "..@@@@@.@@@@@.@@@@@..\n"
+            "..@@@@@.@@@@@.@@@@@..\n"
+            ".....E...............\n"
+            "S.@@@@@.@@@@@E@@@@@.S\n"
+            "..@@@@@.@@@@@.@@@@@..\n"
+            "...........E.........\n"
+            ".....................\n");
+}
+
+TEST(WarehouseGenerator, EveryShapeIsConnected) {
+  for (std::int32_t aisle : {1, 2, 3})
+    for (std::int32_t border : {1, 2})
+      for (std::int32_t h : {1, 2, 5})
+        for (std::int32_t w : {1, 3, 10}) {
+          WarehouseParams p;
+          p.shelf_block_rows = 4;
+          p.shelf_block_cols = 3;
+          p.shelf_block_height = h;
+          p.shelf_block_width = w;
+          p.aisle_width = aisle;
+          p.border_width = border;
+          p.pick_stations = 5;
+          p.drop_stations = 3;
+          p.chargers = 2;
+          const auto map = generate_warehouse(p);
+          ASSERT_TRUE(map.has_value()) << map.error().message();
+          EXPECT_TRUE(is_connected(*map)) << aisle << " " << border << " " << h << " " << w;
+          const TerrainCounts c = count_terrain(*map);
+          EXPECT_EQ(c[Terrain::obstacle], static_cast<std::size_t>(12 * h * w));
+          EXPECT_EQ(c[Terrain::pick], 5u);
+          EXPECT_EQ(c[Terrain::drop], 3u);
+          EXPECT_EQ(c[Terrain::charger], 2u);
+        }
+}
+
+TEST(WarehouseGenerator, WriteThenLoadRoundTrips) {
+  const auto map = generate_warehouse(default_warehouse_params());
+  ASSERT_TRUE(map.has_value());
+  std::ostringstream out;
+  write_movingai_map(*map, out);
+  const auto back = parse_movingai_text(out.str(), "generated");
+  ASSERT_TRUE(back.has_value()) << back.error().message();
+  EXPECT_EQ(back->rows(), map->rows());
+  EXPECT_EQ(back->cols(), map->cols());
+  EXPECT_TRUE(std::ranges::equal(back->terrain(), map->terrain()));
+}
+
+struct BadParams {
+  const char* name;
+  void (*edit)(WarehouseParams&);
+  const char* field;
+};
+
+// Names the case in test listings instead of dumping its bytes.
+void PrintTo(const BadParams& v, std::ostream* os) {
+  *os << v.name;
+}
+
+class InvalidWarehouseParams : public ::testing::TestWithParam<BadParams> {};
+
+TEST_P(InvalidWarehouseParams, AreRejectedNamingTheParameter) {
+  WarehouseParams p = default_warehouse_params();
+  GetParam().edit(p);
+  const auto checked = validate_warehouse_params(p);
+  const auto map = generate_warehouse(p);
+  ASSERT_FALSE(map.has_value());
+  EXPECT_EQ(map.error().code, LoadErrc::bad_param);
+  EXPECT_EQ(map.error().field, GetParam().field) << map.error().message();
+  EXPECT_TRUE(map.error().file.empty());
+  EXPECT_FALSE(map.error().what.empty());
+  if (std::string_view(GetParam().field) != "pick_stations") {  // needs the layout, see the header
+    ASSERT_FALSE(checked.has_value());
+    EXPECT_EQ(checked.error().field, GetParam().field);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Mapping, InvalidWarehouseParams,
+    ::testing::Values(
+        BadParams{"zero_rows", [](WarehouseParams& p) { p.shelf_block_rows = 0; },
+                  "shelf_block_rows"},
+        BadParams{"negative_cols", [](WarehouseParams& p) { p.shelf_block_cols = -2; },
+                  "shelf_block_cols"},
+        BadParams{"zero_height", [](WarehouseParams& p) { p.shelf_block_height = 0; },
+                  "shelf_block_height"},
+        BadParams{"zero_width", [](WarehouseParams& p) { p.shelf_block_width = 0; },
+                  "shelf_block_width"},
+        BadParams{"no_aisle", [](WarehouseParams& p) { p.aisle_width = 0; }, "aisle_width"},
+        BadParams{"no_border", [](WarehouseParams& p) { p.border_width = 0; }, "border_width"},
+        BadParams{"negative_picks", [](WarehouseParams& p) { p.pick_stations = -1; },
+                  "pick_stations"},
+        BadParams{"negative_drops", [](WarehouseParams& p) { p.drop_stations = -1; },
+                  "drop_stations"},
+        BadParams{"negative_chargers", [](WarehouseParams& p) { p.chargers = -1; }, "chargers"},
+        BadParams{"huge_block", [](WarehouseParams& p) { p.shelf_block_width = 2'000'000'000; },
+                  "shelf_block_width"},
+        BadParams{"too_many_cells",
+                  [](WarehouseParams& p) {
+                    p.shelf_block_rows = 10000;
+                    p.shelf_block_cols = 10000;
+                  },
+                  "shelf_block_rows"},
+        BadParams{"too_many_chargers", [](WarehouseParams& p) { p.chargers = 95; }, "chargers"},
+        BadParams{"too_many_drops", [](WarehouseParams& p) { p.drop_stations = 141; },
+                  "drop_stations"},
+        BadParams{"too_many_picks", [](WarehouseParams& p) { p.pick_stations = 100000; },
+                  "pick_stations"}),
+    [](const auto& param_info) { return std::string(param_info.param.name); });
+
+TEST(WarehouseGenerator, StationLimitsAreInclusive) {
+  WarehouseParams p = default_warehouse_params();
+  p.chargers = 94;        // cols - 2 * border
+  p.drop_stations = 140;  // 2 * (rows - 2 * border)
+  const auto map = generate_warehouse(p);
+  ASSERT_TRUE(map.has_value()) << map.error().message();
+  const TerrainCounts c = count_terrain(*map);
+  EXPECT_EQ(c[Terrain::charger], 94u);
+  EXPECT_EQ(c[Terrain::drop], 140u);
+}
+
+}  // namespace
+}  // namespace hac::mapping
