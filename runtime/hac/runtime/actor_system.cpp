@@ -10,6 +10,8 @@
 #include <queue>
 #include <thread>
 
+#include <sys/mman.h>
+
 #include "hac/runtime/run_queue.hpp"
 #include "hac/runtime/transport.hpp"
 
@@ -254,7 +256,9 @@ struct ActorSystem::Impl {
   std::mutex spawn_mutex;  // spawn and stop only, never the send or receive path
   std::vector<std::uint32_t> free_slots;
   std::uint32_t next_slot = 1;  // slot 0 unused
-  std::vector<std::unique_ptr<ActorCell[]>> chunk_owner;
+  /// Cells constructed so far (slots 1..slot_count-1); finders ignore indices beyond it.
+  std::atomic<std::uint32_t> slot_count{1};
+  static constexpr std::size_t chunk_bytes = sizeof(ActorCell) * chunk_size;
 
   // Actor states: size classes of 16 bytes up to 256, carved from 64 KiB slabs.
   static constexpr std::size_t state_classes = 16;
@@ -306,8 +310,9 @@ struct ActorSystem::Impl {
   std::array<std::atomic<Transport*>, max_node_id + 1> routes{};
 
   ActorCell* find(std::uint32_t index) const {
+    // acquire: pairs with the release in register_actor; the cell is constructed.
+    if (index >= slot_count.load(std::memory_order_acquire)) return nullptr;
     const std::uint32_t ci = index >> chunk_bits;
-    if (ci >= max_chunks) return nullptr;
     // acquire: pairs with the release store that published the chunk.
     ActorCell* chunk = chunks[ci].load(std::memory_order_acquire);
     return chunk ? &chunk[index & (chunk_size - 1)] : nullptr;
@@ -403,6 +408,12 @@ ActorSystem::~ActorSystem() {
     MessagePool::release(n);
   }
   for (void* slab : impl_->state_slabs) ::operator delete(slab, std::align_val_t{64});
+  for (auto& chunk : impl_->chunks) {
+    ActorCell* c = chunk.load(std::memory_order_relaxed);
+    if (c == nullptr) continue;
+    // Cells are trivially destructible apart from their atomics; unmapping ends them.
+    ::munmap(c, Impl::chunk_bytes);
+  }
 }
 
 void ActorSystem::register_type(const MessageMeta* meta) { detail::TypeRegistry::get().insert(meta); }
@@ -454,13 +465,12 @@ std::uint64_t ActorSystem::trace_hash() const {
 // ---------------------------------------------------------------------------------------
 // Spawning and state storage.
 
-void* ActorSystem::alloc_state(std::size_t size, std::size_t align) {
+void* ActorSystem::alloc_state_locked(std::size_t size, std::size_t align) {
   if (size == 0) size = 1;
   if (align > 16 || size > Impl::state_classes * 16) {
     return ::operator new(size, std::align_val_t{std::max<std::size_t>(align, 16)});
   }
   const std::size_t cls = (size - 1) / 16;
-  std::lock_guard lock(impl_->spawn_mutex);
   void*& head = impl_->state_free[cls];
   if (head == nullptr) {
     constexpr std::size_t slab_bytes = 64 * 1024;
@@ -490,15 +500,20 @@ void ActorSystem::free_state(void* p, std::size_t size, std::size_t align) noexc
   impl_->state_free[cls] = p;
 }
 
-ActorRef ActorSystem::register_actor(const detail::ActorVTable* vt, void* state, std::uint64_t logical) {
+ActorSystem::Reservation ActorSystem::reserve_actor(const detail::ActorVTable* vt) {
   vt->register_types();
   std::uint32_t index;
   ActorCell* cell;
+  void* state;
   {
+    // One lock for slot and state storage: spawn, never the send or receive path.
     std::lock_guard lock(impl_->spawn_mutex);
+    state = alloc_state_locked(vt->state_size, vt->state_align);
     if (!impl_->free_slots.empty()) {
       index = impl_->free_slots.back();
       impl_->free_slots.pop_back();
+      cell = &impl_->chunks[index >> Impl::chunk_bits].load(std::memory_order_relaxed)
+                  [index & (Impl::chunk_size - 1)];
     } else {
       index = impl_->next_slot++;
       const std::uint32_t ci = index >> Impl::chunk_bits;
@@ -506,15 +521,39 @@ ActorRef ActorSystem::register_actor(const detail::ActorVTable* vt, void* state,
         spdlog::critical("{}: actor table full ({} actors)", config_.name, index);
         std::abort();
       }
-      if (impl_->chunks[ci].load(std::memory_order_relaxed) == nullptr) {
-        impl_->chunk_owner.emplace_back(new ActorCell[Impl::chunk_size]);
-        // release: finders that acquire the chunk pointer see constructed cells.
-        impl_->chunks[ci].store(impl_->chunk_owner.back().get(), std::memory_order_release);
+      ActorCell* chunk = impl_->chunks[ci].load(std::memory_order_relaxed);
+      if (chunk == nullptr) {
+        // Anonymous memory: pages become resident only as cells are constructed in them,
+        // so an idle actor costs its cell, not a share of a whole chunk.
+        void* mem = ::mmap(nullptr, Impl::chunk_bytes, PROT_READ | PROT_WRITE,
+                           MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+        if (mem == MAP_FAILED) {
+          spdlog::critical("{}: cannot map actor table chunk", config_.name);
+          std::abort();
+        }
+        chunk = static_cast<ActorCell*>(mem);
+        // relaxed: publication to finders happens through slot_count below.
+        impl_->chunks[ci].store(chunk, std::memory_order_relaxed);
       }
+      cell = new (&chunk[index & (Impl::chunk_size - 1)]) ActorCell;
+      // release: finders that see the new count see the constructed cell and its chunk.
+      impl_->slot_count.store(index + 1, std::memory_order_release);
     }
-    cell = &impl_->chunks[index >> Impl::chunk_bits].load(std::memory_order_relaxed)
-                [index & (Impl::chunk_size - 1)];
   }
+  return {cell, index, state};
+}
+
+void ActorSystem::unreserve_actor(const Reservation& r, const detail::ActorVTable* vt) noexcept {
+  free_state(r.state, vt->state_size, vt->state_align);
+  std::lock_guard lock(impl_->spawn_mutex);
+  impl_->free_slots.push_back(r.index);
+}
+
+ActorRef ActorSystem::publish_actor(const Reservation& r, const detail::ActorVTable* vt,
+                                    std::uint64_t logical) {
+  ActorCell* cell = r.cell;
+  void* state = r.state;
+  const std::uint32_t index = r.index;
   cell->vtable = vt;
   cell->state = state;
   cell->logical_id = logical;

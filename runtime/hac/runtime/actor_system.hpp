@@ -300,8 +300,16 @@ class ActorSystem {
   static MailNode* make_node(M&& m);
   /// Routes a filled node: local mailbox, timer, or transport. Consumes the node.
   void post(MailNode* node, Duration delay);
-  ActorRef register_actor(const detail::ActorVTable* vt, void* state, std::uint64_t logical);
-  void* alloc_state(std::size_t size, std::size_t align);
+  /// A slot and state storage taken for an actor under construction.
+  struct Reservation {
+    detail::ActorCell* cell;
+    std::uint32_t index;
+    void* state;
+  };
+  Reservation reserve_actor(const detail::ActorVTable* vt);
+  void unreserve_actor(const Reservation& r, const detail::ActorVTable* vt) noexcept;
+  ActorRef publish_actor(const Reservation& r, const detail::ActorVTable* vt, std::uint64_t logical);
+  void* alloc_state_locked(std::size_t size, std::size_t align);
   void free_state(void* p, std::size_t size, std::size_t align) noexcept;
   std::uint64_t external_seq();
   std::uint64_t external_spawn_logical();
@@ -394,7 +402,11 @@ struct VTableFor {
   static void on_start(void* p, Context& ctx) { static_cast<S*>(p)->on_start(ctx); }
   static void on_stop(void* p, Context& ctx, const ExitReason& r) { static_cast<S*>(p)->on_stop(ctx, r); }
   static void destroy(void* p) noexcept { static_cast<S*>(p)->~S(); }
-  static void register_types() { register_all(static_cast<typename S::Handles*>(nullptr)); }
+  static void register_types() {
+    // Once per type and process (thread-safe static initialisation).
+    [[maybe_unused]] static const bool once =
+        (register_all(static_cast<typename S::Handles*>(nullptr)), true);
+  }
 
   static constexpr ActorVTable make() {
     ActorVTable vt{&dispatch, nullptr, nullptr, &destroy, &register_types,
@@ -486,15 +498,16 @@ MailNode* ActorSystem::make_node(M&& m) {
 
 template <class S, class... Args>
 ActorRef ActorSystem::spawn_with(const SpawnOptions& opt, Args&&... args) {
-  void* mem = alloc_state(sizeof(S), alignof(S));
+  const detail::ActorVTable* vt = &detail::VTableFor<S>::table;
+  const Reservation r = reserve_actor(vt);
   try {
-    new (mem) S(std::forward<Args>(args)...);
+    new (r.state) S(std::forward<Args>(args)...);
   } catch (...) {
-    free_state(mem, sizeof(S), alignof(S));
+    unreserve_actor(r, vt);
     throw;
   }
   const std::uint64_t logical = opt.logical_id ? opt.logical_id : external_spawn_logical();
-  return register_actor(&detail::VTableFor<S>::table, mem, logical);
+  return publish_actor(r, vt, logical);
 }
 
 template <class M>

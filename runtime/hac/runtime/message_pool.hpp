@@ -20,7 +20,7 @@ namespace hac {
 class MessagePool {
  public:
   /// Node sizes of the pooled classes (header included); bigger payloads use the heap.
-  static constexpr std::array<std::size_t, 4> class_sizes{128, 256, 512, 2048};
+  static constexpr std::array<std::size_t, 5> class_sizes{96, 128, 256, 512, 2048};
   static constexpr std::size_t max_pools = 4096;
 
   /// Largest payload that fits the pooled classes.
