@@ -1,62 +1,477 @@
-// hacfrl: the command. For now `run` is a runtime demonstration (a gossip workload in
-// deterministic virtual time); it becomes the fleet simulation with the fleet module.
+// hacfrl: the command. `hacfrl run` simulates the warehouse fleet (HAC-FRL Phase 1) on the
+// embedded default layout or a map file and writes the results; `hacfrl demo` is the runtime
+// demonstration. Exit codes: 0 success, 1 runtime failure, 2 bad input (an option, the
+// configuration file, a map or instance file, an output path).
 #include <CLI/CLI.hpp>
-#include <hac/runtime/actor_system.hpp>
-
-#include <chrono>
 #include <cstdio>
+#include <exception>
+#include <hac/fleet/config_io.hpp>
+#include <hac/fleet/progress.hpp>
+#include <hac/fleet/results_io.hpp>
+#include <hac/fleet/simulation.hpp>
+#include <hac/mapping/lorr.hpp>
+#include <hac/mapping/movingai.hpp>
+#include <hac/mapping/warehouse_generator.hpp>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
 #include <vector>
+
+#include "demo.hpp"
 
 namespace {
 
-struct Token {
-  std::uint32_t hops_left;
-};
-struct Peers {
-  std::vector<hac::ActorRef> list;
-};
-struct Gossip {
-  using Handles = hac::Handles<Token, Peers>;
-  std::vector<hac::ActorRef> peers;
-  void on(const Peers& p) { peers = p.list; }
-  void on(hac::Context& ctx, const Token& t) {
-    if (t.hops_left == 0) return;
-    auto rng = ctx.rng();
-    ctx.send_after(std::chrono::milliseconds(1 + rng.below(10)), peers[rng.below(peers.size())],
-                   Token{t.hops_left - 1});
-  }
+using hac::fleet::FleetConfig;
+
+constexpr int exit_ok = 0;
+constexpr int exit_runtime = 1;
+constexpr int exit_input = 2;
+
+/// `hacfrl: message` on stderr.
+void complain(const std::string& message) {
+  std::fprintf(stderr, "hacfrl: %s\n", message.c_str());
+}
+
+/// A named option that is an alias of one configuration key (`--robots N` = `--set
+/// robots=N`): its value is read by the configuration parser, so that types, ranges and
+/// messages are those of the file (a negative count is an error, not a wrapped-around number).
+struct KeyOption {
+  std::string name;  ///< "--robots"
+  std::string key;   ///< "robots"
+  std::string type;  ///< "N"
+  std::string help;
+  std::string value;  ///< as given
+  CLI::Option* option = nullptr;
 };
 
-int run_demo(unsigned actors, unsigned workers, std::uint64_t seed) {
-  hac::ActorSystem sys({.mode = hac::ClockMode::virtual_, .workers = workers, .seed = seed});
-  std::vector<hac::ActorRef> refs;
-  for (unsigned i = 0; i < actors; ++i) refs.push_back(sys.spawn<Gossip>());
-  for (auto r : refs) sys.send(r, Peers{refs});
-  for (unsigned i = 0; i < actors; ++i) sys.send(refs[i], Token{50});
-  const auto t0 = std::chrono::steady_clock::now();
-  const hac::RunSummary s = sys.run();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const auto st = sys.stats();
-  std::printf("actors %u, workers %u, seed %llu\n", actors, sys.worker_count(),
-              static_cast<unsigned long long>(seed));
-  std::printf("delivered %llu messages in %.3f s wall (%.2f M/s), %llu epochs, virtual time %.3f s\n",
-              static_cast<unsigned long long>(st.delivered), wall, st.delivered / wall / 1e6,
-              static_cast<unsigned long long>(s.epochs), s.end_time.count() / 1e9);
-  std::printf("trace hash %016llx\n", static_cast<unsigned long long>(sys.trace_hash()));
-  return 0;
+/// What the command line of `hacfrl run` said. Each setting is applied only when given, so
+/// that it overrides the configuration file and nothing else.
+struct RunOptions {
+  FleetConfig defaults;  // shown in --help
+  std::string config_file;
+  std::string map, map_kind, robot_mix, task_file, output, trace, series;
+  std::vector<KeyOption> keyed = {
+      {"--robots", "robots", "N", "robots in the fleet", {}, nullptr},
+      {"--tasks",
+       "tasks.count",
+       "N",
+       "tasks to create (Poisson) or to take from --task-file",
+       {},
+       nullptr},
+      {"--rate",
+       "tasks.rate",
+       "R",
+       "task arrivals per second of simulated time (Poisson)",
+       {},
+       nullptr},
+      {"--allocator",
+       "allocator",
+       "NAME",
+       "hacfrl (the distributed auction) | greedy (nearest idle robot) | optimal (minimum-cost "
+       "assignment per round, LEMON)",
+       {},
+       nullptr},
+      {"--seed",
+       "sim.seed",
+       "N",
+       "random seed; the same seed gives the same results file",
+       {},
+       nullptr},
+      {"--threads", "sim.threads", "N", "worker threads; 0 = one per hardware thread", {}, nullptr},
+      {"--duration",
+       "sim.duration",
+       "S",
+       "seconds of simulated time to run; 0 = until every task has ended (at most sim."
+       "max_duration)",
+       {},
+       nullptr},
+  };
+  std::vector<std::string> sets;
+  bool print_config = false;
+  bool no_progress = false;
+  bool force_progress = false;
+
+  // The text options, to ask whether each was given.
+  std::map<std::string, CLI::Option*> given;
+};
+
+std::string class_names(const FleetConfig& cfg) {
+  std::string s;
+  for (const auto& c : cfg.classes) s += (s.empty() ? "" : ", ") + c.name;
+  return s;
+}
+
+void add_run_options(CLI::App& run, RunOptions& o) {
+  const FleetConfig& d = o.defaults;
+  auto add = [&](const std::string& name, std::string& var, const std::string& what,
+                 const std::string& type) {
+    CLI::Option* opt = run.add_option(name, var, what)->type_name(type);
+    o.given[name] = opt;
+    return opt;
+  };
+  std::map<std::string, std::string> default_of;
+  for (const auto& k : hac::fleet::config_keys()) default_of[k.path] = k.value;
+
+  add("--config", o.config_file,
+      "YAML configuration file (docs/config.md); the options below override it", "FILE");
+  add("--map", o.map,
+      "map file: .map (MovingAI) or .json (League of Robot Runners instance), told apart by "
+      "the extension (.gz allowed). Default: the built-in warehouse layout (map.warehouse)",
+      "FILE");
+  add("--map-kind", o.map_kind,
+      "generated | movingai | lorr: overrides the kind told by --map's extension; "
+      "generated selects the built-in layout",
+      "KIND");
+  add(
+      "--robot-mix", o.robot_mix,
+      "shares of the robot classes, name:share,...; classes left out get 0. Classes: " +
+          class_names(d) + " (or those of --config). Default: " +
+          [&] {
+            std::string s;
+            for (const auto& c : d.classes)
+              s += (s.empty() ? "" : ",") + c.name + ":" + CLI::detail::to_string(c.share);
+            return s;
+          }(),
+      "MIX");
+  for (KeyOption& k : o.keyed)
+    k.option = run.add_option(k.name, k.value, k.help + " [" + k.key + "]")
+                   ->type_name(k.type)
+                   ->default_str(default_of.at(k.key));
+  add("--task-file", o.task_file,
+      "LoRR instance .json whose tasks file gives the errands, instead of Poisson arrivals",
+      "FILE");
+  add("--output", o.output,
+      "results JSON (deterministic); the wall-clock figures go beside it to <stem>.wall.json; "
+      "\"\" = none",
+      "FILE")
+      ->default_str(d.output);
+  add("--trace", o.trace,
+      "JSON Lines trace: every robot's cell at every tick, task and reservation events. "
+      "Default: none",
+      "FILE");
+  add("--series", o.series, "per-tick CSV series (moving, idle, open tasks...). Default: none",
+      "FILE");
+  run.add_option("--set", o.sets,
+                 "any configuration key, as a dotted path and a YAML value: "
+                 "auction.lambda1=0.7, map.warehouse.chargers=20, robot_classes[3].speed=3 "
+                 "(repeatable; applied last). --print-config lists every key")
+      ->type_name("KEY=VALUE")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  run.add_flag("--print-config", o.print_config,
+               "print the effective configuration as YAML (the file, then the options) and exit");
+  run.add_flag("--no-progress", o.no_progress, "never draw the progress bar");
+  run.add_flag("--progress", o.force_progress,
+               "draw the progress bar on stderr even when it is not a terminal "
+               "(by default it is drawn only on a terminal)");
+}
+
+bool given(const RunOptions& o, const std::string& name) {
+  const auto it = o.given.find(name);
+  return it != o.given.end() && it->second->count() > 0;
+}
+
+/// The option that sets a configuration field (or an enclosing one), to name it in errors.
+std::optional<std::string> option_of(const RunOptions& o, const std::string& field) {
+  std::map<std::string, std::string> options = {
+      {"map.path", "--map"},           {"map.kind", "--map-kind"}, {"tasks.file", "--task-file"},
+      {"output", "--output"},          {"trace", "--trace"},       {"series", "--series"},
+      {"robot_classes", "--robot-mix"}};
+  for (const KeyOption& k : o.keyed) options[k.key] = k.name;
+  for (std::string f = field; !f.empty();) {
+    if (auto it = options.find(f); it != options.end()) return it->second;
+    const auto cut = f.find_last_of(".[");
+    if (cut == std::string::npos) break;
+    f.resize(cut);
+  }
+  return std::nullopt;
+}
+
+/// True when the option named `name` was given.
+bool option_given(const RunOptions& o, const std::string& name) {
+  for (const KeyOption& k : o.keyed)
+    if (k.name == name) return k.option->count() > 0;
+  return given(o, name);
+}
+
+/// The file's settings, then the options over them. Errors are printed; nullopt then.
+std::optional<FleetConfig> effective_config(const RunOptions& o) {
+  FleetConfig cfg;
+  if (!o.config_file.empty()) {
+    auto loaded = hac::fleet::load_config_yaml(o.config_file);
+    if (!loaded) {
+      complain(loaded.error().message());
+      return std::nullopt;
+    }
+    cfg = std::move(*loaded);
+  }
+  auto bad = [&](const std::string& option, const std::string& value, const std::string& what) {
+    complain(option + " " + (value.empty() ? "\"\"" : value) + ": " + what);
+    return std::nullopt;
+  };
+
+  using Kind = hac::fleet::MapSource::Kind;
+  std::optional<Kind> kind;
+  if (given(o, "--map-kind")) {
+    kind = hac::fleet::map_kind_from_name(o.map_kind);
+    if (!kind) return bad("--map-kind", o.map_kind, "expected generated, movingai or lorr");
+  }
+  if (given(o, "--map")) {
+    if (kind == Kind::generated)
+      return bad("--map", o.map, "--map-kind generated uses the built-in layout, not a file");
+    if (!kind) kind = hac::fleet::map_kind_from_extension(o.map);
+    if (!kind)
+      return bad("--map", o.map,
+                 "cannot tell the map kind from the extension (.map is MovingAI, .json a LoRR "
+                 "instance); give --map-kind movingai or --map-kind lorr");
+    cfg.map.path = o.map;
+  }
+  if (kind) {
+    cfg.map.kind = *kind;
+    if (*kind == Kind::generated) cfg.map.path.clear();
+  }
+  if (given(o, "--robot-mix"))
+    if (auto ok = hac::fleet::apply_robot_mix(cfg, o.robot_mix); !ok)
+      return bad("--robot-mix", o.robot_mix, ok.error().what);
+  for (const KeyOption& k : o.keyed) {
+    if (k.option->count() == 0) continue;
+    if (auto ok = hac::fleet::apply_config_override(cfg, k.key + "=" + k.value); !ok)
+      return bad(k.name, k.value, ok.error().field + ": " + ok.error().what);
+  }
+  if (given(o, "--task-file")) cfg.tasks.file = o.task_file;
+  if (given(o, "--output")) cfg.output = o.output;
+  if (given(o, "--trace")) cfg.trace = o.trace;
+  if (given(o, "--series")) cfg.series = o.series;
+  for (const std::string& s : o.sets)
+    if (auto ok = hac::fleet::apply_config_override(cfg, s); !ok)
+      return bad(
+          "--set", s,
+          ok.error().field.empty() ? ok.error().what : ok.error().field + ": " + ok.error().what);
+
+  if (auto ok = hac::fleet::validate_config(cfg); !ok) {
+    const hac::fleet::ConfigError& e = ok.error();
+    // The file alone was valid (load_config_yaml checks it), so an option made it invalid.
+    const auto option = option_of(o, e.field);
+    if (option && option_given(o, *option))
+      complain(*option + ": " + e.message());
+    else if (!o.sets.empty())
+      complain("--set: " + e.message());
+    else
+      complain(e.message());
+    return std::nullopt;
+  }
+  return cfg;
+}
+
+/// The input errors run_simulation would meet, found before a long run starts: the map and
+/// task files load, the robots fit, the output files can be written. Prints and returns false
+/// on the first problem.
+bool check_inputs(const FleetConfig& cfg) {
+  using Kind = hac::fleet::MapSource::Kind;
+  std::size_t free_cells = 0;
+  std::size_t agents = 0;  // LoRR start cells; 0 = robots are placed freely
+  std::int32_t rows = 0, cols = 0;
+  switch (cfg.map.kind) {
+    case Kind::generated: {
+      auto m = hac::mapping::generate_warehouse(cfg.map.warehouse);
+      if (!m) {
+        complain("map.warehouse." + m.error().message());
+        return false;
+      }
+      free_cells = m->passable_count();
+      rows = m->rows();
+      cols = m->cols();
+      break;
+    }
+    case Kind::movingai: {
+      auto m = hac::mapping::load_movingai_map(cfg.map.path);
+      if (!m) {
+        complain(m.error().message());
+        return false;
+      }
+      free_cells = m->passable_count();
+      rows = m->rows();
+      cols = m->cols();
+      break;
+    }
+    case Kind::lorr: {
+      auto inst = hac::mapping::load_lorr_instance(cfg.map.path);
+      if (!inst) {
+        complain(inst.error().message());
+        return false;
+      }
+      free_cells = inst->map.passable_count();
+      agents = inst->agent_starts.size();
+      rows = inst->map.rows();
+      cols = inst->map.cols();
+      break;
+    }
+  }
+  if (agents > 0 && cfg.robots > agents) {
+    complain(cfg.map.path + ": the instance has " + std::to_string(agents) + " agents; " +
+             std::to_string(cfg.robots) + " robots were asked for (--robots)");
+    return false;
+  }
+  if (cfg.robots > free_cells) {
+    complain("robots: " + std::to_string(cfg.robots) + " robots do not fit on the " +
+             std::to_string(free_cells) + " free cells of the map (--robots)");
+    return false;
+  }
+  if (!cfg.tasks.file.empty() && cfg.map.kind != Kind::lorr) {
+    auto inst = hac::mapping::load_lorr_instance(cfg.tasks.file);
+    if (!inst) {
+      complain(inst.error().message());
+      return false;
+    }
+    if (inst->map.rows() != rows || inst->map.cols() != cols) {
+      complain(cfg.tasks.file + ": the task file's map is " + std::to_string(inst->map.rows()) +
+               " x " + std::to_string(inst->map.cols()) + ", the run's map " +
+               std::to_string(rows) + " x " + std::to_string(cols) + " (--task-file)");
+      return false;
+    }
+  }
+  std::vector<std::string> outputs;
+  if (!cfg.output.empty()) {
+    outputs.push_back(cfg.output);
+    outputs.push_back(hac::fleet::wall_stats_path(cfg.output).string());
+  }
+  if (!cfg.trace.empty()) outputs.push_back(cfg.trace);
+  if (!cfg.series.empty()) outputs.push_back(cfg.series);
+  for (const std::string& f : outputs)
+    if (auto ok = hac::fleet::check_writable(f); !ok) {
+      complain(ok.error());
+      return false;
+    }
+  return true;
+}
+
+template <class Write>
+bool write_output(const std::string& file, Write&& write) {
+  std::ostringstream text;
+  write(text);
+  if (auto ok = hac::fleet::write_file_atomic(file, text.str()); !ok) {
+    complain(ok.error());
+    return false;
+  }
+  return true;
+}
+
+int run_fleet(const RunOptions& o) {
+  if (o.no_progress && o.force_progress) {
+    complain("--progress and --no-progress exclude each other");
+    return exit_input;
+  }
+  const std::optional<FleetConfig> cfg = effective_config(o);
+  if (!cfg) return exit_input;
+  if (o.print_config) {
+    const std::string yaml = hac::fleet::dump_config_yaml(*cfg);
+    std::fwrite(yaml.data(), 1, yaml.size(), stdout);
+    return exit_ok;
+  }
+  if (!check_inputs(*cfg)) return exit_input;
+
+  const auto mode = o.no_progress      ? hac::fleet::ProgressMode::never
+                    : o.force_progress ? hac::fleet::ProgressMode::always
+                                       : hac::fleet::ProgressMode::automatic;
+  std::expected<hac::fleet::RunOutput, std::string> out;
+  {
+    hac::fleet::ProgressBar bar(mode);
+    hac::fleet::RunHooks hooks;
+    if (bar.enabled())
+      hooks.on_progress = [&bar](std::uint64_t done, std::uint64_t total, double sim_seconds) {
+        bar.update(done, total, sim_seconds);
+      };
+    out = hac::fleet::run_simulation(*cfg, hooks);
+    bar.finish();
+  }
+  if (!out) {
+    complain(out.error());
+    return exit_runtime;
+  }
+
+  bool written = true;
+  std::vector<std::pair<std::string, std::string>> files;  // what, path
+  if (!cfg->output.empty()) {
+    written &= write_output(
+        cfg->output, [&](std::ostream& s) { hac::fleet::write_results_json(out->results, s); });
+    const std::string wall = hac::fleet::wall_stats_path(cfg->output).string();
+    written &=
+        write_output(wall, [&](std::ostream& s) { hac::fleet::write_wall_json(out->wall, s); });
+    files.emplace_back("results", cfg->output);
+    files.emplace_back("wall stats", wall);
+  }
+  if (!cfg->series.empty()) {
+    written &= write_output(cfg->series,
+                            [&](std::ostream& s) { hac::fleet::write_series_csv(out->series, s); });
+    files.emplace_back("series", cfg->series);
+  }
+  if (!cfg->trace.empty()) files.emplace_back("trace", cfg->trace);
+
+  std::string summary = hac::fleet::summary_table(out->results, out->wall);
+  if (!files.empty()) {
+    summary += "Files\n";
+    for (const auto& [what, path] : files) summary += "  " + what + ": " + path + "\n";
+  }
+  std::fwrite(summary.data(), 1, summary.size(), stdout);
+  std::fflush(stdout);
+
+  if (!written) return exit_runtime;
+  if (!hac::fleet::conservation_holds(out->results)) {
+    complain("internal error: task conservation does not hold: " +
+             hac::fleet::conservation_equation(out->results));
+    return exit_runtime;
+  }
+  return exit_ok;
+}
+
+int hacfrl_main(int argc, char** argv) {
+  CLI::App app{"hacfrl: actor runtime and HAC-FRL warehouse fleet"};
+  app.require_subcommand(1);
+
+  RunOptions run_options;
+  auto* run = app.add_subcommand(
+      "run",
+      "simulate the warehouse fleet (HAC-FRL Phase 1) and write the results; with no options: "
+      "the built-in warehouse, " +
+          std::to_string(run_options.defaults.robots) + " robots, " +
+          std::to_string(run_options.defaults.tasks.count) + " tasks, seed " +
+          std::to_string(run_options.defaults.sim.seed));
+  add_run_options(*run, run_options);
+  run->footer(
+      "Units: cells, seconds (simulated unless said), kilograms, joules.\n"
+      "Exit codes: 0 success, 1 runtime failure, 2 bad input (an option, the configuration\n"
+      "file, a map or instance file, an output path).");
+
+  unsigned actors = 10000, workers = 2;
+  std::uint64_t seed = 1;
+  auto* demo =
+      app.add_subcommand("demo", "runtime demonstration: gossiping actors in virtual time");
+  demo->add_option("--actors", actors, "number of actors")
+      ->check(CLI::Range(1u, 10'000'000u))
+      ->capture_default_str();
+  demo->add_option("--threads", workers, "worker threads")
+      ->check(CLI::Range(1u, 64u))
+      ->capture_default_str();
+  demo->add_option("--seed", seed, "random seed")->capture_default_str();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints help, or the error and a hint
+    return code == 0 ? exit_ok : exit_input;
+  }
+  if (run->parsed()) return run_fleet(run_options);
+  return hacfrl_app::run_demo(actors, workers, seed);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"hacfrl: actor runtime and HAC-FRL warehouse fleet"};
-  app.require_subcommand(1);
-  unsigned actors = 10000, workers = 2;
-  std::uint64_t seed = 1;
-  auto* run = app.add_subcommand("run", "run the main job on the embedded default");
-  run->add_option("--actors", actors, "number of actors")->check(CLI::Range(1u, 10'000'000u));
-  run->add_option("--threads", workers, "worker threads")->check(CLI::Range(1u, 64u));
-  run->add_option("--seed", seed, "random seed");
-  CLI11_PARSE(app, argc, argv);
-  return run_demo(actors, workers, seed);
+  try {
+    return hacfrl_main(argc, argv);
+  } catch (const std::exception& e) {
+    complain(std::string("internal error: ") + e.what());
+    return exit_runtime;
+  }
 }

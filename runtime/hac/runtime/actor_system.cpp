@@ -3,7 +3,6 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <barrier>
 #include <bit>
 #include <cassert>
 #include <map>
@@ -140,6 +139,78 @@ std::uint64_t delivery_hash(const ActorCell* c, const MailNode* n) {
 
 }  // namespace
 
+/// Per-worker delivery counts by message type: open addressing on the metadata pointer.
+/// The owner counts without locking; a new type (rare) takes the lock that stats() holds.
+class TypeCounter {
+ public:
+  void add(const MessageMeta* m) {
+    for (;;) {
+      if (size_ == 0) {
+        std::lock_guard lock(mutex_);
+        resize(64);
+      }
+      std::size_t i = slot_of(m);
+      for (std::size_t probes = 0; probes < size_; ++probes, i = (i + 1) & (size_ - 1)) {
+        Slot& s = slots_[i];
+        if (s.meta == m) {
+          s.count.store(s.count.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+          return;
+        }
+        if (s.meta == nullptr) {
+          std::lock_guard lock(mutex_);
+          s.meta = m;
+          s.count.store(1, std::memory_order_relaxed);
+          if (++used_ * 2 > size_) resize(size_ * 2);
+          return;
+        }
+      }
+      std::lock_guard lock(mutex_);
+      resize(size_ * 2);
+    }
+  }
+  void merge_into(std::map<std::string_view, TypeStats>& out) const {
+    std::lock_guard lock(mutex_);
+    for (std::size_t i = 0; i < size_; ++i) {
+      const Slot& s = slots_[i];
+      if (!s.meta) continue;
+      TypeStats& t = out[s.meta->name];
+      t.name = s.meta->name;
+      // relaxed: a counter; the caller accepts an approximate value while running.
+      const std::uint64_t c = s.count.load(std::memory_order_relaxed);
+      t.count += c;
+      t.payload_bytes += c * s.meta->size;
+    }
+  }
+
+ private:
+  struct Slot {
+    const MessageMeta* meta = nullptr;
+    std::atomic<std::uint64_t> count{0};  // owner-written, read by stats()
+  };
+  std::size_t slot_of(const MessageMeta* m) const {
+    return (reinterpret_cast<std::uintptr_t>(m) >> 4) & (size_ - 1);
+  }
+  void resize(std::size_t n) {  // owner only, with mutex_ held
+    std::unique_ptr<Slot[]> old = std::move(slots_);
+    const std::size_t old_size = size_;
+    slots_ = std::make_unique<Slot[]>(n);
+    size_ = n;
+    used_ = 0;
+    for (std::size_t k = 0; k < old_size; ++k) {
+      if (!old[k].meta) continue;
+      std::size_t i = slot_of(old[k].meta);
+      while (slots_[i].meta) i = (i + 1) & (size_ - 1);
+      slots_[i].meta = old[k].meta;
+      slots_[i].count.store(old[k].count.load(std::memory_order_relaxed), std::memory_order_relaxed);
+      ++used_;
+    }
+  }
+  std::unique_ptr<Slot[]> slots_;
+  std::size_t size_ = 0;
+  std::size_t used_ = 0;
+  mutable std::mutex mutex_;
+};
+
 /// One scheduler thread (or, in virtual and manual mode, worker 0 is the calling thread).
 struct alignas(64) Worker {
   ActorSystem* sys = nullptr;
@@ -151,8 +222,9 @@ struct alignas(64) Worker {
   std::atomic<std::uint32_t> wake{0};
   SplitMix64 rng{1};
   Context ctx;
-  Counter delivered, dead_letters, unhandled, failed;
+  Counter delivered, dead_letters, unhandled, failed, stale_timers;
   std::atomic<std::uint64_t> trace{0};  // owner-written sum of delivery hashes
+  TypeCounter types;
   std::vector<std::pair<std::int64_t, ActorCell*>> due_buf;  // virtual: registrations
   std::vector<MailNode*> batch;                              // virtual: this epoch's mail
   std::vector<std::uint32_t> freed;                          // virtual: slots freed this epoch
@@ -265,7 +337,7 @@ struct ActorSystem::Impl {
   std::array<void*, state_classes> state_free{};
   std::vector<void*> state_slabs;
 
-  std::atomic<std::uint64_t> spawned{0}, alive{0}, failed_ext{0}, dead_ext{0};
+  std::atomic<std::uint64_t> spawned{0}, alive{0}, failed_ext{0}, dead_ext{0}, stale_ext{0};
   std::atomic<std::uint64_t> env_in{0}, env_out{0}, env_rejected{0}, epochs{0};
   std::atomic<std::uint64_t> ext_seq{0}, ext_spawn_seq{0};
 
@@ -290,8 +362,10 @@ struct ActorSystem::Impl {
   bool quiescent = false;
   Time run_until{};
   std::uint64_t run_epochs = 0;
-  std::unique_ptr<std::barrier<std::function<void()>>> barrier;
-  std::atomic<std::uint64_t> run_generation{0};
+  /// Fork-join of the big epochs: the coordinator bumps epoch_seq to release the helpers,
+  /// each helper decrements helpers_busy when its share is done.
+  std::atomic<std::uint64_t> epoch_seq{0};
+  std::atomic<std::uint32_t> helpers_busy{0};
   bool running = false;
 
   // Manual time.
@@ -354,8 +428,6 @@ ActorSystem::ActorSystem(SystemConfig config) : config_(std::move(config)), impl
       wp->thread = std::thread([this, wp] { wall_loop(*wp); });
     }
   } else if (config_.mode == ClockMode::virtual_) {
-    impl_->barrier = std::make_unique<std::barrier<std::function<void()>>>(
-        static_cast<std::ptrdiff_t>(n), std::function<void()>([this]() noexcept { coordinate(); }));
     for (unsigned i = 1; i < n; ++i) {
       Worker* wp = workers_[i].get();
       wp->thread = std::thread([this, wp] { virtual_helper_loop(*wp); });
@@ -370,8 +442,8 @@ ActorSystem::~ActorSystem() {
     w->wake.store(1, std::memory_order_release);
     w->wake.notify_one();
   }
-  impl_->run_generation.fetch_add(1, std::memory_order_release);
-  impl_->run_generation.notify_all();
+  impl_->epoch_seq.fetch_add(1, std::memory_order_release);
+  impl_->epoch_seq.notify_all();
   for (auto& w : workers_)
     if (w->thread.joinable()) w->thread.join();
   // Every actor still alive stops with reason `shutdown`; no handler runs any more.
@@ -444,7 +516,9 @@ SystemStats ActorSystem::stats() const {
     s.dead_letters += w->dead_letters.get();
     s.unhandled += w->unhandled.get();
     s.actors_failed += w->failed.get();
+    s.stale_timers += w->stale_timers.get();
   }
+  s.stale_timers += impl_->stale_ext.load(std::memory_order_relaxed);
   s.dead_letters += impl_->dead_ext.load(std::memory_order_relaxed);
   s.actors_failed += impl_->failed_ext.load(std::memory_order_relaxed);
   s.actors_spawned = impl_->spawned.load(std::memory_order_relaxed);
@@ -453,6 +527,11 @@ SystemStats ActorSystem::stats() const {
   s.envelopes_out = impl_->env_out.load(std::memory_order_relaxed);
   s.envelopes_rejected = impl_->env_rejected.load(std::memory_order_relaxed);
   s.epochs = impl_->epochs.load(std::memory_order_relaxed);
+  if (config_.count_by_type) {
+    std::map<std::string_view, TypeStats> by;
+    for (const auto& w : workers_) w->types.merge_into(by);
+    for (auto& [name, t] : by) s.by_type.push_back(t);
+  }
   return s;
 }
 
@@ -633,10 +712,13 @@ void ActorSystem::post(MailNode* n, Duration delay) {
 
 void ActorSystem::dead_letter(MailNode* n) {
   Worker* w = detail::tl_worker;
+  // A self-addressed message (a timer) that outlived its actor lost nothing for anyone:
+  // count it apart, so that dead letters mean mail another actor sent in vain.
+  const bool stale_timer = n->from == n->to && n->kind == MailKind::plain;
   if (w && w->sys == this) {
-    w->dead_letters.inc();
+    (stale_timer ? w->stale_timers : w->dead_letters).inc();
   } else {
-    impl_->dead_ext.fetch_add(1, std::memory_order_relaxed);
+    (stale_timer ? impl_->stale_ext : impl_->dead_ext).fetch_add(1, std::memory_order_relaxed);
   }
   SPDLOG_TRACE("{}: dead letter {} to {:#x}", config_.name, n->meta->name, n->to.bits());
   // Nobody may wait forever: a request gets an error reply, a monitor an immediate Down.
@@ -852,6 +934,7 @@ void ActorSystem::process(Worker& w, ActorCell* c, MailNode* n) {
   ctx.replied_ = false;
   ctx.stop_requested_ = false;
   w.delivered.inc();
+  if (config_.count_by_type) w.types.add(n->meta);
   if (config_.mode != ClockMode::wall) w.add_trace(detail::delivery_hash(c, n));
   try {
     if (n->kind == MailKind::response || n->kind == MailKind::error_response) {
@@ -974,7 +1057,8 @@ void ActorSystem::finalize_stop(Worker& w, Context& ctx) {
 }
 
 // ---------------------------------------------------------------------------------------
-// Virtual time: epochs of parallel processing separated by a barrier.
+// Virtual time: epochs, each processed in parallel when it is big enough, with a fork-join
+// between the coordinator (the thread calling run()) and the helper threads.
 
 void ActorSystem::register_due(ActorCell* c, std::int64_t t) {
   std::int64_t cur = c->next_due.load(std::memory_order_relaxed);
@@ -1052,7 +1136,7 @@ void ActorSystem::virtual_work(Worker& w) {
   Impl& im = *impl_;
   const std::size_t n = im.due.size();
   for (;;) {
-    // relaxed: the barrier orders the epoch setup before these claims.
+    // relaxed: the fork (epoch_seq release/acquire) orders the epoch setup before these.
     const std::size_t i = im.due_next.fetch_add(im.due_chunk, std::memory_order_relaxed);
     if (i >= n) return;
     const std::size_t end = std::min(n, i + im.due_chunk);
@@ -1104,15 +1188,23 @@ void ActorSystem::virtual_helper_loop(Worker& w) {
   detail::tl_worker = &w;
   std::uint64_t seen = 0;
   for (;;) {
-    // acquire: pairs with run()'s release increment; the run's setup is visible.
-    impl_->run_generation.wait(seen, std::memory_order_acquire);
-    seen = impl_->run_generation.load(std::memory_order_acquire);
-    if (impl_->stopping.load(std::memory_order_acquire)) break;
-    for (;;) {
-      impl_->barrier->arrive_and_wait();
-      if (impl_->epoch_done) break;
-      virtual_work(w);
+    // Spin briefly (consecutive big epochs come quickly), then sleep on the futex.
+    std::uint64_t now = seen;
+    for (int spin = 0; spin < 256; ++spin) {
+      // acquire: pairs with the coordinator's release bump; the epoch setup is visible.
+      now = impl_->epoch_seq.load(std::memory_order_acquire);
+      if (now != seen) break;
     }
+    if (now == seen) {
+      impl_->epoch_seq.wait(seen, std::memory_order_acquire);
+      now = impl_->epoch_seq.load(std::memory_order_acquire);
+    }
+    seen = now;
+    if (impl_->stopping.load(std::memory_order_acquire)) break;
+    virtual_work(w);
+    // acq_rel: the release publishes this helper's sends and registrations to the
+    // coordinator, which merges them after it sees the count reach zero.
+    if (impl_->helpers_busy.fetch_sub(1, std::memory_order_acq_rel) == 1) impl_->helpers_busy.notify_one();
   }
   detail::tl_worker = nullptr;
 }
@@ -1131,19 +1223,23 @@ RunSummary ActorSystem::run(Time until) {
   Worker& w0 = *workers_[0];
   Worker* saved = detail::tl_worker;
   detail::tl_worker = &w0;
-  if (workers_.size() == 1) {
-    for (;;) {
-      coordinate();
-      if (im.epoch_done) break;
-      virtual_work(w0);
+  const auto helpers = static_cast<std::uint32_t>(workers_.size() - 1);
+  for (;;) {
+    coordinate();
+    if (im.epoch_done) break;
+    if (helpers == 0 || im.due.size() < config_.parallel_threshold) {
+      virtual_work(w0);  // small epoch: waking the helpers would cost more than it saves
+      continue;
     }
-  } else {
-    im.run_generation.fetch_add(1, std::memory_order_release);
-    im.run_generation.notify_all();
-    for (;;) {
-      im.barrier->arrive_and_wait();
-      if (im.epoch_done) break;
-      virtual_work(w0);
+    im.helpers_busy.store(helpers, std::memory_order_relaxed);
+    // release: the helpers see the epoch (due list, time, chunk) set up by coordinate().
+    im.epoch_seq.fetch_add(1, std::memory_order_release);
+    im.epoch_seq.notify_all();
+    virtual_work(w0);
+    // acquire: pairs with the helpers' decrements; their registrations are visible.
+    for (std::uint32_t busy = im.helpers_busy.load(std::memory_order_acquire); busy != 0;
+         busy = im.helpers_busy.load(std::memory_order_acquire)) {
+      im.helpers_busy.wait(busy, std::memory_order_acquire);
     }
   }
   im.running = false;

@@ -179,14 +179,26 @@ struct SystemConfig {
   std::uint32_t max_batch = 64;
   /// Virtual time: minimum delivery delay (the lookahead that lets epochs run in parallel).
   Duration min_delay = std::chrono::microseconds(1);
+  /// Virtual time: epochs with fewer due actors run on the calling thread alone.
+  std::uint32_t parallel_threshold = 64;
   /// Log name of this system.
   std::string name = "hac";
+  /// Count deliveries per message type (SystemStats::by_type); a few ns per message.
+  bool count_by_type = false;
+};
+
+/// Deliveries of one message type.
+struct TypeStats {
+  std::string_view name;
+  std::uint64_t count = 0;
+  std::uint64_t payload_bytes = 0;  ///< sizeof the payload type, summed
 };
 
 /// Counters of one system (sums over workers; approximate while running).
 struct SystemStats {
   std::uint64_t delivered = 0;        ///< messages handed to a handler
   std::uint64_t dead_letters = 0;     ///< messages whose receiver was gone
+  std::uint64_t stale_timers = 0;     ///< an actor's own timers that fired after it stopped
   std::uint64_t unhandled = 0;        ///< messages whose type the receiver does not handle
   std::uint64_t actors_spawned = 0;
   std::uint64_t actors_alive = 0;
@@ -195,6 +207,7 @@ struct SystemStats {
   std::uint64_t envelopes_out = 0;    ///< handed to transports
   std::uint64_t envelopes_rejected = 0;
   std::uint64_t epochs = 0;           ///< virtual time
+  std::vector<TypeStats> by_type;     ///< with SystemConfig::count_by_type, by name
 };
 
 /// Result of ActorSystem::run() in virtual time.

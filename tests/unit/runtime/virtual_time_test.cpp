@@ -91,6 +91,27 @@ TEST(VirtualTime, SameSeedSameTraceAtOneTwoAndFourWorkers) {
   }
 }
 
+// Many short runs back to back (a simulation advancing tick by tick) must behave like one
+// long run: same trace, and no helper thread left behind between runs.
+TEST(VirtualTime, ManyShortRunsEqualOneLongRun) {
+  auto run = [](unsigned workers, bool stepwise) {
+    ActorSystem sys(SystemConfig{.mode = ClockMode::virtual_, .workers = workers, .seed = 5});
+    std::vector<ActorRef> actors;
+    for (int i = 0; i < 50; ++i) actors.push_back(sys.spawn<Gossip>());
+    for (auto a : actors) sys.send(a, Peers{actors});
+    for (int i = 0; i < 10; ++i) sys.send(actors[static_cast<std::size_t>(i)], Token{12, static_cast<std::uint64_t>(i)});
+    if (stepwise) {
+      for (int k = 1; k <= 3000 && !sys.run(Time{std::chrono::microseconds(k * 50)}).quiescent; ++k) {
+      }
+    }
+    sys.run();
+    return std::pair{sys.trace_hash(), sys.stats().delivered};
+  };
+  const auto whole = run(1, false);
+  EXPECT_EQ(run(2, true), whole);
+  EXPECT_EQ(run(4, true), whole);
+}
+
 TEST(VirtualTime, DifferentSeedDifferentTrace) {
   EXPECT_NE(run_gossip(2, 1).hash, run_gossip(2, 2).hash);
 }

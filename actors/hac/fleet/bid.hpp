@@ -1,0 +1,56 @@
+#pragma once
+/// \file
+/// Phase 1 cost terms of HAC-FRL (SYSTEM.md; the paper's Eq. 4/9 and the bidding radius):
+///
+///     R_b    = R_max * (1 - C_i / C_max), clamped to [r_min, R_max]
+///     beta_ij = D_ij / V_i + lambda1 (1 - B_i) + lambda2 Q_i - lambda3 P_j + phi_theta(s)
+///
+/// with s = [D_ij, V_i, B_i, Q_i, P_j, C_i]. The paper prints -0.1 next to "-lambda3 P_j";
+/// we use lambda3 = +0.1 with the minus sign, so that higher priority lowers the bid.
+
+#include <cstdint>
+#include <memory>
+
+#include "hac/fleet/config.hpp"
+
+namespace hac::fleet {
+
+/// The bidding state s of robot i for task j (raw units).
+struct BidState {
+  double distance = 0;    ///< D_ij, cells from where the robot will be free to the pickup
+  double speed = 1;       ///< V_i, cells per second
+  double battery = 1;     ///< B_i, fraction of capacity
+  double queued = 0;      ///< Q_i, tasks the robot holds
+  double priority = 1;    ///< P_j in (0, 1]
+  double congestion = 0;  ///< C_i / C_max at the task
+};
+
+/// phi_theta: the learned bid adjustment (Eq. 5, 8). Thread contract: adjustment() is
+/// called concurrently by robots on different workers, so it must be const and
+/// thread-safe; robots pass their own recurrent memory.
+class BidAdjustment {
+ public:
+  virtual ~BidAdjustment() = default;
+  /// Adjustment for robot `robot` in state `s`.
+  virtual double adjustment(const BidState& s, std::uint32_t robot) const = 0;
+};
+
+/// phi = 0: the plain auction (the default until a policy is loaded).
+class ZeroAdjustment final : public BidAdjustment {
+ public:
+  double adjustment(const BidState&, std::uint32_t) const override { return 0.0; }
+};
+
+/// Bidding radius R_b for a task where `robots_in_rmax` robots are within R_max.
+double bidding_radius(const AuctionParams& a, double robots_in_rmax);
+
+/// Congestion C_i / C_max, clamped to [0, 1].
+double congestion_ratio(const AuctionParams& a, double robots_in_rmax);
+
+/// beta_ij without phi (Eq. 4/9 with phi = 0).
+double base_bid(const AuctionParams& a, const BidState& s);
+
+/// beta_ij = base_bid + phi(s).
+double bid(const AuctionParams& a, const BidState& s, const BidAdjustment& phi, std::uint32_t robot);
+
+}  // namespace hac::fleet

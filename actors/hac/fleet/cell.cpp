@@ -1,0 +1,1 @@
+#include "hac/fleet/cell.hpp"

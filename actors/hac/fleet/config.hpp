@@ -1,0 +1,109 @@
+#pragma once
+/// \file
+/// Everything a fleet run is configured by. Plain data: the command line and YAML files
+/// fill it (apps/hacfrl), the Simulation reads it. Units: cells, seconds, kilograms, joules.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hac/mapping/warehouse_generator.hpp"
+
+namespace hac::fleet {
+
+/// One kind of robot. A fleet mixes classes by `share`.
+struct RobotClass {
+  std::string name = "agv";
+  bool aerial = false;                  ///< drones fly over shelves (no ground conflicts)
+  double speed = 1.0;                   ///< cells per second
+  double payload_capacity = 50.0;       ///< kg
+  double battery_capacity = 36'000.0;   ///< J
+  double energy_per_cell = 25.0;        ///< J per cell moved, unloaded
+  double energy_per_cell_per_kg = 0.5;  ///< extra J per cell per kg carried
+  double energy_idle = 1.0;             ///< J per second doing nothing
+  double energy_per_load = 40.0;        ///< J per pick-up or drop-off
+  double charge_rate = 400.0;           ///< J per second on a charger
+  double share = 1.0;                   ///< relative share of the fleet
+};
+
+/// The default mix: standard and fast AGVs, heavy lifters, drones for light loads.
+std::vector<RobotClass> default_robot_classes();
+
+/// Where the map comes from.
+struct MapSource {
+  enum class Kind : std::uint8_t { generated, movingai, lorr };
+  Kind kind = Kind::generated;
+  std::string path;  ///< .map file, or LoRR instance .json
+  mapping::WarehouseParams warehouse = mapping::default_warehouse_params();
+};
+
+/// What kind of job a task is (SYSTEM.md: transport, pick, restock; charge is a robot's own).
+enum class TaskType : std::uint8_t { transport, pick, restock, charge };
+
+/// How tasks arrive.
+struct TaskParams {
+  std::size_t count = 5000;          ///< tasks to create (Poisson) or to take from a file
+  double rate = 4.0;                 ///< arrivals per second (Poisson)
+  double payload_min = 1.0;          ///< kg
+  double payload_max = 40.0;         ///< kg
+  double deadline_min = 120.0;       ///< s after arrival
+  double deadline_max = 600.0;       ///< s after arrival
+  double priority_min = 0.1;         ///< P drawn uniformly from (priority_min, 1]
+  double share_transport = 0.5;      ///< mix of types (charge tasks come from robots)
+  double share_pick = 0.3;
+  double share_restock = 0.2;
+  double handling_time = 2.0;        ///< s to pick up, and again to drop off
+  std::string file;                  ///< LoRR instance: take the errands from its task file
+};
+
+/// Phase 1: the auction (SYSTEM.md, Eq. 4/9) and its timings.
+struct AuctionParams {
+  double r_max = 40.0;           ///< R_max, cells (bidding radius with no congestion)
+  double c_max = 30.0;           ///< C_max: robots in R_max at which R_b reaches 0
+  double r_min = 6.0;            ///< floor for R_b so that a crowded task still has bidders
+  double lambda1 = 0.5;          ///< battery term
+  double lambda2 = 0.25;         ///< queue term
+  double lambda3 = 0.1;          ///< priority term (higher priority lowers the bid)
+  double bid_window = 0.02;      ///< s a task collects bids after announcing
+  double backoff_initial = 0.25; ///< s before re-announcing when nobody bid
+  double backoff_max = 8.0;      ///< s, cap of the doubling backoff
+  std::uint32_t max_queue = 3;   ///< tasks a robot may hold besides the current one
+  double battery_reserve = 0.1;  ///< fraction kept beyond trip + way to a charger
+};
+
+/// Which allocator assigns tasks (all use the same cost terms).
+enum class AllocatorKind : std::uint8_t {
+  hacfrl,   ///< the distributed auction (Phase 1)
+  greedy,   ///< nearest idle robot, centrally
+  optimal,  ///< minimum-cost assignment per round (LEMON), centrally
+};
+
+/// Simulation settings.
+struct SimParams {
+  std::uint64_t seed = 1;
+  unsigned threads = 0;          ///< worker threads; 0 = hardware threads
+  double duration = 0.0;         ///< s of simulated time; 0 = until every task has ended
+  double max_duration = 36'000;  ///< s, a hard horizon when duration is 0
+  double battery_low = 0.25;     ///< below this fraction a robot goes to charge
+  double dispatch_period = 1.0;  ///< s between rounds of the central allocators
+};
+
+/// A whole run.
+struct FleetConfig {
+  MapSource map;
+  std::size_t robots = 1000;
+  std::vector<RobotClass> classes = default_robot_classes();
+  TaskParams tasks;
+  AuctionParams auction;
+  AllocatorKind allocator = AllocatorKind::hacfrl;
+  SimParams sim;
+  std::string output = "results.json";  ///< deterministic results ("" = none)
+  std::string trace;                     ///< JSON Lines trace ("" = none)
+  std::string series;                    ///< per-tick CSV ("" = none)
+};
+
+std::string_view to_string(AllocatorKind k);
+std::string_view to_string(TaskType t);
+
+}  // namespace hac::fleet

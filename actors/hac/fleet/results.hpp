@@ -1,0 +1,99 @@
+#pragma once
+/// \file
+/// What a fleet run measured. `Results` is deterministic (same seed and inputs give the
+/// same values at any thread count); `WallStats` holds wall-clock figures, which are not,
+/// and are written to a separate file.
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace hac::fleet {
+
+/// Summary of a sample of durations or values.
+struct Distribution {
+  std::uint64_t count = 0;
+  double mean = 0, p50 = 0, p95 = 0, max = 0;
+};
+
+/// Messages of one type.
+struct MessageCount {
+  std::uint64_t count = 0;
+  std::uint64_t bytes = 0;  ///< payload plus the 64-byte envelope header each would need
+};
+
+/// Deterministic results of one run.
+struct Results {
+  // What ran.
+  std::string map_name;
+  std::int32_t map_rows = 0, map_cols = 0;
+  std::uint64_t free_cells = 0;
+  std::uint64_t robots = 0;
+  double robots_per_free_cell = 0;
+  std::string allocator;
+  std::uint64_t seed = 0;
+  std::uint64_t cell_actors = 0;
+
+  // Time.
+  std::uint64_t ticks = 0;
+  double tick_seconds = 0;
+  double sim_seconds = 0;
+
+  // Tasks. created = completed_on_time + completed_late + expired + pending.
+  std::uint64_t tasks_created = 0;
+  std::uint64_t tasks_completed_on_time = 0;
+  std::uint64_t tasks_completed_late = 0;  ///< delivered after the deadline (a miss)
+  std::uint64_t tasks_expired = 0;         ///< never delivered, deadline passed
+  std::uint64_t tasks_pending = 0;         ///< still open when the run ended
+  double success_rate = 0;                 ///< on time / created
+  std::uint64_t deadline_misses = 0;       ///< late + expired
+  Distribution completion_time;            ///< s from arrival to delivery
+  Distribution auction_latency;            ///< s of virtual time from first announce to award
+  std::uint64_t announcements = 0;         ///< including re-announcements
+  std::uint64_t bids = 0;
+  std::uint64_t awards_rejected = 0;       ///< winner declined at award time
+
+  // Robots.
+  double energy_total_j = 0;
+  double energy_per_task_j = 0;            ///< per completed task
+  std::uint64_t distance_cells = 0;        ///< cells moved by all robots
+  std::uint64_t charging_trips = 0;
+  std::uint64_t robots_depleted = 0;       ///< batteries that reached zero
+
+  // Safety, from the independent validator (every tick).
+  std::uint64_t vertex_conflicts = 0;
+  std::uint64_t edge_conflicts = 0;
+
+  // Messages by type (fleet protocol plus runtime totals).
+  std::map<std::string, MessageCount> messages;
+  std::uint64_t messages_total = 0;
+  std::uint64_t dead_letters = 0;
+  std::uint64_t trace_hash = 0;  ///< the runtime's delivery-trace hash
+
+  // Assignment quality: auction cost over optimal cost on the same snapshots.
+  std::uint64_t optimality_snapshots = 0;
+  double auction_over_optimal = 0;  ///< mean ratio of total bid costs (>= 1)
+};
+
+/// Wall-clock figures of one run (not deterministic).
+struct WallStats {
+  double wall_seconds = 0;
+  double ms_per_tick_mean = 0;
+  double ms_per_tick_p95 = 0;
+  double messages_per_second = 0;
+  double auction_wall_us_mean = 0;  ///< wall time of a task's award decision
+  unsigned threads = 0;
+};
+
+/// One row of the per-tick CSV series.
+struct TickSample {
+  std::uint64_t tick = 0;
+  double time = 0;
+  std::uint32_t moving = 0, idle = 0, charging = 0;
+  std::uint64_t open_tasks = 0, completed = 0;
+  std::uint64_t vertex_conflicts = 0, edge_conflicts = 0;
+  double battery_mean = 0;
+};
+
+}  // namespace hac::fleet

@@ -1,0 +1,495 @@
+#include "hac/fleet/results_io.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <concepts>
+#include <cstdio>
+#include <cstring>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+namespace hac::fleet {
+namespace {
+
+/// `v` with `decimals` digits after the point (std::to_chars: locale-independent).
+std::string fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+  std::array<char, 400> buf{};  // a fixed double has at most 309 integer digits
+  const auto r =
+      std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed, decimals);
+  std::string s(buf.data(), r.ptr);
+  if (s.starts_with('-') && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
+  return s;
+}
+
+std::string json_string(std::string_view s) {
+  std::string q = "\"";
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') {
+      q += '\\';
+      q += static_cast<char>(c);
+    } else if (c < 0x20) {
+      static constexpr char hex[] = "0123456789abcdef";
+      q += "\\u00";
+      q += hex[c >> 4];
+      q += hex[c & 15];
+    } else {
+      q += static_cast<char>(c);
+    }
+  }
+  q += '"';
+  return q;
+}
+
+std::string hex64(std::uint64_t v) {
+  std::array<char, 17> buf{};
+  for (int i = 15; i >= 0; --i) {
+    buf[static_cast<std::size_t>(i)] = "0123456789abcdef"[v & 15];
+    v >>= 4;
+  }
+  return std::string(buf.data(), 16);
+}
+
+/// A JSON writer with two-space indentation; keys come out in the order they are written.
+class JsonWriter {
+ public:
+  explicit JsonWriter(std::ostream& out) : out_(out) {}
+
+  void open(std::string_view key = {}) {
+    item(key);
+    out_ << '{';
+    first_.push_back(true);
+  }
+  void close() {
+    const bool empty = first_.back();
+    first_.pop_back();
+    if (!empty) newline();
+    out_ << '}';
+    if (first_.empty()) out_ << '\n';
+  }
+
+  template <class T>
+  void field(std::string_view key, const T& v) {
+    item(key);
+    if constexpr (std::is_same_v<T, bool>)
+      out_ << (v ? "true" : "false");
+    else if constexpr (std::integral<T>)
+      out_ << std::to_string(v);
+    else if constexpr (std::floating_point<T>)
+      out_ << format_number(v);
+    else
+      out_ << json_string(v);
+  }
+
+  void distribution(std::string_view key, const Distribution& d) {
+    open(key);
+    field("count", d.count);
+    field("mean", d.mean);
+    field("p50", d.p50);
+    field("p95", d.p95);
+    field("max", d.max);
+    close();
+  }
+
+ private:
+  void item(std::string_view key) {
+    if (first_.empty()) return;  // the root object
+    if (!first_.back()) out_ << ',';
+    first_.back() = false;
+    newline();
+    out_ << json_string(key) << ": ";
+  }
+  void newline() {
+    out_ << '\n';
+    for (std::size_t i = 0; i < first_.size(); ++i) out_ << "  ";
+  }
+
+  std::ostream& out_;
+  std::vector<bool> first_;  ///< per open object: nothing written in it yet
+};
+
+/// Rows of label, value, note under section headings, aligned for a terminal.
+class Table {
+ public:
+  void section(std::string title) { rows_.push_back({std::move(title), {}, {}, true}); }
+  void row(std::string label, std::string value, std::string note = {}) {
+    rows_.push_back({std::move(label), std::move(value), std::move(note), false});
+  }
+
+  std::string text() const {
+    std::size_t label_w = 0, value_w = 0;
+    for (const Row& r : rows_)
+      if (!r.heading) {
+        label_w = std::max(label_w, r.label.size());
+        value_w = std::max(value_w, r.value.size());
+      }
+    std::string out;
+    for (const Row& r : rows_) {
+      if (r.heading) {
+        out += r.label;
+        out += '\n';
+        continue;
+      }
+      std::string line = "  " + r.label;
+      line.append(label_w - r.label.size() + 2 + value_w - r.value.size(), ' ');
+      line += r.value;
+      if (!r.note.empty()) {
+        line += "  ";
+        line += r.note;
+      }
+      line.erase(line.find_last_not_of(' ') + 1);
+      out += line;
+      out += '\n';
+    }
+    return out;
+  }
+
+ private:
+  struct Row {
+    std::string label, value, note;
+    bool heading;
+  };
+  std::vector<Row> rows_;
+};
+
+std::string percent(std::uint64_t part, std::uint64_t whole) {
+  if (whole == 0) return "-";
+  return fixed(100.0 * static_cast<double>(part) / static_cast<double>(whole), 1) + " %";
+}
+
+/// A quantity with three significant digits or more: 1234.5 -> "1235", 12.345 -> "12.35",
+/// 0.01234 -> "0.0123".
+std::string human(double v) {
+  if (!std::isfinite(v)) return fixed(v, 0);
+  const double a = std::fabs(v);
+  if (a == 0) return "0";
+  if (a >= 1e12 || a < 1e-3) return format_number(v);
+  if (a >= 1000) return fixed(v, 0);
+  if (a >= 100) return fixed(v, 1);
+  if (a >= 1) return fixed(v, 2);
+  return fixed(v, 3 - static_cast<int>(std::floor(std::log10(a))) - 1);
+}
+
+std::string bytes(std::uint64_t b) {
+  const double v = static_cast<double>(b);
+  if (b >= 1'000'000'000) return fixed(v / 1e9, 2) + " GB";
+  if (b >= 1'000'000) return fixed(v / 1e6, 2) + " MB";
+  if (b >= 1'000) return fixed(v / 1e3, 1) + " kB";
+  return std::to_string(b) + " B";
+}
+
+std::string spread(const Distribution& d, std::string_view unit) {
+  const std::string u = unit.empty() ? "" : " " + std::string(unit);
+  return "p50 " + human(d.p50) + u + ", p95 " + human(d.p95) + u + ", max " + human(d.max) + u +
+         " (n = " + std::to_string(d.count) + ")";
+}
+
+std::string system_error_text(int err) {
+  return std::generic_category().message(err);
+}
+
+}  // namespace
+
+std::string format_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  if (v == 0) return "0";  // also -0
+  std::array<char, 64> buf{};
+  const auto r =
+      std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::general, 9);
+  return std::string(buf.data(), r.ptr);
+}
+
+std::string format_clock(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "-";
+  const auto s = static_cast<std::uint64_t>(std::llround(std::min(seconds, 1e15)));
+  std::array<char, 32> buf{};
+  const auto n = std::snprintf(buf.data(), buf.size(), "%llu:%02u:%02u",
+                               static_cast<unsigned long long>(s / 3600),
+                               static_cast<unsigned>(s / 60 % 60), static_cast<unsigned>(s % 60));
+  return std::string(buf.data(), static_cast<std::size_t>(std::max(n, 0)));
+}
+
+bool conservation_holds(const Results& r) {
+  // Compared without overflow: each term is at most the total when the equation holds.
+  std::uint64_t left = r.tasks_created;
+  for (std::uint64_t part :
+       {r.tasks_completed_on_time, r.tasks_completed_late, r.tasks_expired, r.tasks_pending}) {
+    if (part > left) return false;
+    left -= part;
+  }
+  return left == 0;
+}
+
+std::string conservation_equation(const Results& r) {
+  const bool holds = conservation_holds(r);
+  std::string s = "created " + std::to_string(r.tasks_created) + (holds ? " = " : " != ") +
+                  "on_time " + std::to_string(r.tasks_completed_on_time) + " + late " +
+                  std::to_string(r.tasks_completed_late) + " + expired " +
+                  std::to_string(r.tasks_expired) + " + pending " + std::to_string(r.tasks_pending);
+  if (!holds) {
+    // The sum as a long double so that four near-2^64 counts are still told apart.
+    const long double sum = static_cast<long double>(r.tasks_completed_on_time) +
+                            r.tasks_completed_late + r.tasks_expired + r.tasks_pending;
+    s += " (= " + fixed(static_cast<double>(sum), 0) + ")";
+  }
+  return s;
+}
+
+std::ostream& write_results_json(const Results& r, std::ostream& out) {
+  JsonWriter j(out);
+  j.open();
+  j.field("format", std::string_view("hacfrl-results/1"));
+
+  j.open("run");
+  j.field("map_name", r.map_name);
+  j.field("map_rows", r.map_rows);
+  j.field("map_cols", r.map_cols);
+  j.field("free_cells", r.free_cells);
+  j.field("robots", r.robots);
+  j.field("robots_per_free_cell", r.robots_per_free_cell);
+  j.field("allocator", r.allocator);
+  j.field("seed", r.seed);
+  j.field("cell_actors", r.cell_actors);
+  j.close();
+
+  j.open("time");
+  j.field("ticks", r.ticks);
+  j.field("tick_seconds", r.tick_seconds);
+  j.field("sim_seconds", r.sim_seconds);
+  j.close();
+
+  j.open("tasks");
+  j.field("tasks_created", r.tasks_created);
+  j.field("tasks_completed_on_time", r.tasks_completed_on_time);
+  j.field("tasks_completed_late", r.tasks_completed_late);
+  j.field("tasks_expired", r.tasks_expired);
+  j.field("tasks_pending", r.tasks_pending);
+  j.field("conservation", conservation_equation(r));
+  j.field("conservation_holds", conservation_holds(r));
+  j.field("success_rate", r.success_rate);
+  j.field("deadline_misses", r.deadline_misses);
+  j.distribution("completion_time", r.completion_time);
+  j.close();
+
+  j.open("auction");
+  j.distribution("auction_latency", r.auction_latency);
+  j.field("announcements", r.announcements);
+  j.field("bids", r.bids);
+  j.field("awards_rejected", r.awards_rejected);
+  j.field("optimality_snapshots", r.optimality_snapshots);
+  j.field("auction_over_optimal", r.auction_over_optimal);
+  j.close();
+
+  j.open("robots");
+  j.field("energy_total_j", r.energy_total_j);
+  j.field("energy_per_task_j", r.energy_per_task_j);
+  j.field("distance_cells", r.distance_cells);
+  j.field("charging_trips", r.charging_trips);
+  j.field("robots_depleted", r.robots_depleted);
+  j.close();
+
+  j.open("safety");
+  j.field("vertex_conflicts", r.vertex_conflicts);
+  j.field("edge_conflicts", r.edge_conflicts);
+  j.close();
+
+  j.open("messages");
+  j.field("messages_total", r.messages_total);
+  j.field("dead_letters", r.dead_letters);
+  j.field("trace_hash", hex64(r.trace_hash));  // a string: JSON numbers lose bits above 2^53
+  j.open("by_type");
+  for (const auto& [type, m] : r.messages) {  // std::map: sorted by name
+    j.open(type);
+    j.field("count", m.count);
+    j.field("bytes", m.bytes);
+    j.close();
+  }
+  j.close();
+  j.close();
+
+  j.close();
+  return out;
+}
+
+std::ostream& write_wall_json(const WallStats& w, std::ostream& out) {
+  JsonWriter j(out);
+  j.open();
+  j.field("format", std::string_view("hacfrl-wall/1"));
+  j.field("wall_seconds", w.wall_seconds);
+  j.field("ms_per_tick_mean", w.ms_per_tick_mean);
+  j.field("ms_per_tick_p95", w.ms_per_tick_p95);
+  j.field("messages_per_second", w.messages_per_second);
+  j.field("auction_wall_us_mean", w.auction_wall_us_mean);
+  j.field("threads", w.threads);
+  j.close();
+  return out;
+}
+
+std::ostream& write_series_csv(std::span<const TickSample> series, std::ostream& out) {
+  out << "tick,time,moving,idle,charging,open_tasks,completed,vertex_conflicts,edge_conflicts,"
+         "battery_mean\n";
+  for (const TickSample& s : series) {
+    std::string line = std::to_string(s.tick) + ',' + format_number(s.time) + ',' +
+                       std::to_string(s.moving) + ',' + std::to_string(s.idle) + ',' +
+                       std::to_string(s.charging) + ',' + std::to_string(s.open_tasks) + ',' +
+                       std::to_string(s.completed) + ',' + std::to_string(s.vertex_conflicts) +
+                       ',' + std::to_string(s.edge_conflicts) + ',' +
+                       format_number(s.battery_mean) + '\n';
+    out << line;
+  }
+  return out;
+}
+
+std::string summary_table(const Results& r, const WallStats& w) {
+  Table t;
+  t.section("Run");
+  t.row("map", r.map_name, std::to_string(r.map_rows) + " x " + std::to_string(r.map_cols));
+  t.row("free cells", std::to_string(r.free_cells), std::to_string(r.cell_actors) + " cell actors");
+  t.row("robots", std::to_string(r.robots), human(r.robots_per_free_cell) + " per free cell");
+  t.row("allocator", r.allocator, "seed " + std::to_string(r.seed));
+
+  t.section("Tasks");
+  t.row("created", std::to_string(r.tasks_created));
+  t.row("on time", std::to_string(r.tasks_completed_on_time),
+        "success rate " + fixed(100.0 * r.success_rate, 1) + " %");
+  t.row("late", std::to_string(r.tasks_completed_late));
+  t.row("expired", std::to_string(r.tasks_expired));
+  t.row("pending at end", std::to_string(r.tasks_pending));
+  t.row("deadline misses", std::to_string(r.deadline_misses),
+        percent(r.deadline_misses, r.tasks_created) + " of created");
+  t.row("conservation", conservation_holds(r) ? "holds" : "BROKEN", conservation_equation(r));
+  t.row("completion time", human(r.completion_time.mean) + " s",
+        "mean; " + spread(r.completion_time, "s"));
+
+  t.section("Auction");
+  t.row("decision latency", human(r.auction_latency.mean) + " s",
+        "virtual, mean; " + spread(r.auction_latency, "s"));
+  t.row("decision (wall)", human(w.auction_wall_us_mean) + " us", "mean wall time of an award");
+  t.row("announcements", std::to_string(r.announcements), std::to_string(r.bids) + " bids");
+  t.row("awards rejected", std::to_string(r.awards_rejected));
+  if (r.optimality_snapshots > 0)
+    t.row("cost / optimal", fixed(r.auction_over_optimal, 3),
+          "mean over " + std::to_string(r.optimality_snapshots) + " snapshots");
+
+  t.section("Robots");
+  t.row("energy per task", human(r.energy_per_task_j) + " J",
+        "total " + human(r.energy_total_j) + " J");
+  t.row("distance", std::to_string(r.distance_cells) + " cells");
+  t.row("charging trips", std::to_string(r.charging_trips));
+  t.row("batteries depleted", std::to_string(r.robots_depleted));
+
+  t.section("Conflicts (independent validator, every tick)");
+  t.row("vertex conflicts", std::to_string(r.vertex_conflicts));
+  t.row("edge conflicts", std::to_string(r.edge_conflicts));
+
+  t.section("Messages");
+  std::uint64_t total_bytes = 0;
+  for (const auto& [type, m] : r.messages) total_bytes += m.bytes;
+  t.row("total", std::to_string(r.messages_total), bytes(total_bytes) + " in fleet messages");
+  t.row("dead letters", std::to_string(r.dead_letters));
+  std::vector<std::pair<std::string, MessageCount>> by_count(r.messages.begin(), r.messages.end());
+  std::stable_sort(by_count.begin(), by_count.end(),
+                   [](const auto& a, const auto& b) { return a.second.count > b.second.count; });
+  constexpr std::size_t top_types = 5;
+  for (std::size_t i = 0; i < by_count.size() && i < top_types; ++i)
+    t.row("  " + by_count[i].first, std::to_string(by_count[i].second.count),
+          percent(by_count[i].second.count, r.messages_total) + ", " +
+              bytes(by_count[i].second.bytes));
+  if (by_count.size() > top_types)
+    t.row("  (" + std::to_string(by_count.size() - top_types) + " more types)", "");
+
+  t.section("Time");
+  t.row("ticks", std::to_string(r.ticks), human(r.tick_seconds) + " s each");
+  t.row("simulated", human(r.sim_seconds) + " s", format_clock(r.sim_seconds));
+  t.row("wall", human(w.wall_seconds) + " s",
+        std::to_string(w.threads) + (w.threads == 1 ? " thread" : " threads"));
+  t.row("ms per tick", human(w.ms_per_tick_mean), "mean; p95 " + human(w.ms_per_tick_p95));
+  t.row("messages per second", human(w.messages_per_second), "wall");
+  return t.text();
+}
+
+std::filesystem::path wall_stats_path(const std::filesystem::path& output) {
+  std::filesystem::path p = output;
+  p.replace_filename(output.stem().string() + ".wall.json");
+  return p;
+}
+
+std::expected<void, std::string> check_writable(const std::filesystem::path& file) {
+  if (file.empty()) return std::unexpected("no file name given");
+  const std::string name = file.string();
+  if (!file.has_filename()) return std::unexpected("cannot write " + name + ": not a file name");
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec))
+    return std::unexpected("cannot write " + name + ": it is a directory");
+  const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : ".";
+  const auto st = std::filesystem::status(dir, ec);
+  if (!std::filesystem::exists(st))
+    return std::unexpected("cannot write " + name + ": directory " + dir.string() +
+                           " does not exist");
+  if (!std::filesystem::is_directory(st))
+    return std::unexpected("cannot write " + name + ": " + dir.string() + " is not a directory");
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    return std::unexpected("cannot write " + name + ": directory " + dir.string() +
+                           " is not writable (" + system_error_text(errno) + ")");
+  return {};
+}
+
+std::expected<void, std::string> write_file_atomic(const std::filesystem::path& file,
+                                                   std::string_view content) {
+  if (auto ok = check_writable(file); !ok) return ok;
+  const std::string name = file.string();
+  static std::atomic<unsigned> counter{0};  // unique temporary names within this process
+  std::filesystem::path tmp;
+  int fd = -1;
+  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
+    std::string tmp_name = ".";  // appends only: GCC 12 warns (-Wrestrict) about "x" + string
+    tmp_name += file.filename().string();
+    tmp_name += ".tmp.";
+    tmp_name += std::to_string(::getpid());
+    tmp_name += '.';
+    // relaxed: the counter only has to hand out distinct values
+    tmp_name += std::to_string(counter.fetch_add(1, std::memory_order_relaxed));
+    tmp = file;
+    tmp.replace_filename(tmp_name);
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0 && errno != EEXIST)
+      return std::unexpected("cannot write " + name + ": cannot create " + tmp.string() + " (" +
+                             system_error_text(errno) + ")");
+  }
+  if (fd < 0) return std::unexpected("cannot write " + name + ": no free temporary file name");
+
+  auto fail = [&](std::string what, int err) -> std::expected<void, std::string> {
+    if (fd >= 0) ::close(fd);
+    ::unlink(tmp.c_str());
+    return std::unexpected("cannot write " + name + ": " + what + " (" + system_error_text(err) +
+                           ")");
+  };
+  const char* p = content.data();
+  std::size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return fail("write failed", errno);
+    }
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0 && errno != EINVAL && errno != EROFS) return fail("fsync failed", errno);
+  const int closed = ::close(fd);
+  fd = -1;
+  if (closed != 0) return fail("close failed", errno);
+  if (::rename(tmp.c_str(), file.c_str()) != 0)
+    return fail("cannot rename " + tmp.string() + " to it", errno);
+  return {};
+}
+
+}  // namespace hac::fleet

@@ -1,0 +1,62 @@
+#pragma once
+/// \file
+/// Results of a fleet run as files and as a terminal table. The results JSON is a pure function
+/// of `Results`: keys in a fixed order, numbers in a fixed locale-independent format (integers
+/// exactly, other numbers with 9 significant digits), so identical results give byte-identical
+/// files. docs/config.md describes the files. All functions are thread-safe (no shared state).
+
+#include <expected>
+#include <filesystem>
+#include <ostream>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "hac/fleet/results.hpp"
+
+namespace hac::fleet {
+
+/// A number as the result files write it: 9 significant digits, shortest form ("0.25",
+/// "36000", "1.5e-07"), `null` for NaN and infinities. Independent of the C and C++ locales.
+std::string format_number(double v);
+
+/// Seconds as `h:mm:ss` (rounded to the second; "-" when negative or not finite).
+std::string format_clock(double seconds);
+
+/// The task conservation equation with the run's counts, e.g.
+/// "created 5000 = on_time 4800 + late 100 + expired 50 + pending 50"; "!=" and the sum when
+/// it does not hold.
+std::string conservation_equation(const Results& r);
+
+/// True when tasks_created = on time + late + expired + pending.
+bool conservation_holds(const Results& r);
+
+/// Writes `r` as a JSON object (a trailing newline included). Returns `out`.
+std::ostream& write_results_json(const Results& r, std::ostream& out);
+
+/// Writes the wall-clock figures as a JSON object. Returns `out`.
+std::ostream& write_wall_json(const WallStats& w, std::ostream& out);
+
+/// Writes the per-tick series as CSV: a header line, then one line per sample. Returns `out`.
+std::ostream& write_series_csv(std::span<const TickSample> series, std::ostream& out);
+
+/// A plain-text table for the terminal: tasks (success rate, deadline misses), completion
+/// time, energy, distance, conflicts, messages (total and the largest types), density, ticks,
+/// simulated and wall time. Columns aligned with spaces; ends with a newline.
+std::string summary_table(const Results& r, const WallStats& w);
+
+/// Where the wall statistics of results file `output` go: beside it, `<stem>.wall.json`
+/// ("out/run.json" -> "out/run.wall.json").
+std::filesystem::path wall_stats_path(const std::filesystem::path& output);
+
+/// Checks that `file` could be written: its directory exists, is a directory and is writable,
+/// and `file` is not a directory. The error names the path and the reason.
+std::expected<void, std::string> check_writable(const std::filesystem::path& file);
+
+/// Writes `content` to a temporary file beside `file`, then renames it over `file`, so
+/// readers never see a half-written file. The error names the path and the reason (directory
+/// missing or not writable, disk full...); the temporary file is removed on failure.
+std::expected<void, std::string> write_file_atomic(const std::filesystem::path& file,
+                                                   std::string_view content);
+
+}  // namespace hac::fleet

@@ -1,0 +1,334 @@
+#include "hac/fleet/simulation.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "hac/fleet/assignment.hpp"
+#include "hac/fleet/cell.hpp"
+#include "hac/fleet/dispatcher.hpp"
+#include "hac/fleet/robot.hpp"
+#include "hac/fleet/task_source.hpp"
+#include "hac/fleet/world.hpp"
+#include "hac/mapping/lorr.hpp"
+#include "hac/mapping/movingai.hpp"
+#include "hac/mapping/warehouse_generator.hpp"
+#include "hac/runtime/actor_system.hpp"
+
+namespace hac::fleet {
+
+namespace {
+
+/// Logical ids that do not depend on spawn order or process layout.
+constexpr std::uint64_t robot_logical(RobotId r) { return detail::mix64(0x524F424F54ull ^ (std::uint64_t{r} << 8)); }
+constexpr std::uint64_t cell_logical(CellIndex c) { return detail::mix64(0x43454C4Cull ^ (std::uint64_t{c} << 8)); }
+constexpr std::uint64_t singleton_logical(std::uint64_t tag) { return detail::mix64(0x53494E47ull ^ (tag << 8)); }
+
+struct Loaded {
+  std::shared_ptr<mapping::GridMap> map;
+  std::vector<CellIndex> starts;                 // LoRR agent starts
+  std::vector<std::vector<CellIndex>> errands;   // LoRR tasks
+};
+
+std::expected<Loaded, std::string> load_map(const FleetConfig& cfg) {
+  Loaded out;
+  switch (cfg.map.kind) {
+    case MapSource::Kind::generated: {
+      auto m = mapping::generate_warehouse(cfg.map.warehouse);
+      if (!m) return std::unexpected(m.error().message());
+      out.map = std::make_shared<mapping::GridMap>(std::move(*m));
+      break;
+    }
+    case MapSource::Kind::movingai: {
+      auto m = mapping::load_movingai_map(cfg.map.path);
+      if (!m) return std::unexpected(m.error().message());
+      out.map = std::make_shared<mapping::GridMap>(std::move(*m));
+      break;
+    }
+    case MapSource::Kind::lorr: {
+      auto inst = mapping::load_lorr_instance(cfg.map.path);
+      if (!inst) return std::unexpected(inst.error().message());
+      out.map = std::make_shared<mapping::GridMap>(std::move(inst->map));
+      out.starts = std::move(inst->agent_starts);
+      out.errands = std::move(inst->tasks);
+      break;
+    }
+  }
+  if (!cfg.tasks.file.empty() && cfg.map.kind != MapSource::Kind::lorr) {
+    auto inst = mapping::load_lorr_instance(cfg.tasks.file);
+    if (!inst) return std::unexpected(inst.error().message());
+    if (inst->map.rows() != out.map->rows() || inst->map.cols() != out.map->cols())
+      return std::unexpected(cfg.tasks.file + ": task file's map is " + std::to_string(inst->map.rows()) + "x" +
+                             std::to_string(inst->map.cols()) + ", the run's map " + std::to_string(out.map->rows()) +
+                             "x" + std::to_string(out.map->cols()));
+    out.errands = std::move(inst->tasks);
+  }
+  return out;
+}
+
+/// Class of each robot: largest-remainder apportionment of the shares, then shuffled.
+std::vector<std::uint32_t> assign_classes(const FleetConfig& cfg, SplitMix64& rng) {
+  const std::size_t n = cfg.robots;
+  double total = 0;
+  for (const RobotClass& c : cfg.classes) total += std::max(0.0, c.share);
+  std::vector<std::uint32_t> out;
+  std::vector<std::pair<double, std::uint32_t>> remainders;
+  for (std::uint32_t k = 0; k < cfg.classes.size(); ++k) {
+    const double exact = total > 0 ? static_cast<double>(n) * std::max(0.0, cfg.classes[k].share) / total : 0;
+    const auto whole = static_cast<std::size_t>(std::floor(exact));
+    out.insert(out.end(), whole, k);
+    remainders.emplace_back(exact - static_cast<double>(whole), k);
+  }
+  std::stable_sort(remainders.begin(), remainders.end(), [](auto& a, auto& b) { return a.first > b.first; });
+  for (std::size_t i = 0; out.size() < n; ++i) out.push_back(remainders[i % remainders.size()].second);
+  for (std::size_t i = out.size(); i > 1; --i) std::swap(out[i - 1], out[rng.below(i)]);
+  return out;
+}
+
+/// Distinct start cells, avoiding stations and chargers where possible.
+std::vector<CellIndex> place_robots(const mapping::GridMap& map, std::size_t n, SplitMix64& rng) {
+  std::vector<CellIndex> plain, special;
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    const auto c = static_cast<CellIndex>(i);
+    if (!map.passable(c)) continue;
+    (map.terrain(c) == mapping::Terrain::free ? plain : special).push_back(c);
+  }
+  for (std::size_t i = plain.size(); i > 1; --i) std::swap(plain[i - 1], plain[rng.below(i)]);
+  for (std::size_t i = special.size(); i > 1; --i) std::swap(special[i - 1], special[rng.below(i)]);
+  plain.insert(plain.end(), special.begin(), special.end());
+  plain.resize(std::min(n, plain.size()));
+  return plain;
+}
+
+Distribution summarise(std::vector<double> v) {
+  Distribution d;
+  d.count = v.size();
+  if (v.empty()) return d;
+  std::sort(v.begin(), v.end());
+  d.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  auto q = [&](double p) { return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))]; };
+  d.p50 = q(0.5);
+  d.p95 = q(0.95);
+  d.max = v.back();
+  return d;
+}
+
+/// Auction cost over optimal cost on the same snapshots. A snapshot is the set of tasks
+/// awarded in one window of `window` seconds, with the bids each received in its final
+/// round. A robot that wins several of them in the window really pays the queue term for
+/// each earlier one (its bids were made before it knew), so its j-th win (j = 0, 1, ...)
+/// costs its bid plus lambda2 * j. The optimum solves the same costs exactly: one
+/// row per (robot, j) with cost bid + lambda2 * j, each used at most once (LEMON). So
+/// optimal <= auction, and the ratio measures what greedy, per-task awarding loses.
+void compare_with_optimal(const std::vector<TaskRecord>& tasks, double window, double lambda2, Results& r) {
+  std::map<std::int64_t, std::vector<const TaskRecord*>> windows;
+  for (const TaskRecord& t : tasks)
+    if (t.awarded >= 0 && !t.final_bids.empty() && t.robot != no_robot)
+      windows[static_cast<std::int64_t>(std::floor(t.awarded / window))].push_back(&t);
+  double ratio_sum = 0;
+  std::uint64_t snapshots = 0;
+  for (auto& [w, group] : windows) {
+    if (group.size() < 2) continue;  // one task: trivially optimal, not informative
+    std::sort(group.begin(), group.end(), [](const TaskRecord* x, const TaskRecord* y) {
+      return x->awarded != y->awarded ? x->awarded < y->awarded : x->info.id < y->info.id;
+    });
+    std::map<RobotId, std::size_t> robot_index;
+    for (const TaskRecord* t : group)
+      for (auto [robot, cost] : t->final_bids) robot_index.emplace(robot, 0);
+    std::size_t k = 0;
+    for (auto& [robot, idx] : robot_index) idx = k++;
+    const std::size_t copies = group.size();
+    CostMatrix m(robot_index.size() * copies, group.size());
+    double auction = 0;
+    std::map<RobotId, std::size_t> wins;
+    for (std::size_t j = 0; j < group.size(); ++j) {
+      for (auto [robot, cost] : group[j]->final_bids)
+        for (std::size_t c = 0; c < copies; ++c)
+          m.set(robot_index[robot] * copies + c, j, cost + lambda2 * static_cast<double>(c));
+      auction += group[j]->winning_bid + lambda2 * static_cast<double>(wins[group[j]->robot]++);
+    }
+    auto opt = optimal_assignment(m);
+    if (!opt || opt->assigned != group.size()) continue;
+    // Bids may be negative (the priority term); compare costs shifted to be positive.
+    const double shift = static_cast<double>(group.size());
+    const double o = opt->total_cost + shift;
+    if (o <= 0) continue;
+    ratio_sum += (auction + shift) / o;
+    ++snapshots;
+  }
+  r.optimality_snapshots = snapshots;
+  r.auction_over_optimal = snapshots ? ratio_sum / static_cast<double>(snapshots) : 0;
+}
+
+}  // namespace
+
+std::expected<RunOutput, std::string> run_simulation(const FleetConfig& cfg, const RunHooks& hooks) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  auto loaded = load_map(cfg);
+  if (!loaded) return std::unexpected(loaded.error());
+  const mapping::GridMap& map = *loaded->map;
+  if (cfg.classes.empty()) return std::unexpected("robot_classes: at least one class is needed");
+  SplitMix64 rng(detail::mix64(cfg.sim.seed ^ 0x666C656574ull /* "fleet" */));
+
+  // Robots: classes and start cells.
+  std::vector<std::uint32_t> classes = assign_classes(cfg, rng);
+  std::vector<CellIndex> starts;
+  if (!loaded->starts.empty()) {
+    if (loaded->starts.size() < cfg.robots)
+      return std::unexpected(cfg.map.path + ": the instance has " + std::to_string(loaded->starts.size()) +
+                             " agents, " + std::to_string(cfg.robots) + " robots were asked for");
+    starts.assign(loaded->starts.begin(), loaded->starts.begin() + static_cast<std::ptrdiff_t>(cfg.robots));
+  } else {
+    starts = place_robots(map, cfg.robots, rng);
+    if (starts.size() < cfg.robots)
+      return std::unexpected("robots: " + std::to_string(cfg.robots) + " robots do not fit on " +
+                             std::to_string(map.passable_count()) + " free cells");
+  }
+
+  // Tasks, computed up front from the seed.
+  std::vector<TaskInfo> tasks = loaded->errands.empty()
+                                    ? generate_tasks(cfg.tasks, find_stations(map), cfg.sim.seed)
+                                    : tasks_from_errands(cfg.tasks, loaded->errands, cfg.sim.seed);
+
+  World world(loaded->map, cfg, classes, starts);
+  world.set_task_capacity(tasks.size());
+  if (!cfg.trace.empty() && !world.open_trace(cfg.trace))
+    return std::unexpected(cfg.trace + ": cannot write the trace file");
+
+  ActorSystem sys(SystemConfig{.mode = ClockMode::virtual_,
+                               .workers = cfg.sim.threads,
+                               .seed = cfg.sim.seed,
+                               .name = "fleet",
+                               .count_by_type = true});
+
+  // Every free cell is an actor: the reservation points of Phase 2.
+  std::uint64_t cells = 0;
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    const auto c = static_cast<CellIndex>(i);
+    if (!map.passable(c)) continue;
+    sys.spawn_with<Cell>(SpawnOptions{cell_logical(c)}, c);
+    ++cells;
+  }
+
+  const ZeroAdjustment zero;
+  const BidAdjustment* phi = hooks.phi ? hooks.phi.get() : &zero;
+  ActorRef dispatcher;
+  if (cfg.allocator != AllocatorKind::hacfrl)
+    dispatcher = sys.spawn_with<Dispatcher>(SpawnOptions{singleton_logical(1)}, &world, cfg.allocator);
+  RobotEnv env{&world, &cfg.auction, &cfg.sim, &cfg.tasks, phi, dispatcher};
+  for (RobotId r = 0; r < cfg.robots; ++r) {
+    auto driver = std::make_unique<SimDriver>(world, r, starts[r]);
+    world.set_robot_ref(r, sys.spawn_with<Robot>(SpawnOptions{robot_logical(r)}, env, r, std::move(driver)));
+  }
+  const std::size_t total_tasks = tasks.size();
+  sys.spawn_with<TaskSource>(SpawnOptions{singleton_logical(2)}, &world, &cfg.auction, dispatcher, std::move(tasks));
+
+  // Advance tick by tick; every tick is committed and validated.
+  const double dt = world.tick_seconds();
+  const double horizon = cfg.sim.duration > 0 ? cfg.sim.duration : cfg.sim.max_duration;
+  const auto horizon_ticks = static_cast<std::uint64_t>(std::ceil(horizon / dt));
+  std::vector<double> tick_ms;
+  tick_ms.reserve(std::min<std::uint64_t>(horizon_ticks, 1'000'000));
+  std::uint64_t k = 0;
+  std::uint64_t last_progress_tick = 0, last_ended = 0;
+  // A run without a fixed duration ends when every task has ended, or when nothing has
+  // ended for a long stretch (tasks held by robots that can no longer deliver them).
+  const double stall_limit = 3 * std::max(cfg.tasks.deadline_max, 60.0);
+  while (k < horizon_ticks) {
+    ++k;
+    const auto t0 = std::chrono::steady_clock::now();
+    sys.run(Time{static_cast<std::int64_t>(std::llround(static_cast<double>(k) * dt * 1e9))});
+    world.commit_tick(k);
+    tick_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    const std::uint64_t ended = world.tasks_completed() + world.tasks_expired();
+    if (hooks.on_progress) hooks.on_progress(ended, total_tasks, static_cast<double>(k) * dt);
+    if (ended != last_ended) {
+      last_ended = ended;
+      last_progress_tick = k;
+    }
+    if (cfg.sim.duration <= 0) {
+      if (ended >= total_tasks) break;
+      if (static_cast<double>(k - last_progress_tick) * dt > stall_limit) break;
+    }
+  }
+  world.close_trace();
+
+  // Aggregate, in index order (deterministic).
+  RunOutput out;
+  Results& r = out.results;
+  r.map_name = map.name();
+  r.map_rows = map.rows();
+  r.map_cols = map.cols();
+  r.free_cells = map.passable_count();
+  r.robots = cfg.robots;
+  r.robots_per_free_cell = static_cast<double>(cfg.robots) / static_cast<double>(std::max<std::uint64_t>(1, r.free_cells));
+  r.allocator = std::string(to_string(cfg.allocator));
+  r.seed = cfg.sim.seed;
+  r.cell_actors = cells;
+  r.ticks = k;
+  r.tick_seconds = dt;
+  r.sim_seconds = static_cast<double>(k) * dt;
+  r.tasks_created = total_tasks;
+  std::vector<double> completion, latency, wall_latency_us;
+  double task_energy = 0;
+  for (const TaskRecord& t : world.task_records()) {
+    switch (t.state) {
+      case TaskRecord::State::on_time: ++r.tasks_completed_on_time; break;
+      case TaskRecord::State::late: ++r.tasks_completed_late; break;
+      case TaskRecord::State::expired: ++r.tasks_expired; break;
+      default: ++r.tasks_pending; break;
+    }
+    if (t.completed >= 0) {
+      completion.push_back(t.completed - t.info.created);
+      task_energy += t.energy;
+    }
+    if (t.awarded >= 0 && t.first_announce >= 0) latency.push_back(t.awarded - t.first_announce);
+    if (t.wall_award_ns > 0 && t.wall_announce_ns > 0)
+      wall_latency_us.push_back(static_cast<double>(t.wall_award_ns - t.wall_announce_ns) * 1e-3);
+    r.announcements += t.announcements;
+    r.bids += t.bids;
+    r.awards_rejected += t.rejections;
+  }
+  (void)task_energy;
+  r.success_rate = total_tasks ? static_cast<double>(r.tasks_completed_on_time) / static_cast<double>(total_tasks) : 0;
+  r.deadline_misses = r.tasks_completed_late + r.tasks_expired;
+  r.completion_time = summarise(std::move(completion));
+  r.auction_latency = summarise(std::move(latency));
+  for (RobotId i = 0; i < cfg.robots; ++i) {
+    const RobotRecord& rr = world.robot_record(i);
+    r.energy_total_j += rr.energy_used;
+    r.distance_cells += rr.cells_moved;
+    r.charging_trips += rr.charging_trips;
+    r.robots_depleted += rr.depleted ? 1 : 0;
+  }
+  const std::uint64_t completed = r.tasks_completed_on_time + r.tasks_completed_late;
+  r.energy_per_task_j = completed ? r.energy_total_j / static_cast<double>(completed) : 0;
+  r.vertex_conflicts = world.vertex_conflicts();
+  r.edge_conflicts = world.edge_conflicts();
+  const SystemStats st = sys.stats();
+  for (const TypeStats& t : st.by_type) {
+    MessageCount& m = r.messages[std::string(t.name)];
+    m.count = t.count;
+    m.bytes = t.payload_bytes + 64 * t.count;
+    r.messages_total += t.count;
+  }
+  r.dead_letters = st.dead_letters;
+  r.trace_hash = sys.trace_hash();
+  if (cfg.allocator == AllocatorKind::hacfrl)
+    compare_with_optimal(world.task_records(), 1.0, cfg.auction.lambda2, r);
+
+  WallStats& w = out.wall;
+  w.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const Distribution ticks = summarise(tick_ms);
+  w.ms_per_tick_mean = ticks.mean;
+  w.ms_per_tick_p95 = ticks.p95;
+  w.messages_per_second = w.wall_seconds > 0 ? static_cast<double>(st.delivered) / w.wall_seconds : 0;
+  w.threads = sys.worker_count();
+  w.auction_wall_us_mean = summarise(std::move(wall_latency_us)).mean;
+  out.series = world.series();
+  return out;
+}
+
+}  // namespace hac::fleet

@@ -1,0 +1,150 @@
+#include "hac/fleet/task.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "hac/fleet/bid.hpp"
+#include "hac/fleet/world.hpp"
+
+namespace hac::fleet {
+
+namespace {
+std::chrono::nanoseconds secs(double s) {
+  return std::chrono::nanoseconds(static_cast<std::int64_t>(std::llround(s * 1e9)));
+}
+}  // namespace
+
+Task::Task(World* world, const AuctionParams* auction, ActorRef dispatcher, TaskInfo info)
+    : world_(world), auction_(auction), dispatcher_(dispatcher), info_(info), backoff_(auction->backoff_initial) {}
+
+double Task::now_s(const Context& ctx) const { return static_cast<double>(ctx.now().count()) * 1e-9; }
+
+void Task::on_start(Context& ctx) {
+  TaskRecord& rec = world_->task_record(info_.id);
+  rec.info = info_;
+  world_->count_created();
+  world_->record({info_.created, static_cast<std::uint8_t>(EventKind::task_created), info_.id, info_.pickup,
+                  static_cast<double>(info_.drop), ctx.self_logical()});
+  if (info_.deadline > info_.created) ctx.schedule(secs(info_.deadline - now_s(ctx)), DeadlineReached{});
+  if (dispatcher_) {
+    ctx.send(dispatcher_, TaskOpen{info_});
+  } else {
+    announce(ctx);
+  }
+}
+
+void Task::announce(Context& ctx) {
+  ++round_;
+  bids_.clear();
+  next_bid_ = 0;
+  collecting_ = true;
+  // R_b shrinks with the congestion around the pickup (robots within R_max, over C_max).
+  const double in_rmax = world_->count_within(info_.pickup, auction_->r_max);
+  const double radius = bidding_radius(*auction_, in_rmax);
+  const auto congestion = static_cast<float>(congestion_ratio(*auction_, in_rmax));
+  thread_local std::vector<RobotId> hearers;
+  world_->robots_within(info_.pickup, radius, hearers);
+  const Announce a{info_, congestion, round_};
+  for (RobotId r : hearers) ctx.send(world_->robot_ref(r), a);
+  TaskRecord& rec = world_->task_record(info_.id);
+  if (rec.first_announce < 0) {
+    rec.first_announce = now_s(ctx);
+    rec.wall_announce_ns = std::chrono::steady_clock::now().time_since_epoch().count();
+  }
+  ++rec.announcements;
+  world_->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::announce), info_.id,
+                  static_cast<std::uint32_t>(hearers.size()), radius, ctx.self_logical()});
+  ctx.schedule(secs(auction_->bid_window), BidDeadline{round_});
+}
+
+void Task::on(Context&, const Bid& b) {
+  if (!collecting_ || b.round != round_ || awarded_ || done_) return;  // late or stale
+  bids_.push_back(b);
+  ++world_->task_record(info_.id).bids;
+}
+
+void Task::on(Context& ctx, const BidDeadline& d) {
+  if (d.round != round_ || awarded_ || done_) return;
+  collecting_ = false;
+  // Lowest cost first, ties to the lower robot id: the same bids give the same winner.
+  std::sort(bids_.begin(), bids_.end(),
+            [](const Bid& x, const Bid& y) { return x.cost != y.cost ? x.cost < y.cost : x.robot < y.robot; });
+  next_bid_ = 0;
+  award_next(ctx);
+}
+
+void Task::award_next(Context& ctx) {
+  if (next_bid_ >= bids_.size()) {
+    backoff(ctx);
+    return;
+  }
+  const Bid& b = bids_[next_bid_];
+  ctx.send(world_->robot_ref(b.robot), Award{info_, ctx.self(), b.cost});
+}
+
+void Task::on(Context& ctx, const AwardReply& r) {
+  if (done_ || awarded_) return;
+  if (next_bid_ >= bids_.size() || r.robot != bids_[next_bid_].robot) return;  // not the one asked
+  TaskRecord& rec = world_->task_record(info_.id);
+  if (r.accepted) {
+    awarded_ = true;
+    rec.state = TaskRecord::State::awarded;
+    rec.awarded = now_s(ctx);
+    rec.wall_award_ns = std::chrono::steady_clock::now().time_since_epoch().count();
+    rec.robot = r.robot;
+    rec.winning_bid = bids_[next_bid_].cost;
+    rec.final_bids.clear();
+    for (const Bid& b : bids_) rec.final_bids.emplace_back(b.robot, b.cost);
+    return;
+  }
+  ++rec.rejections;
+  world_->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::decline), info_.id, r.robot, 0, ctx.self_logical()});
+  ++next_bid_;
+  award_next(ctx);
+}
+
+void Task::backoff(Context& ctx) {
+  ctx.schedule(secs(backoff_), Reannounce{round_});
+  backoff_ = std::min(backoff_ * 2, auction_->backoff_max);
+}
+
+void Task::on(Context& ctx, const Reannounce& r) {
+  if (r.round != round_ || awarded_ || done_) return;
+  announce(ctx);
+}
+
+void Task::on(Context& ctx, const Assigned& a) {
+  if (done_ || awarded_) return;
+  awarded_ = true;
+  TaskRecord& rec = world_->task_record(info_.id);
+  rec.state = TaskRecord::State::awarded;
+  rec.awarded = now_s(ctx);
+  if (rec.first_announce < 0) rec.first_announce = info_.created;
+  rec.robot = a.robot;
+  rec.winning_bid = a.cost;
+}
+
+void Task::on(Context& ctx, const Delivered& d) {
+  if (done_) return;
+  done_ = true;
+  TaskRecord& rec = world_->task_record(info_.id);
+  rec.completed = d.time;
+  rec.energy = d.energy;
+  rec.state = d.time <= info_.deadline ? TaskRecord::State::on_time : TaskRecord::State::late;
+  world_->count_completed();
+  world_->record({d.time, static_cast<std::uint8_t>(EventKind::delivered), info_.id, d.robot, d.energy,
+                  ctx.self_logical()});
+  ctx.stop();
+}
+
+void Task::on(Context& ctx, const DeadlineReached&) {
+  if (done_ || awarded_) return;  // an awarded task is still delivered, late if need be
+  done_ = true;
+  world_->task_record(info_.id).state = TaskRecord::State::expired;
+  world_->count_expired();
+  if (dispatcher_) ctx.send(dispatcher_, Assigned{info_.id, no_robot, 0});  // withdraw
+  world_->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::expired), info_.id, 0, 0, ctx.self_logical()});
+  ctx.stop();
+}
+
+}  // namespace hac::fleet

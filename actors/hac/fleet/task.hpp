@@ -1,0 +1,53 @@
+#pragma once
+/// \file
+/// The task actor, the initiator of the auction (Phase 1, SYSTEM.md): it announces itself
+/// to the robots within R_b = R_max (1 - C_i / C_max) of its pickup, collects bids for the
+/// bid window, awards the lowest (ties: lower robot id), falls back to the next bid when the
+/// winner declines, re-announces with doubling backoff when nobody bid, and expires when
+/// its deadline passes unassigned. With a central allocator it registers with the
+/// Dispatcher instead. It records its outcome in the World and stops once delivered.
+
+#include <vector>
+
+#include "hac/fleet/protocol.hpp"
+#include "hac/runtime/actor_system.hpp"
+
+namespace hac::fleet {
+
+class World;
+
+class Task {
+ public:
+  using Handles = hac::Handles<Bid, AwardReply, Delivered, Assigned, BidDeadline, Reannounce, DeadlineReached>;
+
+  Task(World* world, const AuctionParams* auction, ActorRef dispatcher, TaskInfo info);
+
+  void on_start(Context& ctx);
+  void on(Context& ctx, const Bid& b);
+  void on(Context& ctx, const AwardReply& r);
+  void on(Context& ctx, const Delivered& d);
+  void on(Context& ctx, const Assigned& a);
+  void on(Context& ctx, const BidDeadline& d);
+  void on(Context& ctx, const Reannounce& r);
+  void on(Context& ctx, const DeadlineReached&);
+
+ private:
+  void announce(Context& ctx);
+  void award_next(Context& ctx);
+  void backoff(Context& ctx);
+  double now_s(const Context& ctx) const;
+
+  World* world_;
+  const AuctionParams* auction_;
+  ActorRef dispatcher_;
+  TaskInfo info_;
+  std::uint32_t round_ = 0;
+  bool collecting_ = false;
+  bool awarded_ = false;
+  bool done_ = false;
+  double backoff_ = 0;
+  std::vector<Bid> bids_;       ///< this round's bids
+  std::size_t next_bid_ = 0;    ///< the next one to award after a decline
+};
+
+}  // namespace hac::fleet

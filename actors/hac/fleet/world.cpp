@@ -1,0 +1,356 @@
+#include "hac/fleet/world.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <list>
+#include <mutex>
+#include <unordered_map>
+
+#include "hac/planning/distance_field.hpp"
+
+namespace hac::fleet {
+
+std::string_view event_name(EventKind k) {
+  switch (k) {
+    case EventKind::task_created: return "task";
+    case EventKind::announce: return "announce";
+    case EventKind::award: return "award";
+    case EventKind::decline: return "decline";
+    case EventKind::delivered: return "delivered";
+    case EventKind::expired: return "expired";
+    case EventKind::charge: return "charge";
+  }
+  return "?";
+}
+
+/// Events appended by one thread between two commits.
+struct World::EventBuffer {
+  std::vector<WorldEvent> events;
+};
+
+namespace {
+
+/// Per-thread cache of BFS distance fields (target -> distances), least recently used out.
+/// Exact distances: a cache hit or miss changes the speed, never the answer.
+class FieldCache {
+ public:
+  const std::vector<std::uint32_t>& field(const mapping::GridMap& map, CellIndex target) {
+    const Key key{&map, target};
+    if (auto it = index_.find(key); it != index_.end()) {
+      order_.splice(order_.begin(), order_, it->second);
+      return it->second->second;
+    }
+    if (index_.size() >= capacity_) {
+      index_.erase(order_.back().first);
+      order_.pop_back();
+    }
+    auto f = planning::distance_field(map, target);
+    order_.emplace_front(key, f ? std::move(*f) : std::vector<std::uint32_t>(map.size(), planning::unreachable_distance));
+    index_[key] = order_.begin();
+    return order_.front().second;
+  }
+
+ private:
+  struct Key {
+    const mapping::GridMap* map;
+    CellIndex target;
+    bool operator==(const Key&) const = default;
+  };
+  struct KeyHash {
+    std::size_t operator()(const Key& k) const {
+      return std::hash<const void*>{}(k.map) ^ (std::size_t{k.target} * 0x9E3779B97F4A7C15ull);
+    }
+  };
+  static constexpr std::size_t capacity_ = 256;
+  std::list<std::pair<Key, std::vector<std::uint32_t>>> order_;
+  std::unordered_map<Key, decltype(order_)::iterator, KeyHash> index_;
+};
+
+std::atomic<std::uint64_t> next_world_id{1};
+
+std::vector<std::uint32_t> multi_source_bfs(const mapping::GridMap& map, const std::vector<CellIndex>& sources,
+                                            std::vector<CellIndex>& owner) {
+  std::vector<std::uint32_t> dist(map.size(), planning::unreachable_distance);
+  owner.assign(map.size(), mapping::invalid_cell);
+  std::deque<CellIndex> q;
+  for (CellIndex s : sources) {  // sources in index order: ties go to the lower charger
+    if (!map.passable(s) || dist[s] == 0) continue;
+    dist[s] = 0;
+    owner[s] = s;
+    q.push_back(s);
+  }
+  std::array<CellIndex, 4> nb{};
+  while (!q.empty()) {
+    const CellIndex c = q.front();
+    q.pop_front();
+    const std::size_t n = map.neighbours(c, nb);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (dist[nb[i]] != planning::unreachable_distance) continue;
+      dist[nb[i]] = dist[c] + 1;
+      owner[nb[i]] = owner[c];
+      q.push_back(nb[i]);
+    }
+  }
+  return dist;
+}
+
+}  // namespace
+
+/// What one thread caches for one world: BFS fields and planners (one GridPlanner per
+/// thread). Keyed by the world's unique id, never by an address that a later world may
+/// reuse; a thread that moves to another world starts afresh.
+struct World::ThreadCache {
+  std::uint64_t world = 0;
+  FieldCache fields;
+  std::unique_ptr<planning::GridPlanner> planners[2];
+  World::EventBuffer* events = nullptr;
+};
+namespace {
+thread_local World::ThreadCache tl_cache;
+}  // namespace
+
+std::uint64_t World::tick_of(double seconds, double tick_seconds) {
+  return static_cast<std::uint64_t>(std::llround(seconds / tick_seconds));
+}
+
+World::World(std::shared_ptr<const mapping::GridMap> map, const FleetConfig& cfg,
+             std::vector<std::uint32_t> robot_class, std::vector<CellIndex> start)
+    : id_(next_world_id.fetch_add(1, std::memory_order_relaxed)),
+      map_(std::move(map)), cfg_(cfg), robot_class_(std::move(robot_class)) {
+  // Up in the air every cell within the walls is open (shelves are below cruise height).
+  auto air = std::make_shared<mapping::GridMap>(map_->rows(), map_->cols(), map_->name() + "/air");
+  for (std::size_t i = 0; i < map_->size(); ++i)
+    air->set_terrain(static_cast<CellIndex>(i), map_->terrain(static_cast<CellIndex>(i)) == mapping::Terrain::obstacle
+                                                    ? mapping::Terrain::free
+                                                    : map_->terrain(static_cast<CellIndex>(i)));
+  air_map_ = std::move(air);
+
+  double fastest = 0;
+  for (const RobotClass& c : cfg_.classes) fastest = std::max(fastest, c.speed);
+  if (fastest <= 0) fastest = 1;
+  tick_seconds_ = 1.0 / fastest;
+  for (const RobotClass& c : cfg_.classes)
+    period_.push_back(std::max<std::uint32_t>(1, static_cast<std::uint32_t>(std::lround(fastest / std::max(c.speed, 1e-9)))));
+
+  refs_.resize(robot_class_.size());
+  pos_ = std::move(start);
+  next_ = pos_;
+  robot_records_.resize(robot_class_.size());
+  for (RobotId r = 0; r < robot_class_.size(); ++r)
+    robot_records_[r].battery = 1.0f;
+
+  bucket_rows_ = (map_->rows() + bucket_size_ - 1) / bucket_size_;
+  bucket_cols_ = (map_->cols() + bucket_size_ - 1) / bucket_size_;
+  buckets_.assign(static_cast<std::size_t>(bucket_rows_ * bucket_cols_), {});
+  rebuild_radio();
+
+  auto chargers = map_->cells_of(mapping::Terrain::charger);
+  if (chargers.empty()) chargers = map_->cells_of(mapping::Terrain::drop);  // LoRR maps: service cells
+  charger_dist_[0] = multi_source_bfs(*map_, chargers, charger_of_[0]);
+  charger_dist_[1] = multi_source_bfs(*air_map_, chargers, charger_of_[1]);
+  stamp_.assign(map_->size(), 0);
+}
+
+World::~World() { close_trace(); }
+
+TaskRecord& World::task_record(TaskId t) { return task_records_[t]; }
+
+void World::rebuild_radio() {
+  for (auto& b : buckets_) b.clear();
+  for (RobotId r = 0; r < pos_.size(); ++r) {
+    const mapping::Cell c = map_->cell(pos_[r]);
+    buckets_[static_cast<std::size_t>((c.row / bucket_size_) * bucket_cols_ + c.col / bucket_size_)].push_back(r);
+  }
+}
+
+void World::robots_within(CellIndex center, double radius, std::vector<RobotId>& out) const {
+  out.clear();
+  if (radius < 0) return;
+  const mapping::Cell c = map_->cell(center);
+  const auto reach = static_cast<std::int32_t>(std::ceil(radius));
+  const std::int32_t br0 = std::max(0, (c.row - reach) / bucket_size_);
+  const std::int32_t br1 = std::min(bucket_rows_ - 1, (c.row + reach) / bucket_size_);
+  const std::int32_t bc0 = std::max(0, (c.col - reach) / bucket_size_);
+  const std::int32_t bc1 = std::min(bucket_cols_ - 1, (c.col + reach) / bucket_size_);
+  const double r2 = radius * radius;
+  for (std::int32_t br = br0; br <= br1; ++br)
+    for (std::int32_t bc = bc0; bc <= bc1; ++bc)
+      for (RobotId r : buckets_[static_cast<std::size_t>(br * bucket_cols_ + bc)]) {
+        const mapping::Cell p = map_->cell(pos_[r]);
+        const double dr = p.row - c.row, dc = p.col - c.col;
+        if (dr * dr + dc * dc <= r2) out.push_back(r);
+      }
+  std::sort(out.begin(), out.end());
+}
+
+std::uint32_t World::count_within(CellIndex center, double radius) const {
+  thread_local std::vector<RobotId> scratch;
+  robots_within(center, radius, scratch);
+  return static_cast<std::uint32_t>(scratch.size());
+}
+
+World::ThreadCache& World::cache() const {
+  if (tl_cache.world != id_) {
+    tl_cache.fields = FieldCache{};
+    tl_cache.planners[0].reset();
+    tl_cache.planners[1].reset();
+    tl_cache.events = nullptr;
+    tl_cache.world = id_;
+  }
+  return tl_cache;
+}
+
+std::uint32_t World::distance(CellIndex from, CellIndex to, bool aerial) const {
+  const mapping::GridMap& m = aerial ? *air_map_ : *map_;
+  if (from == to) return 0;
+  return cache().fields.field(m, to)[from];
+}
+
+std::uint32_t World::charger_distance(CellIndex cell, bool aerial) const { return charger_dist_[aerial ? 1 : 0][cell]; }
+CellIndex World::nearest_charger(CellIndex cell, bool aerial) const { return charger_of_[aerial ? 1 : 0][cell]; }
+
+planning::GridPath World::plan(CellIndex from, CellIndex to, bool aerial) const {
+  const auto& m = aerial ? air_map_ : map_;
+  auto& slot = cache().planners[aerial ? 1 : 0];
+  if (!slot) slot = std::make_unique<planning::GridPlanner>(m);
+  auto p = slot->plan(from, to);
+  return p ? std::move(*p) : planning::GridPath{};
+}
+
+World::EventBuffer& World::local_events() {
+  auto& slot = cache().events;
+  if (!slot) {
+    std::lock_guard lock(event_buffers_mutex_);
+    event_buffers_.push_back(std::make_unique<EventBuffer>());
+    slot = event_buffers_.back().get();
+  }
+  return *slot;
+}
+
+void World::record(const WorldEvent& e) { local_events().events.push_back(e); }
+
+bool World::open_trace(const std::string& path) {
+  trace_ = std::make_unique<std::ofstream>(path, std::ios::binary | std::ios::trunc);
+  if (!*trace_) {
+    trace_.reset();
+    return false;
+  }
+  // The first line describes the run, so a reader can replay it on the right map.
+  *trace_ << "{\"format\":\"hacfrl-trace\",\"version\":1,\"map\":\"" << map_->name() << "\",\"rows\":"
+          << map_->rows() << ",\"cols\":" << map_->cols() << ",\"robots\":" << pos_.size()
+          << ",\"tick_seconds\":" << tick_seconds_ << ",\"aerial\":[";
+  for (RobotId r = 0; r < pos_.size(); ++r) *trace_ << (r ? "," : "") << (aerial(r) ? 1 : 0);
+  *trace_ << "]}\n";
+  return true;
+}
+
+void World::close_trace() {
+  if (trace_) {
+    flush_events();
+    trace_->flush();
+    trace_.reset();
+  }
+}
+
+void World::flush_events() {
+  std::vector<WorldEvent> all;
+  for (auto& b : event_buffers_) {
+    all.insert(all.end(), b->events.begin(), b->events.end());
+    b->events.clear();
+  }
+  if (!trace_) return;
+  // A total order that does not depend on which worker recorded what.
+  std::sort(all.begin(), all.end(), [](const WorldEvent& x, const WorldEvent& y) {
+    if (x.time != y.time) return x.time < y.time;
+    if (x.kind != y.kind) return x.kind < y.kind;
+    if (x.a != y.a) return x.a < y.a;
+    if (x.b != y.b) return x.b < y.b;
+    return x.order < y.order;
+  });
+  char buf[160];
+  for (const WorldEvent& e : all) {
+    const int n = std::snprintf(buf, sizeof buf, "{\"t\":%.6f,\"ev\":\"%s\",\"a\":%u,\"b\":%u,\"v\":%.6g}\n", e.time,
+                                event_name(static_cast<EventKind>(e.kind)).data(), e.a, e.b, e.value);
+    trace_->write(buf, n);
+  }
+}
+
+void World::commit_tick(std::uint64_t k) {
+  tick_ = k;
+  // The validator: after this tick's moves, no two bodies of one layer share a cell (vertex
+  // conflict), and no two swapped cells (edge conflict). It reads bodies only, not what the
+  // robots believe.
+  std::uint64_t vertex = 0, edge = 0;
+  for (int layer = 0; layer < 2; ++layer) {
+    if (++stamp_gen_ == 0) {
+      std::fill(stamp_.begin(), stamp_.end(), 0);
+      stamp_gen_ = 1;
+    }
+    const std::uint32_t gen = stamp_gen_;
+    thread_local std::vector<std::uint32_t> occupant;
+    occupant.resize(map_->size());
+    for (RobotId r = 0; r < next_.size(); ++r) {
+      if (aerial(r) != (layer == 1)) continue;
+      const CellIndex c = next_[r];
+      if (stamp_[c] == gen) {
+        ++vertex;
+      } else {
+        stamp_[c] = gen;
+        occupant[c] = r;
+      }
+    }
+    for (RobotId r = 0; r < next_.size(); ++r) {
+      if (aerial(r) != (layer == 1) || next_[r] == pos_[r]) continue;
+      // r moved from a to b; a swap is someone who moved from b to a.
+      const CellIndex a = pos_[r], b = next_[r];
+      if (stamp_[a] == gen) {
+        const RobotId o = occupant[a];
+        if (o != r && pos_[o] == b && next_[o] == a && r < o) ++edge;
+      }
+    }
+  }
+  vertex_conflicts_ += vertex;
+  edge_conflicts_ += edge;
+  pos_ = next_;
+  rebuild_radio();
+
+  TickSample s;
+  s.tick = k;
+  s.time = static_cast<double>(k) * tick_seconds_;
+  double battery = 0;
+  for (const RobotRecord& rr : robot_records_) {
+    switch (rr.activity) {
+      case RobotActivity::moving: ++s.moving; break;
+      case RobotActivity::idle: ++s.idle; break;
+      case RobotActivity::charging: ++s.charging; break;
+      default: break;
+    }
+    battery += rr.battery;
+  }
+  s.battery_mean = robot_records_.empty() ? 0 : battery / static_cast<double>(robot_records_.size());
+  s.completed = tasks_completed();
+  s.open_tasks = tasks_created() - s.completed - tasks_expired();
+  s.vertex_conflicts = vertex;
+  s.edge_conflicts = edge;
+  series_.push_back(s);
+
+  if (trace_) {
+    flush_events();
+    std::string line;
+    line.reserve(16 + pos_.size() * 7);
+    line += "{\"tick\":";
+    line += std::to_string(k);
+    line += ",\"pos\":[";
+    for (RobotId r = 0; r < pos_.size(); ++r) {
+      if (r) line += ',';
+      line += std::to_string(pos_[r]);
+    }
+    line += "]}\n";
+    trace_->write(line.data(), static_cast<std::streamsize>(line.size()));
+  } else {
+    for (auto& b : event_buffers_) b->events.clear();
+  }
+}
+
+}  // namespace hac::fleet

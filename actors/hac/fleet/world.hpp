@@ -1,0 +1,200 @@
+#pragma once
+/// \file
+/// The simulated world around the actors: where every robot body is (ground truth), what a
+/// radio broadcast reaches, distances on the map, and the per-tick bookkeeping: the
+/// independent conflict validator, the trace, and the records robots and tasks leave.
+///
+/// Thread contract. During a virtual-time run, actors on several workers use the world at
+/// once, so every mutable part has one writer: a robot writes only its own body slot and
+/// record, a task only its own record; broadcasts read the positions of the last committed
+/// tick. commit_tick() and the setup calls run on the main thread between runs, when no
+/// actor runs (the runtime's barrier orders them).
+
+#include <cstdint>
+#include <atomic>
+#include <fstream>
+#include <mutex>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "hac/fleet/config.hpp"
+#include "hac/fleet/protocol.hpp"
+#include "hac/fleet/results.hpp"
+#include "hac/mapping/grid_map.hpp"
+#include "hac/planning/grid_planner.hpp"
+
+namespace hac::fleet {
+
+/// What a robot is doing (for the series and the trace).
+enum class RobotActivity : std::uint8_t { idle, moving, handling, charging, dead };
+
+/// What a robot leaves behind (written by its actor only).
+struct RobotRecord {
+  std::uint64_t cells_moved = 0;
+  double energy_used = 0;
+  std::uint64_t tasks_done = 0;
+  std::uint64_t charging_trips = 0;
+  bool depleted = false;
+  RobotActivity activity = RobotActivity::idle;
+  float battery = 1;
+};
+
+/// What a task leaves behind (written by its actor only).
+struct TaskRecord {
+  enum class State : std::uint8_t { open, awarded, on_time, late, expired };
+  State state = State::open;
+  TaskInfo info;
+  double first_announce = -1;
+  double awarded = -1;
+  double completed = -1;
+  RobotId robot = no_robot;
+  double winning_bid = 0;
+  double energy = 0;
+  std::uint32_t announcements = 0;
+  std::uint32_t bids = 0;
+  std::uint32_t rejections = 0;
+  /// Wall clock (steady, ns) at the first announcement and at the award: how long the
+  /// decision took in real time. Not deterministic; reported in WallStats only.
+  std::int64_t wall_announce_ns = 0, wall_award_ns = 0;
+  /// The bids received in the round that awarded the task (robot, cost), for the
+  /// optimality comparison.
+  std::vector<std::pair<RobotId, double>> final_bids;
+};
+
+/// A trace or log event (task and reservation events in the trace).
+struct WorldEvent {
+  double time = 0;
+  std::uint8_t kind = 0;  ///< see event_name()
+  std::uint32_t a = 0, b = 0;
+  double value = 0;
+  std::uint64_t order = 0;  ///< sender-side sequence: sorts ties deterministically
+};
+
+enum class EventKind : std::uint8_t { task_created, announce, award, decline, delivered, expired, charge };
+std::string_view event_name(EventKind k);
+
+class World {
+ public:
+  struct EventBuffer;
+  struct ThreadCache;  ///< per-thread caches (world.cpp)
+  /// A world on `map` for `classes` of robots; the robot of index i has class
+  /// `robot_class[i]` and starts at `start[i]`.
+  World(std::shared_ptr<const mapping::GridMap> map, const FleetConfig& cfg,
+        std::vector<std::uint32_t> robot_class, std::vector<CellIndex> start);
+  ~World();
+
+  const mapping::GridMap& map() const { return *map_; }
+  std::shared_ptr<const mapping::GridMap> map_ptr() const { return map_; }
+  /// Drones fly over shelves: every cell in the map's bounds is passable up there.
+  const mapping::GridMap& air_map() const { return *air_map_; }
+  const FleetConfig& config() const { return cfg_; }
+
+  std::size_t robot_count() const { return robot_class_.size(); }
+  const RobotClass& robot_class(RobotId r) const { return cfg_.classes[robot_class_[r]]; }
+  bool aerial(RobotId r) const { return robot_class(r).aerial; }
+  void set_robot_ref(RobotId r, ActorRef ref) { refs_[r] = ref; }
+  ActorRef robot_ref(RobotId r) const { return refs_[r]; }
+
+  // ---- time ----
+  double tick_seconds() const { return tick_seconds_; }
+  /// Ticks between two moves of robot r (its speed relative to the fastest class).
+  std::uint32_t move_period(RobotId r) const { return period_[robot_class_[r]]; }
+  std::uint64_t tick() const { return tick_; }
+  static std::uint64_t tick_of(double seconds, double tick_seconds);
+
+  // ---- bodies (ground truth) ----
+  /// Position at the last committed tick.
+  CellIndex position(RobotId r) const { return pos_[r]; }
+  /// Moves robot r's body to `cell` at the coming tick boundary (its own slot only).
+  void move_body(RobotId r, CellIndex cell) { next_[r] = cell; }
+  CellIndex pending_position(RobotId r) const { return next_[r]; }
+
+  // ---- radio ----
+  /// Robots (of any layer) within Euclidean distance `radius` (cells) of `center`, as of the
+  /// last committed tick, in ascending id order.
+  void robots_within(CellIndex center, double radius, std::vector<RobotId>& out) const;
+  std::uint32_t count_within(CellIndex center, double radius) const;
+
+  // ---- distances ----
+  /// Shortest 4-connected path length from `from` to `to` for a ground (or aerial) robot;
+  /// UINT32_MAX if unreachable. Exact (BFS fields cached per thread).
+  std::uint32_t distance(CellIndex from, CellIndex to, bool aerial) const;
+  /// Distance to the nearest charger from `cell`, and that charger.
+  std::uint32_t charger_distance(CellIndex cell, bool aerial) const;
+  CellIndex nearest_charger(CellIndex cell, bool aerial) const;
+  /// A shortest path (ground or aerial); empty if none. Deterministic.
+  planning::GridPath plan(CellIndex from, CellIndex to, bool aerial) const;
+
+  // ---- records ----
+  RobotRecord& robot_record(RobotId r) { return robot_records_[r]; }
+  const RobotRecord& robot_record(RobotId r) const { return robot_records_[r]; }
+  /// The record of task t; the table is sized once at setup (set_task_capacity), so a
+  /// task's record never moves while actors run.
+  TaskRecord& task_record(TaskId t);
+  const std::vector<TaskRecord>& task_records() const { return task_records_; }
+  void set_task_capacity(std::size_t n) { task_records_.resize(n); }
+  /// Task totals so far (commutative counters: the same at any thread count).
+  void count_created() { created_.fetch_add(1, std::memory_order_relaxed); }
+  void count_completed() { completed_.fetch_add(1, std::memory_order_relaxed); }
+  void count_expired() { expired_.fetch_add(1, std::memory_order_relaxed); }
+  std::uint64_t tasks_created() const { return created_.load(std::memory_order_relaxed); }
+  std::uint64_t tasks_completed() const { return completed_.load(std::memory_order_relaxed); }
+  std::uint64_t tasks_expired() const { return expired_.load(std::memory_order_relaxed); }
+  /// Appends an event (thread-safe; merged in a deterministic order at commit).
+  void record(const WorldEvent& e);
+
+  // ---- tick commit (main thread, between runs) ----
+  /// Applies the pending moves of tick k, checks them (vertex and edge conflicts, per
+  /// layer), writes the trace line and the series sample.
+  void commit_tick(std::uint64_t k);
+  std::uint64_t vertex_conflicts() const { return vertex_conflicts_; }
+  std::uint64_t edge_conflicts() const { return edge_conflicts_; }
+  const std::vector<TickSample>& series() const { return series_; }
+  /// Opens the JSON Lines trace; false if the file cannot be written.
+  bool open_trace(const std::string& path);
+  void close_trace();
+
+ private:
+  EventBuffer& local_events();
+  ThreadCache& cache() const;
+  void rebuild_radio();
+  void flush_events();
+
+  std::uint64_t id_;  ///< unique per World in the process (thread caches key on it)
+  std::shared_ptr<const mapping::GridMap> map_;
+  std::shared_ptr<const mapping::GridMap> air_map_;
+  FleetConfig cfg_;
+  std::vector<std::uint32_t> robot_class_;
+  std::vector<ActorRef> refs_;
+  std::vector<std::uint32_t> period_;
+  double tick_seconds_ = 1;
+  std::uint64_t tick_ = 0;
+
+  std::vector<CellIndex> pos_, next_;
+  // Radio: robots bucketed by square blocks of cells.
+  std::int32_t bucket_size_ = 8, bucket_rows_ = 1, bucket_cols_ = 1;
+  std::vector<std::vector<RobotId>> buckets_;
+
+  // Charger distance fields (multi-source BFS), ground and air.
+  std::vector<std::uint32_t> charger_dist_[2];
+  std::vector<CellIndex> charger_of_[2];
+
+  std::vector<RobotRecord> robot_records_;
+  std::vector<TaskRecord> task_records_;
+  // relaxed: pure counters, read on the main thread after the run's barrier.
+  std::atomic<std::uint64_t> created_{0}, completed_{0}, expired_{0};
+
+  std::vector<std::unique_ptr<EventBuffer>> event_buffers_;
+  std::mutex event_buffers_mutex_;  // registering a thread's buffer only
+
+  std::uint64_t vertex_conflicts_ = 0, edge_conflicts_ = 0;
+  std::vector<TickSample> series_;
+  std::unique_ptr<std::ofstream> trace_;
+  std::vector<std::uint32_t> stamp_;  // per-cell scratch for the validator
+  std::uint32_t stamp_gen_ = 0;
+};
+
+}  // namespace hac::fleet

@@ -1,0 +1,99 @@
+# hacfrl run configuration: every key with its default (docs/config.md).
+# Units: cells, seconds, kilograms, joules. Keys left out keep their defaults; unknown
+# keys are errors. Command-line options override this file.
+map:                             # where the map comes from
+  kind: generated                # generated (built-in layout) | movingai (.map) | lorr (LoRR .json)
+  path: ""                       # the .map or .json file for movingai / lorr (relative to the cwd)
+  warehouse:                     # the generated layout (read for kind: generated)
+    shelf_block_rows: 18         # shelf blocks stacked top to bottom
+    shelf_block_cols: 8          # shelf blocks side by side
+    shelf_block_height: 2        # rows of one block, cells
+    shelf_block_width: 10        # columns of one block, cells
+    aisle_width: 2               # free cells between neighbouring blocks (>= 1)
+    border_width: 3              # free corridor around the blocks, cells (>= 1)
+    pick_stations: 200           # pick cells spread over the shelf faces
+    drop_stations: 40            # drop cells, alternately on the left and right edge
+    chargers: 60                 # charger cells along the top edge
+    name: hac_warehouse          # map name, as reported in the results
+robots: 1000                     # robots in the fleet
+robot_classes:                   # robot kinds, mixed by share (a list replaces the defaults)
+  - name: agv                    # unique name ([A-Za-z0-9_-]), as used by --robot-mix
+    aerial: false                # drones fly over shelves (no ground conflicts)
+    speed: 1                     # cells per second
+    payload_capacity: 50         # kg
+    battery_capacity: 36000      # J
+    energy_per_cell: 25          # J per cell moved, unloaded
+    energy_per_cell_per_kg: 0.5  # extra J per cell per kg carried
+    energy_idle: 1               # J per second doing nothing
+    energy_per_load: 40          # J per pick-up or drop-off
+    charge_rate: 400             # J per second on a charger
+    share: 0.6                   # relative share of the fleet (>= 0)
+  - name: fast
+    aerial: false
+    speed: 2
+    payload_capacity: 20
+    battery_capacity: 36000
+    energy_per_cell: 18
+    energy_per_cell_per_kg: 0.5
+    energy_idle: 1
+    energy_per_load: 40
+    charge_rate: 400
+    share: 0.15
+  - name: heavy
+    aerial: false
+    speed: 0.5
+    payload_capacity: 200
+    battery_capacity: 72000
+    energy_per_cell: 60
+    energy_per_cell_per_kg: 0.3
+    energy_idle: 1
+    energy_per_load: 80
+    charge_rate: 800
+    share: 0.15
+  - name: drone
+    aerial: true
+    speed: 2
+    payload_capacity: 5
+    battery_capacity: 12000
+    energy_per_cell: 30
+    energy_per_cell_per_kg: 4
+    energy_idle: 2
+    energy_per_load: 20
+    charge_rate: 300
+    share: 0.1
+tasks:                           # how tasks arrive
+  count: 5000                    # tasks to create (Poisson) or to take from the task file
+  rate: 4                        # arrivals per second (Poisson)
+  payload_min: 1                 # kg
+  payload_max: 40                # kg (>= payload_min)
+  deadline_min: 120              # s after arrival
+  deadline_max: 600              # s after arrival (>= deadline_min)
+  priority_min: 0.1              # priority P is uniform in (priority_min, 1]
+  share_transport: 0.5           # relative share of transport tasks
+  share_pick: 0.3                # relative share of pick tasks
+  share_restock: 0.2             # relative share of restock tasks
+  handling_time: 2               # s to pick up, and again to drop off
+  file: ""                       # LoRR instance whose task file gives the errands ("" = Poisson)
+auction:                         # Phase 1: the fast auction
+  r_max: 40                      # R_max, cells: bidding radius with no congestion
+  c_max: 30                      # C_max: robots within R_max at which R_b reaches 0
+  r_min: 6                       # cells: floor of R_b (<= r_max)
+  lambda1: 0.5                   # battery term of the bid (Eq. 4/9)
+  lambda2: 0.25                  # queue term of the bid
+  lambda3: 0.1                   # priority term of the bid
+  bid_window: 0.02               # s a task collects bids after announcing
+  backoff_initial: 0.25          # s before re-announcing when nobody bid
+  backoff_max: 8                 # s, cap of the doubling backoff (>= backoff_initial)
+  max_queue: 3                   # tasks a robot may hold besides its current one
+  battery_reserve: 0.1           # fraction kept beyond trip + way to a charger
+allocator: hacfrl                # hacfrl (auction) | greedy (nearest idle) | optimal (LEMON)
+sim:                             # simulation
+  seed: 1                        # random seed
+  threads: 0                     # worker threads; 0 = one per hardware thread
+  duration: 0                    # s of simulated time; 0 = until every task has ended
+  max_duration: 36000            # s, hard horizon when duration is 0
+  battery_low: 0.25              # battery fraction below which a robot goes to charge
+  dispatch_period: 1             # s between rounds of greedy / optimal
+output: results.json             # results JSON ("" = none); wall stats go to <stem>.wall.json
+trace: ""                        # JSON Lines trace of every tick ("" = none)
+series: ""                       # per-tick CSV series ("" = none)

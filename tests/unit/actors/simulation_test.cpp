@@ -1,0 +1,115 @@
+// Whole runs: conservation of tasks, determinism across thread counts, the auction beside
+// the optimal assignment.
+#include "hac/fleet/simulation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace hac::fleet {
+namespace {
+
+FleetConfig small(std::uint64_t seed, unsigned threads) {
+  FleetConfig cfg;
+  cfg.map.warehouse.shelf_block_rows = 4;
+  cfg.map.warehouse.shelf_block_cols = 3;
+  cfg.map.warehouse.pick_stations = 30;
+  cfg.map.warehouse.drop_stations = 8;
+  cfg.map.warehouse.chargers = 6;
+  cfg.robots = 30;
+  cfg.tasks.count = 120;
+  cfg.tasks.rate = 2.0;
+  cfg.sim.seed = seed;
+  cfg.sim.threads = threads;
+  cfg.output.clear();
+  return cfg;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(Simulation, EveryTaskIsAccountedFor) {
+  for (AllocatorKind kind : {AllocatorKind::hacfrl, AllocatorKind::greedy, AllocatorKind::optimal}) {
+    FleetConfig cfg = small(3, 2);
+    cfg.allocator = kind;
+    auto out = run_simulation(cfg);
+    ASSERT_TRUE(out.has_value()) << out.error();
+    const Results& r = out->results;
+    EXPECT_EQ(r.tasks_created, 120u) << to_string(kind);
+    EXPECT_EQ(r.tasks_created,
+              r.tasks_completed_on_time + r.tasks_completed_late + r.tasks_expired + r.tasks_pending)
+        << to_string(kind);
+    EXPECT_GT(r.tasks_completed_on_time, 60u) << to_string(kind);  // a working fleet
+    EXPECT_EQ(r.cell_actors, r.free_cells);
+    EXPECT_GT(r.distance_cells, 0u);
+  }
+}
+
+TEST(Simulation, SameSeedSameResultsAndTraceAtOneAndTwoThreads) {
+  const auto dir = std::filesystem::temp_directory_path() / "hacfrl_determinism";
+  std::filesystem::create_directories(dir);
+  std::vector<std::string> traces;
+  std::vector<Results> results;
+  for (unsigned threads : {1u, 2u}) {
+    FleetConfig cfg = small(11, threads);
+    cfg.trace = (dir / ("trace" + std::to_string(threads) + ".jsonl")).string();
+    auto out = run_simulation(cfg);
+    ASSERT_TRUE(out.has_value()) << out.error();
+    results.push_back(out->results);
+    traces.push_back(slurp(cfg.trace));
+  }
+  ASSERT_FALSE(traces[0].empty());
+  EXPECT_EQ(traces[0], traces[1]);
+  EXPECT_EQ(results[0].trace_hash, results[1].trace_hash);
+  EXPECT_EQ(results[0].tasks_completed_on_time, results[1].tasks_completed_on_time);
+  EXPECT_EQ(results[0].energy_total_j, results[1].energy_total_j);
+  EXPECT_EQ(results[0].messages_total, results[1].messages_total);
+  EXPECT_EQ(results[0].completion_time.mean, results[1].completion_time.mean);
+}
+
+TEST(Simulation, DifferentSeedsDiffer) {
+  auto a = run_simulation(small(1, 2));
+  auto b = run_simulation(small(2, 2));
+  ASSERT_TRUE(a && b);
+  EXPECT_NE(a->results.trace_hash, b->results.trace_hash);
+}
+
+// The auction is decentralised and greedy per task; on the same snapshots (the tasks awarded
+// in a 1 s window, with the bids they received and the queue term of repeated wins) the
+// optimal assignment is a lower bound. We state the factor: on these small, contended
+// instances (bursts of tasks for few robots) the auction stays within 25% of it on average.
+TEST(Simulation, AuctionCostIsWithinAStatedFactorOfOptimal) {
+  std::uint64_t snapshots = 0;
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u}) {
+    FleetConfig cfg = small(seed, 1);
+    cfg.robots = 12;
+    cfg.tasks.count = 80;
+    cfg.tasks.rate = 20;
+    auto out = run_simulation(cfg);
+    ASSERT_TRUE(out.has_value());
+    const Results& r = out->results;
+    snapshots += r.optimality_snapshots;
+    if (r.optimality_snapshots == 0) continue;
+    EXPECT_GE(r.auction_over_optimal, 1.0 - 1e-9) << "optimal must be a lower bound";
+    EXPECT_LE(r.auction_over_optimal, 1.25) << "seed " << seed;
+  }
+  EXPECT_GT(snapshots, 5u);  // the comparison really ran
+}
+
+TEST(Simulation, BadMapFileIsAClearError) {
+  FleetConfig cfg = small(1, 1);
+  cfg.map.kind = MapSource::Kind::movingai;
+  cfg.map.path = "/nonexistent/dir/x.map";
+  auto out = run_simulation(cfg);
+  ASSERT_FALSE(out.has_value());
+  EXPECT_NE(out.error().find("/nonexistent/dir/x.map"), std::string::npos) << out.error();
+}
+
+}  // namespace
+}  // namespace hac::fleet

@@ -1,0 +1,246 @@
+// The hacfrl command as a user meets it: the built binary (HACFRL_BIN) run through the shell
+// in a scratch directory, its exit code, stdout, stderr and the files it writes.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "../actors/scratch_dir.hpp"
+#include "hac/fleet/config_io.hpp"
+
+namespace hac::fleet {
+namespace {
+
+using test::read_file;
+using test::write_file;
+
+struct Outcome {
+  int code = -1;  ///< exit code; -1 when killed (e.g. by the timeout)
+  std::string out, err;
+};
+
+class Cli : public test::ScratchDir {
+ protected:
+  /// Runs `hacfrl <args>` (shell syntax) in dir(), at most `timeout_s` seconds.
+  Outcome hacfrl(const std::string& args, int timeout_s = 120) const {
+    const std::string cmd = "cd '" + dir().string() + "' && timeout " + std::to_string(timeout_s) +
+                            " '" + HACFRL_BIN + "' " + args +
+                            " >stdout.txt 2>stderr.txt </dev/null";
+    const int status = std::system(cmd.c_str());
+    Outcome o;
+    if (WIFEXITED(status)) o.code = WEXITSTATUS(status);
+    if (o.code == 124) o.code = -1;  // timeout(1) killed it
+    o.out = read_file(dir() / "stdout.txt");
+    o.err = read_file(dir() / "stderr.txt");
+    return o;
+  }
+
+  /// Expects exit code 2 and `part` in stderr.
+  void expect_bad_input(const std::string& args, const std::string& part) const {
+    SCOPED_TRACE("hacfrl " + args);
+    const Outcome o = hacfrl(args);
+    EXPECT_EQ(o.code, 2) << o.err;
+    EXPECT_NE(o.err.find(part), std::string::npos) << "stderr:\n" << o.err;
+  }
+};
+
+// --- Help ---------------------------------------------------------------------------------
+
+TEST_F(Cli, HelpDocumentsEveryOptionWithDefaults) {
+  const Outcome top = hacfrl("--help");
+  EXPECT_EQ(top.code, 0);
+  EXPECT_NE(top.out.find("run"), std::string::npos);
+  EXPECT_NE(top.out.find("demo"), std::string::npos);
+
+  const Outcome run = hacfrl("run --help");
+  EXPECT_EQ(run.code, 0);
+  for (const char* part : {"--config",
+                           "--map ",
+                           "--map-kind",
+                           "--robots N=1000",
+                           "--robot-mix",
+                           "--tasks N=5000",
+                           "--rate R=4",
+                           "--task-file",
+                           "--allocator NAME=hacfrl",
+                           "--seed N=1",
+                           "--threads N=0",
+                           "--duration S=0",
+                           "--output FILE=results.json",
+                           "--trace",
+                           "--series",
+                           "--set",
+                           "--print-config",
+                           "--no-progress",
+                           "--progress",
+                           "per second",
+                           "Exit codes"})
+    EXPECT_NE(run.out.find(part), std::string::npos) << part << " in\n" << run.out;
+}
+
+TEST_F(Cli, NoSubcommandIsBadInput) {
+  const Outcome o = hacfrl("");
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("subcommand"), std::string::npos) << o.err;
+}
+
+// --- Bad option values --------------------------------------------------------------------
+
+TEST_F(Cli, BadOptionValuesExitWithTwoAndNameTheOption) {
+  expect_bad_input("run --robots abc", "--robots abc: robots: expected a whole number");
+  expect_bad_input("run --robots -5", "--robots -5: robots: must not be negative, is -5");
+  expect_bad_input("run --seed -1", "--seed -1: sim.seed: must not be negative");
+  expect_bad_input("run --threads 5000", "--threads: sim.threads: must be in [0, 1024]");
+  expect_bad_input("run --robots 0", "--robots: robots: must be at least 1, is 0");
+  expect_bad_input("run --rate -1", "--rate: tasks.rate: must be greater than 0");
+  expect_bad_input("run --allocator best",
+                   "--allocator best: allocator: expected hacfrl, greedy or optimal");
+  expect_bad_input("run --robot-mix agv:1,robot:2",
+                   "no robot class is named \"robot\"; the classes are agv, fast, heavy, drone");
+  expect_bad_input("run --robot-mix agv:0", "--robot-mix agv:0: the shares sum to 0");
+  expect_bad_input("run --map-kind png", "--map-kind png: expected generated, movingai or lorr");
+  expect_bad_input("run --map-kind movingai", "map.path: is empty");
+  expect_bad_input("run --map layout.txt", "cannot tell the map kind from the extension");
+  expect_bad_input("run --set auction.lamda1=1", "did you mean \"lambda1\"");
+  expect_bad_input("run --set auction.lambda1=-1",
+                   "--set: auction.lambda1: must not be negative, is -1");
+  expect_bad_input("run --no-such-option", "no-such-option");
+  expect_bad_input("run --progress --no-progress", "exclude each other");
+}
+
+TEST_F(Cli, BadConfigFilesNameFileLineAndField) {
+  expect_bad_input("run --config missing.yaml", "missing.yaml: does not exist");
+  write_file(dir() / "typo.yaml", "robots: 10\ntasks:\n  rat: 2\n");
+  expect_bad_input(
+      "run --config typo.yaml",
+      "typo.yaml:3:3: tasks.rat: unknown key \"rat\" in tasks; did you mean \"rate\"?");
+  write_file(dir() / "type.yaml", "robot_classes:\n  - name: a\n    speed: fast\n");
+  expect_bad_input("run --config type.yaml",
+                   "type.yaml:3:12: robot_classes[0].speed: expected a number, got \"fast\"");
+  write_file(dir() / "syntax.yaml", "robots: [1, 2\n");
+  expect_bad_input("run --config syntax.yaml", "syntax.yaml:");
+  write_file(dir() / "range.yaml", "tasks:\n  priority_min: 1.5\n");
+  expect_bad_input("run --config range.yaml",
+                   "range.yaml:2:17: tasks.priority_min: must be in (0, 1), is 1.5");
+}
+
+TEST_F(Cli, BadMapFilesNameFileAndLine) {
+  write_file(dir() / "bad.map", "type octile\nheight 3\nwidth 4\nmap\n....\n...\n....\n");
+  expect_bad_input("run --map bad.map", "bad.map:6");
+  expect_bad_input("run --map missing.map", "missing.map");
+  write_file(dir() / "small.map", "type octile\nheight 2\nwidth 3\nmap\n...\n.@.\n");
+  expect_bad_input("run --map small.map --robots 6", "6 robots do not fit on the 5 free cells");
+  expect_bad_input("run --set map.warehouse.pick_stations=100000", "map.warehouse.");
+}
+
+TEST_F(Cli, UnwritableOutputIsFoundBeforeTheRun) {
+  expect_bad_input("run --output no_dir/r.json", "directory no_dir does not exist");
+  expect_bad_input("run --series no_dir/s.csv", "directory no_dir does not exist");
+  expect_bad_input("run --trace no_dir/t.jsonl", "directory no_dir does not exist");
+  expect_bad_input("run --output r.json --trace r.json", "trace");
+}
+
+// --- The effective configuration ----------------------------------------------------------
+
+TEST_F(Cli, PrintConfigOfTheDefaultsIsTheDumpOfTheDefaults) {
+  const Outcome o = hacfrl("run --print-config");
+  EXPECT_EQ(o.code, 0) << o.err;
+  const FleetConfig defaults;
+  EXPECT_EQ(o.out, dump_config_yaml(defaults));
+  EXPECT_EQ(o.err, "");
+}
+
+TEST_F(Cli, OptionsOverrideTheFileAndSetComesLast) {
+  write_file(dir() / "c.yaml", "robots: 5\ntasks:\n  rate: 3\nallocator: greedy\n");
+  const Outcome o = hacfrl(
+      "run --config c.yaml --robots 7 --robot-mix agv:1 --set auction.lambda1=0.75 "
+      "--set robot_classes[1].speed=3 --seed 9 --threads 2 --duration 60 --tasks 11 "
+      "--output out.json --trace t.jsonl --series s.csv --print-config");
+  ASSERT_EQ(o.code, 0) << o.err;
+  auto cfg = parse_config_yaml(o.out, "stdout");
+  ASSERT_TRUE(cfg.has_value()) << cfg.error().message();
+  EXPECT_EQ(cfg->robots, 7u);                        // option over file
+  EXPECT_EQ(cfg->tasks.rate, 3.0);                   // file over default
+  EXPECT_EQ(cfg->allocator, AllocatorKind::greedy);  // file
+  EXPECT_EQ(cfg->auction.lambda1, 0.75);
+  EXPECT_EQ(cfg->classes[0].share, 1.0);
+  EXPECT_EQ(cfg->classes[1].share, 0.0);
+  EXPECT_EQ(cfg->classes[1].speed, 3.0);
+  EXPECT_EQ(cfg->sim.seed, 9u);
+  EXPECT_EQ(cfg->sim.threads, 2u);
+  EXPECT_EQ(cfg->sim.duration, 60.0);
+  EXPECT_EQ(cfg->tasks.count, 11u);
+  EXPECT_EQ(cfg->output, "out.json");
+  EXPECT_EQ(cfg->trace, "t.jsonl");
+  EXPECT_EQ(cfg->series, "s.csv");
+}
+
+TEST_F(Cli, MapOptionTellsTheKindFromTheExtension) {
+  write_file(dir() / "m.map", "type octile\nheight 2\nwidth 3\nmap\n...\n...\n");
+  const Outcome o = hacfrl("run --map m.map --print-config");
+  ASSERT_EQ(o.code, 0) << o.err;
+  auto cfg = parse_config_yaml(o.out, "stdout");
+  ASSERT_TRUE(cfg.has_value()) << cfg.error().message();
+  EXPECT_EQ(cfg->map.kind, MapSource::Kind::movingai);
+  EXPECT_EQ(cfg->map.path, "m.map");
+
+  const Outcome lorr = hacfrl("run --map inst.json --print-config");
+  ASSERT_EQ(lorr.code, 0) << lorr.err;
+  EXPECT_NE(lorr.out.find("kind: lorr"), std::string::npos);
+  const Outcome forced = hacfrl("run --map m.txt --map-kind movingai --print-config");
+  EXPECT_EQ(forced.code, 0) << forced.err;
+  expect_bad_input("run --map m.map --map-kind generated", "built-in layout, not a file");
+}
+
+// --- Runs ---------------------------------------------------------------------------------
+
+TEST_F(Cli, DemoStillRuns) {
+  const Outcome o = hacfrl("demo --actors 100 --threads 1");
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.out.find("trace hash"), std::string::npos) << o.out;
+}
+
+TEST_F(Cli, SmallRunWritesResultsWallStatsSeriesAndASummary) {
+  const Outcome o = hacfrl(
+      "run --robots 20 --tasks 40 --threads 1 --output out.json --series s.csv "
+      "--trace t.jsonl");
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_EQ(o.err, "");  // no progress bar: stderr is not a terminal
+  for (const char* part : {"success rate", "completion time", "vertex conflicts", "ms per tick",
+                           "results: out.json", "wall stats: out.wall.json"})
+    EXPECT_NE(o.out.find(part), std::string::npos) << part << " in\n" << o.out;
+  const auto results = nlohmann::json::parse(read_file(dir() / "out.json"));
+  EXPECT_EQ(results["tasks"]["tasks_created"], 40);
+  EXPECT_EQ(results["tasks"]["conservation_holds"], true);
+  EXPECT_EQ(results["run"]["robots"], 20);
+  const auto wall = nlohmann::json::parse(read_file(dir() / "out.wall.json"));
+  EXPECT_GT(wall["wall_seconds"].get<double>(), 0.0);
+  const std::string series = read_file(dir() / "s.csv");
+  EXPECT_EQ(series.rfind("tick,time,", 0), 0u);
+  EXPECT_GT(std::count(series.begin(), series.end(), '\n'), 2);
+  EXPECT_TRUE(std::filesystem::exists(dir() / "t.jsonl"));
+}
+
+TEST_F(Cli, ForcedProgressGoesToStderr) {
+  const Outcome o = hacfrl("run --robots 10 --tasks 10 --threads 1 --output '' --progress");
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.err.find("10/10 tasks"), std::string::npos) << o.err;
+  EXPECT_EQ(o.out.find("\r"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir() / "results.json"));
+}
+
+TEST_F(Cli, SameSeedSameResultsFileAtOneAndTwoThreads) {
+  const std::string run = "run --robots 30 --tasks 60 --seed 7 --no-progress ";
+  const Outcome one = hacfrl(run + "--threads 1 --output one.json", 60);
+  ASSERT_EQ(one.code, 0) << one.err;
+  const Outcome two = hacfrl(run + "--threads 2 --output two.json", 60);
+  ASSERT_EQ(two.code, 0) << two.err;
+  const std::string a = read_file(dir() / "one.json");
+  EXPECT_FALSE(a.empty());
+  EXPECT_EQ(a, read_file(dir() / "two.json"));
+}
+
+}  // namespace
+}  // namespace hac::fleet
