@@ -9,9 +9,6 @@
 #include <hac/fleet/progress.hpp>
 #include <hac/fleet/results_io.hpp>
 #include <hac/fleet/simulation.hpp>
-#include <hac/mapping/lorr.hpp>
-#include <hac/mapping/movingai.hpp>
-#include <hac/mapping/warehouse_generator.hpp>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -264,73 +261,9 @@ std::optional<FleetConfig> effective_config(const RunOptions& o) {
   return cfg;
 }
 
-/// The input errors run_simulation would meet, found before a long run starts: the map and
-/// task files load, the robots fit, the output files can be written. Prints and returns false
-/// on the first problem.
+/// Output files that could not be written after a long run are found before it starts.
+/// (Map, instance and robot-count errors come from run_simulation itself, as bad input.)
 bool check_inputs(const FleetConfig& cfg) {
-  using Kind = hac::fleet::MapSource::Kind;
-  std::size_t free_cells = 0;
-  std::size_t agents = 0;  // LoRR start cells; 0 = robots are placed freely
-  std::int32_t rows = 0, cols = 0;
-  switch (cfg.map.kind) {
-    case Kind::generated: {
-      auto m = hac::mapping::generate_warehouse(cfg.map.warehouse);
-      if (!m) {
-        complain("map.warehouse." + m.error().message());
-        return false;
-      }
-      free_cells = m->passable_count();
-      rows = m->rows();
-      cols = m->cols();
-      break;
-    }
-    case Kind::movingai: {
-      auto m = hac::mapping::load_movingai_map(cfg.map.path);
-      if (!m) {
-        complain(m.error().message());
-        return false;
-      }
-      free_cells = m->passable_count();
-      rows = m->rows();
-      cols = m->cols();
-      break;
-    }
-    case Kind::lorr: {
-      auto inst = hac::mapping::load_lorr_instance(cfg.map.path);
-      if (!inst) {
-        complain(inst.error().message());
-        return false;
-      }
-      free_cells = inst->map.passable_count();
-      agents = inst->agent_starts.size();
-      rows = inst->map.rows();
-      cols = inst->map.cols();
-      break;
-    }
-  }
-  if (agents > 0 && cfg.robots > agents) {
-    complain(cfg.map.path + ": the instance has " + std::to_string(agents) + " agents; " +
-             std::to_string(cfg.robots) + " robots were asked for (--robots)");
-    return false;
-  }
-  if (cfg.robots > free_cells) {
-    complain("robots: " + std::to_string(cfg.robots) + " robots do not fit on the " +
-             std::to_string(free_cells) + " free cells of the map (--robots)");
-    return false;
-  }
-  if (!cfg.tasks.file.empty() && cfg.map.kind != Kind::lorr) {
-    auto inst = hac::mapping::load_lorr_instance(cfg.tasks.file);
-    if (!inst) {
-      complain(inst.error().message());
-      return false;
-    }
-    if (inst->map.rows() != rows || inst->map.cols() != cols) {
-      complain(cfg.tasks.file + ": the task file's map is " + std::to_string(inst->map.rows()) +
-               " x " + std::to_string(inst->map.cols()) + ", the run's map " +
-               std::to_string(rows) + " x " + std::to_string(cols) + " (--task-file)");
-      return false;
-    }
-  }
   std::vector<std::string> outputs;
   if (!cfg.output.empty()) {
     outputs.push_back(cfg.output);
@@ -374,7 +307,7 @@ int run_fleet(const RunOptions& o) {
   const auto mode = o.no_progress      ? hac::fleet::ProgressMode::never
                     : o.force_progress ? hac::fleet::ProgressMode::always
                                        : hac::fleet::ProgressMode::automatic;
-  std::expected<hac::fleet::RunOutput, std::string> out;
+  std::expected<hac::fleet::RunOutput, hac::fleet::RunError> out;
   {
     hac::fleet::ProgressBar bar(mode);
     hac::fleet::RunHooks hooks;
@@ -386,8 +319,8 @@ int run_fleet(const RunOptions& o) {
     bar.finish();
   }
   if (!out) {
-    complain(out.error());
-    return exit_runtime;
+    complain(out.error().message);
+    return out.error().bad_input ? exit_input : exit_runtime;
   }
 
   bool written = true;

@@ -37,7 +37,7 @@ std::expected<Loaded, std::string> load_map(const FleetConfig& cfg) {
   switch (cfg.map.kind) {
     case MapSource::Kind::generated: {
       auto m = mapping::generate_warehouse(cfg.map.warehouse);
-      if (!m) return std::unexpected(m.error().message());
+      if (!m) return std::unexpected("map.warehouse." + m.error().message());
       out.map = std::make_shared<mapping::GridMap>(std::move(*m));
       break;
     }
@@ -164,12 +164,13 @@ void compare_with_optimal(const std::vector<TaskRecord>& tasks, double window, d
 
 }  // namespace
 
-std::expected<RunOutput, std::string> run_simulation(const FleetConfig& cfg, const RunHooks& hooks) {
+std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const RunHooks& hooks) {
   const auto wall_start = std::chrono::steady_clock::now();
+  auto bad = [](std::string m) { return std::unexpected(RunError{true, std::move(m)}); };
   auto loaded = load_map(cfg);
-  if (!loaded) return std::unexpected(loaded.error());
+  if (!loaded) return bad(loaded.error());
   const mapping::GridMap& map = *loaded->map;
-  if (cfg.classes.empty()) return std::unexpected("robot_classes: at least one class is needed");
+  if (cfg.classes.empty()) return bad("robot_classes: at least one class is needed");
   SplitMix64 rng(detail::mix64(cfg.sim.seed ^ 0x666C656574ull /* "fleet" */));
 
   // Robots: classes and start cells.
@@ -177,14 +178,14 @@ std::expected<RunOutput, std::string> run_simulation(const FleetConfig& cfg, con
   std::vector<CellIndex> starts;
   if (!loaded->starts.empty()) {
     if (loaded->starts.size() < cfg.robots)
-      return std::unexpected(cfg.map.path + ": the instance has " + std::to_string(loaded->starts.size()) +
+      return bad(cfg.map.path + ": the instance has " + std::to_string(loaded->starts.size()) +
                              " agents, " + std::to_string(cfg.robots) + " robots were asked for");
     starts.assign(loaded->starts.begin(), loaded->starts.begin() + static_cast<std::ptrdiff_t>(cfg.robots));
   } else {
     starts = place_robots(map, cfg.robots, rng);
     if (starts.size() < cfg.robots)
-      return std::unexpected("robots: " + std::to_string(cfg.robots) + " robots do not fit on " +
-                             std::to_string(map.passable_count()) + " free cells");
+      return bad("robots: " + std::to_string(cfg.robots) + " robots do not fit on the " +
+                 std::to_string(map.passable_count()) + " free cells of the map (--robots)");
   }
 
   // Tasks, computed up front from the seed.
@@ -194,8 +195,7 @@ std::expected<RunOutput, std::string> run_simulation(const FleetConfig& cfg, con
 
   World world(loaded->map, cfg, classes, starts);
   world.set_task_capacity(tasks.size());
-  if (!cfg.trace.empty() && !world.open_trace(cfg.trace))
-    return std::unexpected(cfg.trace + ": cannot write the trace file");
+  if (!cfg.trace.empty() && !world.open_trace(cfg.trace)) return bad(cfg.trace + ": cannot write the trace file");
 
   ActorSystem sys(SystemConfig{.mode = ClockMode::virtual_,
                                .workers = cfg.sim.threads,

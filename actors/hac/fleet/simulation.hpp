@@ -31,8 +31,13 @@ struct RunOutput {
   std::vector<TickSample> series;
 };
 
-/// Builds the world from `cfg` and runs it. Errors name the file, line and field (map and
-/// instance files) or the setting at fault.
-std::expected<RunOutput, std::string> run_simulation(const FleetConfig& cfg, const RunHooks& hooks = {});
+/// Why a run could not be done.
+struct RunError {
+  bool bad_input = true;  ///< the configuration or a file is at fault (exit code 2), else a failure
+  std::string message;    ///< names the file, line and field, or the setting at fault
+};
+
+/// Builds the world from `cfg` and runs it.
+std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const RunHooks& hooks = {});
 
 }  // namespace hac::fleet

@@ -8,6 +8,7 @@
 #include <map>
 #include <queue>
 #include <thread>
+#include <unordered_set>
 
 #include <sys/mman.h>
 
@@ -216,8 +217,12 @@ struct alignas(64) Worker {
   ActorSystem* sys = nullptr;
   unsigned index = 0;
   StealableRing<ActorCell> ring;
-  ActorCell* lifo = nullptr;  // the actor made ready last: runs next, not stealable
+  /// The actor made ready last: runs next on this worker. The owner and the watchdog take
+  /// it with exchange, so a hand-off stuck behind a long handler can be moved elsewhere.
+  std::atomic<ActorCell*> lifo{nullptr};
   unsigned lifo_streak = 0;
+  /// Actor turns started; the watchdog reads it to tell a stuck worker from a busy one.
+  std::atomic<std::uint64_t> turns{0};
   std::uint32_t tick = 0;
   std::atomic<std::uint32_t> wake{0};
   SplitMix64 rng{1};
@@ -227,7 +232,6 @@ struct alignas(64) Worker {
   TypeCounter types;
   std::vector<std::pair<std::int64_t, ActorCell*>> due_buf;  // virtual: registrations
   std::vector<MailNode*> batch;                              // virtual: this epoch's mail
-  std::vector<std::uint32_t> freed;                          // virtual: slots freed this epoch
   std::thread thread;
 
   void add_trace(std::uint64_t h) {
@@ -251,13 +255,24 @@ class TimerService {
   explicit TimerService(ActorSystem& sys) : sys_(sys) {}
   ~TimerService() { stop(); }
 
-  void add(Time due, MailNode* node, std::function<void(MailNode*)> fire) {
+  /// Schedules `node`; returns an id for cancel().
+  std::uint64_t add(Time due, MailNode* node, std::function<void(MailNode*)> fire) {
     std::unique_lock lock(mutex_);
     if (!fire_) fire_ = std::move(fire);
     if (!thread_.joinable()) thread_ = std::thread([this] { loop(); });
-    heap_.push(Entry{due.count(), order_++, node});
-    pending_.store(heap_.size(), std::memory_order_relaxed);
+    const std::uint64_t id = order_++;
+    heap_.push(Entry{due.count(), id, node});
+    pending_.store(heap_.size() - cancelled_.size(), std::memory_order_relaxed);
     cv_.notify_one();
+    return id;
+  }
+  /// Drops a timer that has not fired yet (no-op otherwise). Thread-safe.
+  void cancel(std::uint64_t id) {
+    std::lock_guard lock(mutex_);
+    if (id >= order_) return;
+    cancelled_.insert(id);
+    pending_.store(heap_.size() > cancelled_.size() ? heap_.size() - cancelled_.size() : 0,
+                   std::memory_order_relaxed);
   }
   std::size_t pending() const { return pending_.load(std::memory_order_relaxed); }
   void stop() {
@@ -274,6 +289,7 @@ class TimerService {
       n->destroy_payload();
       MessagePool::release(n);
     }
+    cancelled_.clear();
     pending_.store(0, std::memory_order_relaxed);
   }
 
@@ -296,13 +312,19 @@ class TimerService {
         cv_.wait_for(lock, Time{heap_.top().due} - now);
         continue;
       }
-      MailNode* n = heap_.top().node;
+      const Entry e = heap_.top();
       heap_.pop();
-      pending_.store(heap_.size() + 1, std::memory_order_relaxed);  // still counts as pending
+      if (cancelled_.erase(e.order) != 0) {  // cancelled: drop it quietly
+        e.node->destroy_payload();
+        MessagePool::release(e.node);
+        pending_.store(heap_.size() - cancelled_.size(), std::memory_order_relaxed);
+        continue;
+      }
+      pending_.store(heap_.size() - cancelled_.size() + 1, std::memory_order_relaxed);  // firing
       lock.unlock();
-      fire_(n);
+      fire_(e.node);
       lock.lock();
-      pending_.store(heap_.size(), std::memory_order_relaxed);
+      pending_.store(heap_.size() - cancelled_.size(), std::memory_order_relaxed);
     }
   }
 
@@ -310,6 +332,7 @@ class TimerService {
   std::mutex mutex_;
   std::condition_variable cv_;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> heap_;
+  std::unordered_set<std::uint64_t> cancelled_;  // ids still in heap_ that must not fire
   std::uint64_t order_ = 0;
   std::atomic<std::size_t> pending_{0};
   std::function<void(MailNode*)> fire_;
@@ -346,6 +369,9 @@ struct ActorSystem::Impl {
   std::atomic<std::uint64_t> sleepers{0};   // bit i: worker i is parked
   std::atomic<std::uint32_t> searching{0};  // workers looking for work
   std::atomic<bool> stopping{false};
+  std::thread watchdog;
+  std::mutex watchdog_mutex;
+  std::condition_variable watchdog_cv;
   WallClock wall_clock;
   TimerService timers;
 
@@ -354,10 +380,12 @@ struct ActorSystem::Impl {
   std::map<std::int64_t, std::vector<ActorCell*>> calendar;
   std::mutex external_mutex;  // registrations from non-worker threads
   std::vector<std::pair<std::int64_t, ActorCell*>> external_due;
+  std::vector<MailNode*> external_mail;  // sent from outside during a run, not yet stamped
   std::vector<ActorCell*> due;
   std::atomic<std::size_t> due_next{0};
   std::size_t due_chunk = 1;
-  std::int64_t epoch_time = 0;
+  /// The epoch being processed; atomic because transports read it from their threads.
+  std::atomic<std::int64_t> epoch_time{0};
   bool epoch_done = false;
   bool quiescent = false;
   Time run_until{};
@@ -366,7 +394,7 @@ struct ActorSystem::Impl {
   /// each helper decrements helpers_busy when its share is done.
   std::atomic<std::uint64_t> epoch_seq{0};
   std::atomic<std::uint32_t> helpers_busy{0};
-  bool running = false;
+  std::atomic<bool> running{false};  ///< inside run(): read by senders on any thread
 
   // Manual time.
   struct Timed {
@@ -427,6 +455,7 @@ ActorSystem::ActorSystem(SystemConfig config) : config_(std::move(config)), impl
       Worker* wp = w.get();
       wp->thread = std::thread([this, wp] { wall_loop(*wp); });
     }
+    impl_->watchdog = std::thread([this] { watchdog_loop(); });
   } else if (config_.mode == ClockMode::virtual_) {
     for (unsigned i = 1; i < n; ++i) {
       Worker* wp = workers_[i].get();
@@ -438,6 +467,13 @@ ActorSystem::ActorSystem(SystemConfig config) : config_(std::move(config)), impl
 ActorSystem::~ActorSystem() {
   impl_->stopping.store(true, std::memory_order_seq_cst);
   impl_->timers.stop();
+  if (impl_->watchdog.joinable()) {
+    {
+      std::lock_guard lock(impl_->watchdog_mutex);
+      impl_->watchdog_cv.notify_all();
+    }
+    impl_->watchdog.join();
+  }
   for (auto& w : workers_) {
     w->wake.store(1, std::memory_order_release);
     w->wake.notify_one();
@@ -457,15 +493,15 @@ ActorSystem::~ActorSystem() {
       n->destroy_payload();
       MessagePool::release(n);
     }
-    if (c->lifecycle.load(std::memory_order_acquire) == Lifecycle::alive) {
-      if (c->extras) {
-        for (MailNode* f : c->extras->future) {
-          f->destroy_payload();
-          MessagePool::release(f);
-        }
-        delete c->extras;
-        c->extras = nullptr;
+    if (c->extras) {
+      for (MailNode* f : c->extras->future) {
+        f->destroy_payload();
+        MessagePool::release(f);
       }
+      delete c->extras;
+      c->extras = nullptr;
+    }
+    if (c->lifecycle.load(std::memory_order_acquire) == Lifecycle::alive) {
       c->vtable->destroy(c->state);
       free_state(c->state, c->vtable->state_size, c->vtable->state_align);
       c->lifecycle.store(Lifecycle::free, std::memory_order_release);
@@ -692,6 +728,17 @@ void ActorSystem::post(MailNode* n, Duration delay) {
       return;
     }
     case ClockMode::virtual_: {
+      Worker* w = detail::tl_worker;
+      // relaxed: a sender outside the run only needs to know whether one is under way; the
+      // mutex below orders its buffered mail with the coordinator.
+      if (impl_->running.load(std::memory_order_relaxed) && !(w && w->sys == this)) {
+        // From outside the run (another thread, a transport): the coordinator stamps it
+        // at the next epoch boundary, so no one can register mail in the past.
+        n->time = delay.count();  // the delay, for now
+        std::lock_guard lock(impl_->external_mutex);
+        impl_->external_mail.push_back(n);
+        return;
+      }
       n->time = (now() + std::max(delay, config_.min_delay)).count();
       c->mailbox.push(n);  // the tag protocol is unused in virtual time
       register_due(c, n->time);
@@ -750,8 +797,9 @@ void ActorSystem::schedule_wall(ActorCell* c) {
   if (w && w->sys == this) {
     // The newly ready actor runs next on this worker (ping-pong stays on one core); the one
     // it displaces becomes stealable.
-    ActorCell* displaced = w->lifo;
-    w->lifo = c;
+    // acq_rel: release hands c to whoever takes the slot (owner or watchdog); acquire
+    // pairs with the release of the previous occupant's placement.
+    ActorCell* displaced = w->lifo.exchange(c, std::memory_order_acq_rel);
     if (displaced) push_ready(*w, displaced);
     return;
   }
@@ -786,9 +834,11 @@ void ActorSystem::notify_work() {
 }
 
 ActorCell* ActorSystem::find_work(Worker& w) {
-  if (w.lifo) {
-    ActorCell* c = w.lifo;
-    w.lifo = nullptr;
+  // relaxed load first: the slot is usually empty, and an exchange costs a locked operation.
+  if (w.lifo.load(std::memory_order_relaxed) != nullptr) {
+    // acquire: pairs with the release in schedule_wall; the cell's scheduling is ours.
+    ActorCell* c = w.lifo.exchange(nullptr, std::memory_order_acquire);
+    if (c == nullptr) return find_work(w);  // the watchdog took it
     if (++w.lifo_streak <= 32) return c;
     // A chain of hand-offs has run long enough: let the ring's actors have a turn.
     w.lifo_streak = 0;
@@ -838,15 +888,17 @@ void ActorSystem::park(Worker& w) {
   impl_->sleepers.fetch_or(bit, std::memory_order_seq_cst);
   // seq_cst fence: pairs with notify_work's fence (see there).
   std::atomic_thread_fence(std::memory_order_seq_cst);
-  if (work_visible() || impl_->stopping.load(std::memory_order_relaxed)) {
-    // Withdraw. If a waker claimed us meanwhile it also counted us as searching: undo that.
+  if (work_visible() || impl_->stopping.load(std::memory_order_seq_cst)) {
+    // Withdraw. If our bit is still set nobody claimed us: done.
     const std::uint64_t before = impl_->sleepers.fetch_and(~bit, std::memory_order_acq_rel);
-    if ((before & bit) == 0) impl_->searching.fetch_sub(1, std::memory_order_acq_rel);
-    return;
+    if ((before & bit) != 0) return;
+    // A waker claimed us and counted us as searching; its wake store is on its way. Take it
+    // here, in this park, and carry on as a woken searcher: a wake left for a later park
+    // would be mistaken there for a new claim and undo the count twice.
   }
   // acquire: pairs with the waker's release store; then the work is visible to us.
   while (w.wake.load(std::memory_order_acquire) == 0) w.wake.wait(0, std::memory_order_acquire);
-  if (impl_->stopping.load(std::memory_order_relaxed)) {
+  if (impl_->stopping.load(std::memory_order_acquire)) {
     impl_->sleepers.fetch_and(~bit, std::memory_order_acq_rel);
     return;
   }
@@ -873,6 +925,42 @@ void ActorSystem::found_while_searching(Worker& w, ActorCell* c) {
   run_wall(w, c);
 }
 
+void ActorSystem::watchdog_loop() {
+  // Like Go's sysmon: a hand-off parked in a worker's LIFO slot while that worker runs one
+  // long handler would wait for the whole handler. Every 2 ms, a slot that is occupied by
+  // the same actor while its worker started no new turn is moved to the shared queue, where
+  // another worker (woken if needed) takes it. When every worker sleeps, so does this.
+  const std::size_t n = workers_.size();
+  const std::uint64_t all = n == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n) - 1;
+  std::vector<std::uint64_t> last_turns(n, 0);
+  std::vector<ActorCell*> last_lifo(n, nullptr);
+  while (!impl_->stopping.load(std::memory_order_acquire)) {
+    // Every 2 ms while a worker is busy; every 50 ms while all sleep (20 wake-ups a second
+    // of a few microseconds each: an idle system still uses ~0% CPU). Waking workers does
+    // not notify the watchdog, so that the send path has no extra system call.
+    const bool all_asleep = impl_->sleepers.load(std::memory_order_acquire) == all;
+    std::unique_lock lock(impl_->watchdog_mutex);
+    impl_->watchdog_cv.wait_for(lock, std::chrono::milliseconds(all_asleep ? 50 : 2),
+                                [&] { return impl_->stopping.load(std::memory_order_acquire); });
+    lock.unlock();
+    for (std::size_t i = 0; i < n; ++i) {
+      Worker& w = *workers_[i];
+      ActorCell* c = w.lifo.load(std::memory_order_acquire);
+      const std::uint64_t t = w.turns.load(std::memory_order_relaxed);
+      if (c != nullptr && c == last_lifo[i] && t == last_turns[i]) {
+        // acquire: we now hold the actor's scheduling token (see schedule_wall).
+        if (ActorCell* taken = w.lifo.exchange(nullptr, std::memory_order_acquire)) {
+          impl_->injection.push(taken);
+          notify_work();
+        }
+        c = nullptr;
+      }
+      last_lifo[i] = c;
+      last_turns[i] = t;
+    }
+  }
+}
+
 void ActorSystem::wall_loop(Worker& w) {
   detail::tl_worker = &w;
   while (!impl_->stopping.load(std::memory_order_relaxed)) {
@@ -893,6 +981,8 @@ void ActorSystem::wall_loop(Worker& w) {
 }
 
 void ActorSystem::run_wall(Worker& w, ActorCell* c) {
+  // relaxed: a progress signal for the watchdog only (single writer).
+  w.turns.store(w.turns.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
   std::uint32_t processed = 0;
   int spins = 0;
   while (processed < config_.max_batch) {
@@ -933,6 +1023,7 @@ void ActorSystem::process(Worker& w, ActorCell* c, MailNode* n) {
   ctx.self_ = n->to;
   ctx.replied_ = false;
   ctx.stop_requested_ = false;
+  ctx.rng_calls_ = 0;
   w.delivered.inc();
   if (config_.count_by_type) w.types.add(n->meta);
   if (config_.mode != ClockMode::wall) w.add_trace(detail::delivery_hash(c, n));
@@ -941,6 +1032,7 @@ void ActorSystem::process(Worker& w, ActorCell* c, MailNode* n) {
       complete_request(ctx, *n);
     } else if (n->meta->system) {
       handle_system(ctx, *n);
+      detail::reply_unit(ctx);  // a runtime message sent as a request is answered too
     } else if (!c->vtable->dispatch(c->state, ctx, *n)) {
       w.unhandled.inc();
       SPDLOG_DEBUG("{}: {} does not handle {}", config_.name, c->vtable->name, n->meta->name);
@@ -1010,6 +1102,7 @@ void ActorSystem::complete_request(Context& ctx, MailNode& n) {
   if (slot >= x->requests.size() || x->requests[slot].done) return;
   auto fn = std::move(x->requests[slot].on_reply);
   x->requests[slot].done = true;
+  if (x->requests[slot].timer != 0) impl_->timers.cancel(x->requests[slot].timer - 1);
   while (!x->requests.empty() && x->requests.front().done) {
     x->requests.pop_front();
     ++x->first_request_id;
@@ -1030,26 +1123,43 @@ void ActorSystem::finalize_stop(Worker& w, Context& ctx) {
     }
   }
   if (c->extras) {
-    for (ActorRef watcher : c->extras->watchers) ctx.send(watcher, Down{ctx.self_, reason});
-    for (MailNode* f : c->extras->future) dead_letter(f);
-    delete c->extras;
-    c->extras = nullptr;
+    try {
+      for (ActorRef watcher : c->extras->watchers) ctx.send(watcher, Down{ctx.self_, reason});
+    } catch (const std::exception& e) {
+      spdlog::error("{}: could not tell the watchers of {}: {}", config_.name, c->vtable->name, e.what());
+    }
+    c->extras->watchers.clear();
+    c->extras->requests.clear();
+    if (config_.mode == ClockMode::virtual_) {
+      // Mail for later stays registered and becomes a dead letter at its own delivery
+      // time: dead-lettering it now would depend on which concurrent sends had landed.
+      if (c->extras->future.empty()) {
+        delete c->extras;
+        c->extras = nullptr;
+      }
+    } else {
+      for (MailNode* f : c->extras->future) dead_letter(f);
+      delete c->extras;
+      c->extras = nullptr;
+    }
   }
   c->vtable->destroy(c->state);
   free_state(c->state, c->vtable->state_size, c->vtable->state_align);
   c->state = nullptr;
   c->vtable = nullptr;
   // Next generation first, then `free` (release): later senders and runs see both.
-  c->generation.store((c->generation.load(std::memory_order_relaxed) + 1) & ActorRef::generation_mask,
-                      std::memory_order_relaxed);
-  if (c->generation.load(std::memory_order_relaxed) == 0) c->generation.store(1, std::memory_order_relaxed);
+  const std::uint32_t next_gen = (c->generation.load(std::memory_order_relaxed) + 1) & ActorRef::generation_mask;
+  c->generation.store(next_gen == 0 ? 1 : next_gen, std::memory_order_relaxed);
   c->lifecycle.store(Lifecycle::free, std::memory_order_release);
-  const std::uint32_t index = ctx.self_.index();
-  if (config_.mode == ClockMode::virtual_) {
-    w.freed.push_back(index);  // recycled at the barrier, in a thread-independent order
-  } else {
+  // A slot is recycled only in wall and manual time, and never once its generation would
+  // come round again (a stale reference could then reach a new actor): such a slot is
+  // retired for good, 88 bytes per 4 million reuses. In virtual time no slot is reused:
+  // stale mail may still be due in a later epoch, and reuse would make ActorRef values
+  // depend on the order of stops and spawns across workers.
+  (void)w;
+  if (config_.mode != ClockMode::virtual_ && next_gen != 0) {
     std::lock_guard lock(impl_->spawn_mutex);
-    impl_->free_slots.push_back(index);
+    impl_->free_slots.push_back(ctx.self_.index());
   }
   ctx.stop_requested_ = false;
   // acq_rel: the last decrement publishes everything to await_all_actors_done.
@@ -1066,7 +1176,7 @@ void ActorSystem::register_due(ActorCell* c, std::int64_t t) {
     // acq_rel: the lowering CAS is unique per (cell, lower time): only its winner records.
     if (c->next_due.compare_exchange_weak(cur, t, std::memory_order_acq_rel, std::memory_order_relaxed)) {
       Worker* w = detail::tl_worker;
-      if (w && w->sys == this && impl_->running) {
+      if (w && w->sys == this && impl_->running.load(std::memory_order_relaxed)) {
         w->due_buf.emplace_back(t, c);
       } else {
         std::lock_guard lock(impl_->external_mutex);
@@ -1087,20 +1197,18 @@ void ActorSystem::coordinate() noexcept {
     std::lock_guard lock(im.external_mutex);
     for (auto [t, c] : im.external_due) im.calendar[t].push_back(c);
     im.external_due.clear();
-  }
-  {
-    // Slots freed in the epoch go back sorted, so later spawns get the same slots at any
-    // worker count.
-    std::vector<std::uint32_t> freed;
-    for (auto& w : workers_) {
-      freed.insert(freed.end(), w->freed.begin(), w->freed.end());
-      w->freed.clear();
+    // Mail from outside the run: due after the epoch just finished, plus its delay.
+    for (MailNode* n : im.external_mail) {
+      const std::int64_t delay = std::max<std::int64_t>(n->time, config_.min_delay.count());
+      n->time = im.epoch_time.load(std::memory_order_relaxed) + delay;
+      ActorCell* c = im.find(n->to.index());
+      c->mailbox.push(n);
+      if (n->time < c->next_due.load(std::memory_order_relaxed)) {
+        c->next_due.store(n->time, std::memory_order_relaxed);
+        im.calendar[n->time].push_back(c);
+      }
     }
-    if (!freed.empty()) {
-      std::sort(freed.begin(), freed.end(), std::greater<>());
-      std::lock_guard lock(im.spawn_mutex);
-      im.free_slots.insert(im.free_slots.end(), freed.begin(), freed.end());
-    }
+    im.external_mail.clear();
   }
   im.due.clear();
   while (im.due.empty()) {
@@ -1123,9 +1231,9 @@ void ActorSystem::coordinate() noexcept {
         im.due.push_back(c);
     }
     im.calendar.erase(it);
-    im.epoch_time = t;
+    im.epoch_time.store(t, std::memory_order_relaxed);
   }
-  im.virtual_clock.advance_to(Time{im.epoch_time});
+  im.virtual_clock.advance_to(Time{im.epoch_time.load(std::memory_order_relaxed)});
   im.epochs.fetch_add(1, std::memory_order_relaxed);
   ++im.run_epochs;
   im.due_next.store(0, std::memory_order_relaxed);
@@ -1140,7 +1248,8 @@ void ActorSystem::virtual_work(Worker& w) {
     const std::size_t i = im.due_next.fetch_add(im.due_chunk, std::memory_order_relaxed);
     if (i >= n) return;
     const std::size_t end = std::min(n, i + im.due_chunk);
-    for (std::size_t j = i; j < end; ++j) run_virtual(w, im.due[j], im.epoch_time);
+    const std::int64_t t = im.epoch_time.load(std::memory_order_relaxed);
+    for (std::size_t j = i; j < end; ++j) run_virtual(w, im.due[j], t);
   }
 }
 
@@ -1178,9 +1287,11 @@ void ActorSystem::run_virtual(Worker& w, ActorCell* c, std::int64_t t) {
   std::sort(batch.begin(), batch.end(), detail::mail_before);
   for (MailNode* n : batch) process(w, c, n);
   batch.clear();
-  if (c->lifecycle.load(std::memory_order_relaxed) == Lifecycle::alive && c->extras &&
-      !c->extras->future.empty()) {
-    register_due(c, c->extras->future.front()->time);
+  if (c->extras && !c->extras->future.empty()) {
+    register_due(c, c->extras->future.front()->time);  // alive or not: it must come due
+  } else if (c->extras && c->lifecycle.load(std::memory_order_relaxed) != Lifecycle::alive) {
+    delete c->extras;  // a dead cell's last future mail is gone
+    c->extras = nullptr;
   }
 }
 
@@ -1219,7 +1330,7 @@ RunSummary ActorSystem::run(Time until) {
   im.run_until = until;
   im.run_epochs = 0;
   im.epoch_done = false;
-  im.running = true;
+  im.running.store(true, std::memory_order_relaxed);
   Worker& w0 = *workers_[0];
   Worker* saved = detail::tl_worker;
   detail::tl_worker = &w0;
@@ -1242,7 +1353,7 @@ RunSummary ActorSystem::run(Time until) {
       im.helpers_busy.wait(busy, std::memory_order_acquire);
     }
   }
-  im.running = false;
+  im.running.store(false, std::memory_order_relaxed);
   detail::tl_worker = saved;
   if (!im.quiescent && until != Time::max()) im.virtual_clock.advance_to(std::max(now(), until));
   summary.end_time = now();
@@ -1405,10 +1516,20 @@ std::expected<void, RuntimeErrc> ActorSystem::deliver_envelope(std::span<const s
   n->request_id = h.request_id;
   impl_->env_in.fetch_add(1, std::memory_order_relaxed);
   if (config_.mode == ClockMode::virtual_) {
-    ActorCell* c = impl_->find(to.index());
-    n->time = h.time;
-    c->mailbox.push(n);
-    register_due(c, n->time);
+    // The sender chose the delivery time; it must not lie in this system's past.
+    std::lock_guard lock(impl_->external_mutex);
+    if (impl_->running.load(std::memory_order_relaxed)) {
+      n->time = std::max<std::int64_t>(h.time - impl_->epoch_time.load(std::memory_order_relaxed), 0);
+      impl_->external_mail.push_back(n);
+    } else {
+      ActorCell* c = impl_->find(to.index());
+      n->time = h.time;
+      c->mailbox.push(n);
+      impl_->external_due.emplace_back(n->time, c);
+      std::int64_t cur = c->next_due.load(std::memory_order_relaxed);
+      while (n->time < cur && !c->next_due.compare_exchange_weak(cur, n->time)) {
+      }
+    }
   } else {
     post(n, Duration::zero());
   }
@@ -1433,13 +1554,32 @@ void Context::demonitor(ActorRef target) { send(target, detail::DemonitorRequest
 SplitMix64 Context::rng() const {
   std::uint64_t s = detail::mix64(sys_->config_.seed ^ detail::mix64(cell_->logical_id));
   if (msg_) s = detail::mix64(s ^ msg_->from_logical ^ detail::mix64(msg_->seq ^ static_cast<std::uint64_t>(msg_->time)));
+  s = detail::mix64(s ^ rng_calls_++);  // a new stream for each call in one handler
   return SplitMix64(s);
 }
 
 std::uint64_t Context::add_request(std::function<void(Context&, MailNode&)> on_reply) {
   detail::ActorExtras& x = cell_->ensure_extras();
-  x.requests.push_back(detail::PendingRequest{std::move(on_reply), false});
+  x.requests.push_back(detail::PendingRequest{std::move(on_reply), false, 0});
   return x.first_request_id + x.requests.size() - 1;
+}
+
+void Context::arm_request_timeout(std::uint64_t request_id, Duration d) {
+  if (sys_->config_.mode != ClockMode::wall) {
+    // Virtual and manual time: the timeout is a message; a late one finds the request done.
+    schedule(d, detail::RequestTimeout{request_id});
+    return;
+  }
+  MailNode* n = ActorSystem::make_node<detail::RequestTimeout>(detail::RequestTimeout{request_id});
+  n->to = self_;
+  n->from = self_;
+  n->from_logical = self_logical();
+  n->seq = next_seq();
+  const std::uint64_t timer =
+      sys_->impl_->timers.add(sys_->now() + d, n, [s = sys_](MailNode* due) { s->post(due, Duration::zero()); });
+  detail::ActorExtras& x = cell_->ensure_extras();
+  const std::uint64_t slot = request_id - x.first_request_id;
+  if (slot < x.requests.size()) x.requests[slot].timer = timer + 1;  // 0 = none
 }
 
 // ---------------------------------------------------------------------------------------

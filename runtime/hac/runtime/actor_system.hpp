@@ -143,8 +143,8 @@ class Context {
   /// Stops this actor after the current handler returns.
   void stop(ExitReason reason = {});
 
-  /// A generator seeded from (system seed, this actor, this message): deterministic in
-  /// virtual time whatever the worker count.
+  /// A generator seeded from (system seed, this actor, this message, the number of earlier
+  /// calls in this handler): deterministic in virtual time whatever the worker count.
   SplitMix64 rng() const;
 
  private:
@@ -155,6 +155,7 @@ class Context {
 
   std::uint64_t next_seq();
   std::uint64_t add_request(std::function<void(Context&, MailNode&)> on_reply);
+  void arm_request_timeout(std::uint64_t request_id, Duration d);
 
   ActorSystem* sys_ = nullptr;
   detail::Worker* worker_ = nullptr;
@@ -163,6 +164,7 @@ class Context {
   ActorRef self_;
   bool replied_ = false;
   bool stop_requested_ = false;
+  mutable std::uint32_t rng_calls_ = 0;  ///< rng() calls in this handler
   ExitReason stop_reason_;
 };
 
@@ -348,6 +350,7 @@ class ActorSystem {
   bool work_visible() const;
   void park(detail::Worker& w);
   void wall_loop(detail::Worker& w);
+  void watchdog_loop();
   void run_wall(detail::Worker& w, detail::ActorCell* c);
   // Virtual time.
   void register_due(detail::ActorCell* c, std::int64_t t);
@@ -566,7 +569,7 @@ void Context::reply(R&& r) {
   node->kind = MailKind::response;
   node->request_id = msg_->request_id;
   replied_ = true;
-  ActorSystem::register_type(meta_of<T>());
+  [[maybe_unused]] static const bool registered = (ActorSystem::register_type(meta_of<T>()), true);
   sys_->post(node, Duration::zero());
 }
 
@@ -581,7 +584,9 @@ template <class F, class E>
 void RequestBuilder<M>::then(F on_reply, E on_error) {
   using Traits = detail::reply_traits<F>;
   using R = typename Traits::type;
-  ActorSystem::register_type(meta_of<R>());
+  [[maybe_unused]] static const bool registered = (ActorSystem::register_type(meta_of<R>()), true);
+  // The message first: if building it throws, no continuation is left waiting.
+  MailNode* request = ActorSystem::make_node<M>(std::move(msg_));
   auto fn = [f = std::move(on_reply), e = std::move(on_error)](Context& ctx, MailNode& node) mutable {
     if (node.kind == MailKind::response && node.meta == meta_of<R>()) {
       if constexpr (Traits::with_context) {
@@ -595,16 +600,22 @@ void RequestBuilder<M>::then(F on_reply, E on_error) {
       e(ctx, RequestError{RuntimeErrc::request_failed, "reply of an unexpected type"});
     }
   };
-  const std::uint64_t id = ctx_.add_request(std::move(fn));
-  MailNode* node = ActorSystem::make_node<M>(std::move(msg_));
-  node->to = to_;
-  node->from = ctx_.self_;
-  node->from_logical = ctx_.self_logical();
-  node->seq = ctx_.next_seq();
-  node->kind = MailKind::request;
-  node->request_id = id;
-  ctx_.sys_->post(node, Duration::zero());
-  if (timeout_) ctx_.schedule(*timeout_, detail::RequestTimeout{id});
+  std::uint64_t id = 0;
+  try {
+    id = ctx_.add_request(std::move(fn));
+  } catch (...) {
+    request->destroy_payload();
+    MessagePool::release(request);
+    throw;
+  }
+  request->to = to_;
+  request->from = ctx_.self_;
+  request->from_logical = ctx_.self_logical();
+  request->seq = ctx_.next_seq();
+  request->kind = MailKind::request;
+  request->request_id = id;
+  ctx_.sys_->post(request, Duration::zero());
+  if (timeout_) ctx_.arm_request_timeout(id, *timeout_);
 }
 
 namespace detail {

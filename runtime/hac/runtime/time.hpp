@@ -3,6 +3,7 @@
 /// Time for actors: one representation, two clocks. In wall-time mode `now()` follows the
 /// steady clock; in virtual-time mode it is the logical time of the epoch being processed.
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 
@@ -45,12 +46,14 @@ class WallClock final : public Clock {
 /// Logical clock: advanced by the scheduler between epochs, read by actors during one.
 class VirtualClock final : public Clock {
  public:
-  Time now() const override { return Time{now_ns_}; }
+  // relaxed: actors read the time of the epoch they run in, set before the epoch starts
+  // (the fork publishes it); other threads get a value that is at least consistent.
+  Time now() const override { return Time{now_ns_.load(std::memory_order_relaxed)}; }
   /// Owner-only (the epoch coordinator, between epochs).
-  void advance_to(Time t) { now_ns_ = t.count(); }
+  void advance_to(Time t) { now_ns_.store(t.count(), std::memory_order_relaxed); }
 
  private:
-  std::int64_t now_ns_ = 0;
+  std::atomic<std::int64_t> now_ns_{0};
 };
 
 }  // namespace hac

@@ -39,7 +39,7 @@ TEST(Simulation, EveryTaskIsAccountedFor) {
     FleetConfig cfg = small(3, 2);
     cfg.allocator = kind;
     auto out = run_simulation(cfg);
-    ASSERT_TRUE(out.has_value()) << out.error();
+    ASSERT_TRUE(out.has_value()) << out.error().message;
     const Results& r = out->results;
     EXPECT_EQ(r.tasks_created, 120u) << to_string(kind);
     EXPECT_EQ(r.tasks_created,
@@ -60,7 +60,7 @@ TEST(Simulation, SameSeedSameResultsAndTraceAtOneAndTwoThreads) {
     FleetConfig cfg = small(11, threads);
     cfg.trace = (dir / ("trace" + std::to_string(threads) + ".jsonl")).string();
     auto out = run_simulation(cfg);
-    ASSERT_TRUE(out.has_value()) << out.error();
+    ASSERT_TRUE(out.has_value()) << out.error().message;
     results.push_back(out->results);
     traces.push_back(slurp(cfg.trace));
   }
@@ -108,7 +108,8 @@ TEST(Simulation, BadMapFileIsAClearError) {
   cfg.map.path = "/nonexistent/dir/x.map";
   auto out = run_simulation(cfg);
   ASSERT_FALSE(out.has_value());
-  EXPECT_NE(out.error().find("/nonexistent/dir/x.map"), std::string::npos) << out.error();
+  EXPECT_TRUE(out.error().bad_input);
+  EXPECT_NE(out.error().message.find("/nonexistent/dir/x.map"), std::string::npos) << out.error().message;
 }
 
 }  // namespace

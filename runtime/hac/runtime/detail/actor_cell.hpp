@@ -36,6 +36,7 @@ struct ActorVTable {
 struct PendingRequest {
   std::function<void(Context&, MailNode&)> on_reply;  ///< response or error_response
   bool done = false;
+  std::uint64_t timer = 0;  ///< wall time: timeout timer id + 1, cancelled by the reply
 };
 
 /// What only some actors need: watchers, outstanding requests, future mail (virtual time).

@@ -33,11 +33,17 @@ class Fixture {
 
   ActorSystem sys;
 
-  /// Spawns and runs the actor's on_start (if any) at once.
+  /// Spawns and runs the actor's on_start (if any) at once; older mail stays pending.
   template <class S, class... Args>
   ActorRef spawn(Args&&... args) {
     ActorRef r = sys.spawn<S>(std::forward<Args>(args)...);
-    deliver_init();
+    auto pending = sys.manual_pending();
+    for (std::size_t i = pending.size(); i-- > 0;) {
+      if (pending[i]->to == r && is_init(*pending[i])) {
+        sys.manual_deliver(i);
+        break;
+      }
+    }
     return r;
   }
 
@@ -143,14 +149,11 @@ class Fixture {
   }
 
  private:
+  static bool is_init(const MailNode& n) { return n.meta == meta_of<detail::InitMsg>(); }
+  /// Start messages of actors spawned by actors run when they reach the head of the queue
+  /// (they are the runtime's business, not the test's); order is otherwise kept.
   void deliver_init() {
-    for (std::size_t i = 0; i < sys.manual_pending().size();) {
-      if (sys.manual_pending()[i]->meta->name == message_type_name<detail::InitMsg>()) {
-        sys.manual_deliver(i);
-      } else {
-        ++i;
-      }
-    }
+    while (!sys.manual_pending().empty() && is_init(*sys.manual_pending().front())) sys.manual_deliver(0);
   }
 
   template <class M>
