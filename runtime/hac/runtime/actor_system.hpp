@@ -517,7 +517,11 @@ ActorRef ActorSystem::spawn_with(const SpawnOptions& opt, Args&&... args) {
   const detail::ActorVTable* vt = &detail::VTableFor<S>::table;
   const Reservation r = reserve_actor(vt);
   try {
+    // A state is often built from its first few fields, the rest keeping their defaults.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
     new (r.state) S(std::forward<Args>(args)...);
+#pragma GCC diagnostic pop
   } catch (...) {
     unreserve_actor(r, vt);
     throw;

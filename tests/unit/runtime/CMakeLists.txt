@@ -7,5 +7,6 @@ hac_add_gtest(runtime_unit_tests
     virtual_time_test.cpp
     fixture_test.cpp
     transport_test.cpp
+    supervisor_test.cpp
   LIBS hac::runtime hac::runtime_testing
   LABELS "unit;runtime")
