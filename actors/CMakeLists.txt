@@ -16,6 +16,7 @@ hac_add_module(fleet
     hac/fleet/robot.cpp
     hac/fleet/task.cpp
     hac/fleet/cell.cpp
+    hac/fleet/edge_server.cpp
     hac/fleet/dispatcher.cpp
     hac/fleet/task_source.cpp
     hac/fleet/simulation.cpp

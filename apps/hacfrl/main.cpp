@@ -1,7 +1,8 @@
-// hacfrl: the command. `hacfrl run` simulates the warehouse fleet (HAC-FRL Phase 1) on the
-// embedded default layout or a map file and writes the results; `hacfrl demo` is the runtime
-// demonstration. Exit codes: 0 success, 1 runtime failure, 2 bad input (an option, the
-// configuration file, a map or instance file, an output path).
+// hacfrl: the command. `hacfrl run` simulates the warehouse fleet (HAC-FRL Phases 1 and 2) on
+// the embedded default layout or a map file and writes the results; `hacfrl experiment` runs
+// sweeps of such runs (docs/experiment.md); `hacfrl demo` is the runtime demonstration.
+// Exit codes: 0 success, 1 runtime failure, 2 bad input (an option, the configuration file, a
+// map or instance file, an output path).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include "demo.hpp"
+#include "experiment.hpp"
 
 namespace {
 
@@ -66,7 +68,8 @@ struct RunOptions {
        "allocator",
        "NAME",
        "hacfrl (the distributed auction) | greedy (nearest idle robot) | optimal (minimum-cost "
-       "assignment per round, LEMON)",
+       "assignment per round, LEMON) | roundrobin (League of Robot Runners 2023: robot i gets "
+       "errands i, i + n, ...; needs a LoRR map or --task-file)",
        {},
        nullptr},
       {"--seed",
@@ -83,7 +86,15 @@ struct RunOptions {
        "max_duration)",
        {},
        nullptr},
+      {"--window",
+       "reservation.window",
+       "N",
+       "Phase 2: cells reserved ahead of a robot; 0 = the whole path (the paper)",
+       {},
+       nullptr},
   };
+  std::string reservation;  ///< --reservation on|off
+  bool no_deadlock_handling = false;
   std::vector<std::string> sets;
   bool print_config = false;
   bool no_progress = false;
@@ -156,6 +167,15 @@ void add_run_options(CLI::App& run, RunOptions& o) {
       ->type_name("KEY=VALUE")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  add("--reservation", o.reservation,
+      "Phase 2 cell reservation: on, or off for Phase 1 only (robots ignore each other and "
+      "collide) [reservation.enabled]",
+      "on|off")
+      ->default_str(d.reservation.enabled ? "on" : "off");
+  o.given["--no-deadlock-handling"] =
+      run.add_flag("--no-deadlock-handling", o.no_deadlock_handling,
+                   "reserve cells but never detect or resolve deadlocks (runs may stall) "
+                   "[reservation.deadlock_handling=false]");
   run.add_flag("--print-config", o.print_config,
                "print the effective configuration as YAML (the file, then the options) and exit");
   run.add_flag("--no-progress", o.no_progress, "never draw the progress bar");
@@ -174,7 +194,8 @@ std::optional<std::string> option_of(const RunOptions& o, const std::string& fie
   std::map<std::string, std::string> options = {
       {"map.path", "--map"},           {"map.kind", "--map-kind"}, {"tasks.file", "--task-file"},
       {"output", "--output"},          {"trace", "--trace"},       {"series", "--series"},
-      {"robot_classes", "--robot-mix"}};
+      {"robot_classes", "--robot-mix"}, {"reservation.enabled", "--reservation"},
+      {"reservation.deadlock_handling", "--no-deadlock-handling"}};
   for (const KeyOption& k : o.keyed) options[k.key] = k.name;
   for (std::string f = field; !f.empty();) {
     if (auto it = options.find(f); it != options.end()) return it->second;
@@ -236,6 +257,15 @@ std::optional<FleetConfig> effective_config(const RunOptions& o) {
     if (auto ok = hac::fleet::apply_config_override(cfg, k.key + "=" + k.value); !ok)
       return bad(k.name, k.value, ok.error().field + ": " + ok.error().what);
   }
+  if (given(o, "--reservation")) {
+    if (o.reservation == "on")
+      cfg.reservation.enabled = true;
+    else if (o.reservation == "off")
+      cfg.reservation.enabled = false;
+    else
+      return bad("--reservation", o.reservation, "expected on or off");
+  }
+  if (o.no_deadlock_handling) cfg.reservation.deadlock_handling = false;
   if (given(o, "--task-file")) cfg.tasks.file = o.task_file;
   if (given(o, "--output")) cfg.output = o.output;
   if (given(o, "--trace")) cfg.trace = o.trace;
@@ -365,7 +395,8 @@ int hacfrl_main(int argc, char** argv) {
   RunOptions run_options;
   auto* run = app.add_subcommand(
       "run",
-      "simulate the warehouse fleet (HAC-FRL Phase 1) and write the results; with no options: "
+      "simulate the warehouse fleet (HAC-FRL Phases 1 and 2) and write the results; with no "
+      "options: "
       "the built-in warehouse, " +
           std::to_string(run_options.defaults.robots) + " robots, " +
           std::to_string(run_options.defaults.tasks.count) + " tasks, seed " +
@@ -375,6 +406,17 @@ int hacfrl_main(int argc, char** argv) {
       "Units: cells, seconds (simulated unless said), kilograms, joules.\n"
       "Exit codes: 0 success, 1 runtime failure, 2 bad input (an option, the configuration\n"
       "file, a map or instance file, an output path).");
+
+  hacfrl_app::ExperimentOptions experiment_options;
+  auto* experiment = app.add_subcommand(
+      "experiment",
+      "sweeps of runs written as a CSV and a table: --kind density (robots per zone 10 to 300, "
+      "with and without deadlock handling and reservation) or --kind lorr (League of Robot "
+      "Runners 2023 lifelong throughput)");
+  hacfrl_app::add_experiment_options(*experiment, experiment_options);
+  experiment->footer(
+      "docs/experiment.md describes the runs and the CSV columns.\n"
+      "Exit codes: 0 success, 1 a run failed or the CSV could not be written, 2 bad input.");
 
   unsigned actors = 10000, workers = 2;
   std::uint64_t seed = 1;
@@ -395,6 +437,7 @@ int hacfrl_main(int argc, char** argv) {
     return code == 0 ? exit_ok : exit_input;
   }
   if (run->parsed()) return run_fleet(run_options);
+  if (experiment->parsed()) return hacfrl_app::run_experiment(experiment_options);
   return hacfrl_app::run_demo(actors, workers, seed);
 }
 

@@ -5,15 +5,15 @@ map:                             # where the map comes from
   kind: generated                # generated (built-in layout) | movingai (.map) | lorr (LoRR .json)
   path: ""                       # the .map or .json file for movingai / lorr (relative to the cwd)
   warehouse:                     # the generated layout (read for kind: generated)
-    shelf_block_rows: 18         # shelf blocks stacked top to bottom
-    shelf_block_cols: 8          # shelf blocks side by side
+    shelf_block_rows: 24         # shelf blocks stacked top to bottom
+    shelf_block_cols: 14         # shelf blocks side by side
     shelf_block_height: 2        # rows of one block, cells
     shelf_block_width: 10        # columns of one block, cells
     aisle_width: 2               # free cells between neighbouring blocks (>= 1)
     border_width: 3              # free corridor around the blocks, cells (>= 1)
-    pick_stations: 200           # pick cells spread over the shelf faces
-    drop_stations: 40            # drop cells, alternately on the left and right edge
-    chargers: 60                 # charger cells along the top edge
+    pick_stations: 400           # pick cells spread over the shelf faces
+    drop_stations: 64            # drop cells, alternately on the left and right edge
+    chargers: 120                # charger cells along the top edge
     name: hac_warehouse          # map name, as reported in the results
 robots: 1000                     # robots in the fleet
 robot_classes:                   # robot kinds, mixed by share (a list replaces the defaults)
@@ -86,7 +86,19 @@ auction:                         # Phase 1: the fast auction
   backoff_max: 8                 # s, cap of the doubling backoff (>= backoff_initial)
   max_queue: 3                   # tasks a robot may hold besides its current one
   battery_reserve: 0.1           # fraction kept beyond trip + way to a charger
-allocator: hacfrl                # hacfrl (auction) | greedy (nearest idle) | optimal (LEMON)
+reservation:                     # Phase 2: cell reservation and deadlocks
+  enabled: true                  # reserve cells before entering them (false = Phase 1 only)
+  window: 1                      # W: cells reserved ahead of the robot; 0 = the whole path
+  deadlock_handling: true        # detect and resolve deadlocks (false = reserve only; may stall)
+  probe_delay: 3                 # ticks blocked before a robot sends a deadlock probe
+  delta: 4                       # cycles longer than this go to the zone's edge server
+  gamma: 0.5                     # backoff of the yielding robot: gamma / P_j s
+  omega1: 0.5                    # Eq. 13 battery weight
+  omega2: 0.25                   # Eq. 13 queue weight
+  stuck_ticks: 40                # K: ticks without progress before a livelock report
+  zone_size: 32                  # side of a zone, cells; one edge server per zone
+  make_way_delay: 2              # ticks waiting on an idle holder before asking it to move
+allocator: hacfrl                # hacfrl (auction) | greedy (nearest idle) | optimal (LEMON) | roundrobin (LoRR 2023)
 sim:                             # simulation
   seed: 1                        # random seed
   threads: 0                     # worker threads; 0 = one per hardware thread

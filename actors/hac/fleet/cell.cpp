@@ -1,1 +1,65 @@
 #include "hac/fleet/cell.hpp"
+
+#include <algorithm>
+
+namespace hac::fleet {
+
+std::uint64_t Cell::stamp() { return ++lamport_; }
+
+void Cell::on(Context& ctx, const Reserve& r) {
+  lamport_ = std::max(lamport_, r.lamport) + 1;  // Lamport: receive
+  if (r.robot == holder_) {
+    // Already the holder (a duplicate, or a re-request after a re-plan): confirm.
+    holder_ticket_ = r.ticket;
+    holder_priority_ = r.priority;
+    ctx.send(ctx.sender(), Granted{index_, r.robot, stamp(), r.ticket});
+    return;
+  }
+  // One request per robot: a newer ticket replaces an older one.
+  std::erase_if(queue_, [&](const Request& q) { return q.robot == r.robot; });
+  const Request req{r.lamport, r.robot, r.ticket, ctx.sender(), r.priority};
+  queue_.insert(std::upper_bound(queue_.begin(), queue_.end(), req), req);
+  if (holder_ == no_robot) {
+    grant_next(ctx);
+    if (holder_ == r.robot) return;
+  }
+  const auto pos = static_cast<std::uint32_t>(
+      std::find_if(queue_.begin(), queue_.end(), [&](const Request& q) { return q.robot == r.robot; }) -
+      queue_.begin());
+  ctx.send(ctx.sender(), Waiting{index_, r.robot, holder_, holder_priority_, pos, stamp(), r.ticket});
+}
+
+void Cell::on(Context& ctx, const Release& r) {
+  lamport_ = std::max(lamport_, r.lamport) + 1;
+  if (r.robot == holder_ && r.ticket != holder_ticket_) return;  // an older grant's release: stale
+  if (r.robot == holder_) {
+    holder_ = no_robot;
+    holder_ref_ = ActorRef{};
+    grant_next(ctx);
+    if (holder_ != no_robot) tell_waiters(ctx);
+    return;
+  }
+  // A request given up while waiting.
+  const auto before = queue_.size();
+  std::erase_if(queue_, [&](const Request& q) { return q.robot == r.robot && q.ticket <= r.ticket; });
+  (void)before;
+}
+
+void Cell::grant_next(Context& ctx) {
+  if (queue_.empty()) return;
+  const Request head = queue_.front();
+  queue_.erase(queue_.begin());
+  holder_ = head.robot;
+  holder_ref_ = head.ref;
+  holder_ticket_ = head.ticket;
+  holder_priority_ = head.priority;
+  ctx.send(head.ref, Granted{index_, head.robot, stamp(), head.ticket});
+}
+
+void Cell::tell_waiters(Context& ctx) {
+  // The holder changed: every waiter's wait-for edge now points at the new holder.
+  for (std::uint32_t i = 0; i < queue_.size(); ++i)
+    ctx.send(queue_[i].ref, Waiting{index_, queue_[i].robot, holder_, holder_priority_, i, stamp(), queue_[i].ticket});
+}
+
+}  // namespace hac::fleet

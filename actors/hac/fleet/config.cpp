@@ -45,6 +45,7 @@ std::string_view to_string(AllocatorKind k) {
     case AllocatorKind::hacfrl: return "hacfrl";
     case AllocatorKind::greedy: return "greedy";
     case AllocatorKind::optimal: return "optimal";
+    case AllocatorKind::roundrobin: return "roundrobin";
   }
   return "?";
 }

@@ -72,11 +72,27 @@ struct AuctionParams {
   double battery_reserve = 0.1;  ///< fraction kept beyond trip + way to a charger
 };
 
+/// Phase 2: cell reservation, deadlock detection and resolution (SYSTEM.md, Algorithm 3).
+struct ReservationParams {
+  bool enabled = true;              ///< false: Phase 1 only (robots ignore each other)
+  std::uint32_t window = 1;         ///< W: cells reserved ahead; 0 = the whole path (the paper)
+  bool deadlock_handling = true;    ///< false: reserve, but never detect or resolve deadlocks
+  std::uint32_t probe_delay = 3;    ///< ticks blocked before a robot sends a deadlock probe
+  std::uint32_t delta = 4;          ///< cycles longer than this go to the zone's edge server
+  double gamma = 0.5;               ///< backoff of the yielding robot: gamma / P_j seconds
+  double omega1 = 0.5;              ///< Eq. 13 battery weight
+  double omega2 = 0.25;             ///< Eq. 13 queue weight
+  std::uint32_t stuck_ticks = 40;   ///< K: ticks without progress before a livelock report
+  std::uint32_t zone_size = 32;     ///< side of a zone (cells); one edge server per zone
+  std::uint32_t make_way_delay = 2; ///< ticks waiting on an idle holder before asking it to move
+};
+
 /// Which allocator assigns tasks (all use the same cost terms).
 enum class AllocatorKind : std::uint8_t {
-  hacfrl,   ///< the distributed auction (Phase 1)
-  greedy,   ///< nearest idle robot, centrally
-  optimal,  ///< minimum-cost assignment per round (LEMON), centrally
+  hacfrl,     ///< the distributed auction (Phase 1)
+  greedy,     ///< nearest idle robot, centrally
+  optimal,    ///< minimum-cost assignment per round (LEMON), centrally
+  roundrobin, ///< League of Robot Runners 2023 rules: robot i gets tasks i, i + n, i + 2n, ...
 };
 
 /// Simulation settings.
@@ -96,6 +112,7 @@ struct FleetConfig {
   std::vector<RobotClass> classes = default_robot_classes();
   TaskParams tasks;
   AuctionParams auction;
+  ReservationParams reservation;
   AllocatorKind allocator = AllocatorKind::hacfrl;
   SimParams sim;
   std::string output = "results.json";  ///< deterministic results ("" = none)

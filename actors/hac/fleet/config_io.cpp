@@ -28,7 +28,7 @@ namespace {
 constexpr std::array all_map_kinds = {MapSource::Kind::generated, MapSource::Kind::movingai,
                                       MapSource::Kind::lorr};
 constexpr std::array all_allocators = {AllocatorKind::hacfrl, AllocatorKind::greedy,
-                                       AllocatorKind::optimal};
+                                       AllocatorKind::optimal, AllocatorKind::roundrobin};
 
 std::string_view enum_name(MapSource::Kind k) {
   return map_kind_name(k);
@@ -192,6 +192,8 @@ constexpr Range any_value{};
 constexpr Range positive{0, inf, true, false};
 constexpr Range non_negative{0, inf, false, false};
 constexpr Range at_least_one{1, inf, false, false};
+constexpr Range at_least_two{2, inf, false, false};
+constexpr Range at_least_four{4, inf, false, false};
 constexpr Range open_unit{0, 1, true, true};       ///< (0, 1)
 constexpr Range unit_fraction{0, 1, false, true};  ///< [0, 1)
 constexpr Range robot_count{1, static_cast<double>(mapping::max_map_cells), false, false};
@@ -277,6 +279,26 @@ void fields(V& v, A& a) {
          unit_fraction);
 }
 
+template <class V, Is<ReservationParams> R>
+void fields(V& v, R& r) {
+  v.leaf("enabled", r.enabled, "reserve cells before entering them (false = Phase 1 only)");
+  v.leaf("window", r.window, "W: cells reserved ahead of the robot; 0 = the whole path");
+  v.leaf("deadlock_handling", r.deadlock_handling,
+         "detect and resolve deadlocks (false = reserve only; may stall)");
+  v.leaf("probe_delay", r.probe_delay, "ticks blocked before a robot sends a deadlock probe",
+         at_least_one);
+  v.leaf("delta", r.delta, "cycles longer than this go to the zone's edge server", at_least_two);
+  v.leaf("gamma", r.gamma, "backoff of the yielding robot: gamma / P_j s", positive);
+  v.leaf("omega1", r.omega1, "Eq. 13 battery weight", non_negative);
+  v.leaf("omega2", r.omega2, "Eq. 13 queue weight", non_negative);
+  v.leaf("stuck_ticks", r.stuck_ticks, "K: ticks without progress before a livelock report",
+         at_least_two);
+  v.leaf("zone_size", r.zone_size, "side of a zone, cells; one edge server per zone",
+         at_least_four);
+  v.leaf("make_way_delay", r.make_way_delay,
+         "ticks waiting on an idle holder before asking it to move", at_least_one);
+}
+
 template <class V, Is<SimParams> S>
 void fields(V& v, S& s) {
   v.leaf("seed", s.seed, "random seed");
@@ -296,7 +318,9 @@ void fields(V& v, F& c) {
   v.list("robot_classes", c.classes, "robot kinds, mixed by share (a list replaces the defaults)");
   v.section("tasks", c.tasks, "how tasks arrive");
   v.section("auction", c.auction, "Phase 1: the fast auction");
-  v.leaf("allocator", c.allocator, "hacfrl (auction) | greedy (nearest idle) | optimal (LEMON)");
+  v.section("reservation", c.reservation, "Phase 2: cell reservation and deadlocks");
+  v.leaf("allocator", c.allocator,
+         "hacfrl (auction) | greedy (nearest idle) | optimal (LEMON) | roundrobin (LoRR 2023)");
   v.section("sim", c.sim, "simulation");
   v.leaf("output", c.output, "results JSON (\"\" = none); wall stats go to <stem>.wall.json");
   v.leaf("trace", c.trace, "JSON Lines trace of every tick (\"\" = none)");
@@ -811,6 +835,14 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
         invalid("auction.backoff_max", "is " + number_text(a.backoff_max) +
                                            ", less than auction.backoff_initial (" +
                                            number_text(a.backoff_initial) + ")"));
+
+  // Allocator.
+  if (c.allocator == AllocatorKind::roundrobin && c.map.kind != MapSource::Kind::lorr &&
+      c.tasks.file.empty())
+    return std::unexpected(invalid(
+        "allocator",
+        "roundrobin deals out the errands of a League of Robot Runners instance (robot i gets "
+        "tasks i, i + n, ...); it needs map.kind: lorr (with map.path) or tasks.file"));
 
   // Output files must not overwrite each other.
   std::vector<std::pair<std::string, std::string>> outputs;  // field, path

@@ -76,6 +76,13 @@ struct AwardReply {
   bool accepted = false;
 };
 
+/// Robot -> Task: I cannot do you after all (battery too low); find another robot.
+struct GiveBack {
+  static constexpr std::string_view hac_type_name = "fleet.GiveBack";
+  TaskId task = 0;
+  RobotId robot = no_robot;
+};
+
 /// Robot -> Task: delivered at `time` (s), having spent `energy` (J) on it.
 struct Delivered {
   static constexpr std::string_view hac_type_name = "fleet.Delivered";
@@ -111,6 +118,139 @@ struct RobotStatus {
   bool can_take = true;        ///< not charging, queue not full
 };
 
+// ---- Phase 2: cell reservation (Lamport-ordered) --------------------------------------
+//
+//   Robot --Reserve{L}--> Cell     for each of the next W cells of its path
+//   Cell  --Granted-->    Robot    when the request heads the cell's queue and the cell is free
+//   Cell  --Waiting-->    Robot    queued behind `holder` (again whenever the holder changes)
+//   Robot --Release-->    Cell     after leaving the cell, or to give up a request
+//
+// Lamport clocks: a sender increments its clock and stamps the message; a receiver sets its
+// clock to max(own, stamp) + 1. A cell orders waiting requests by (stamp, robot id).
+
+struct Reserve {
+  static constexpr std::string_view hac_type_name = "fleet.Reserve";
+  RobotId robot = no_robot;
+  CellIndex cell = 0;
+  std::uint64_t lamport = 0;
+  float priority = 1;        ///< the robot's current task priority
+  std::uint32_t ticket = 0;  ///< the robot's request number: replies to stale tickets are ignored
+};
+
+struct Release {
+  static constexpr std::string_view hac_type_name = "fleet.Release";
+  RobotId robot = no_robot;
+  CellIndex cell = 0;
+  std::uint64_t lamport = 0;
+  std::uint32_t ticket = 0;
+};
+
+struct Granted {
+  static constexpr std::string_view hac_type_name = "fleet.Granted";
+  CellIndex cell = 0;
+  RobotId robot = no_robot;
+  std::uint64_t lamport = 0;
+  std::uint32_t ticket = 0;
+};
+
+struct Waiting {
+  static constexpr std::string_view hac_type_name = "fleet.Waiting";
+  CellIndex cell = 0;
+  RobotId robot = no_robot;
+  RobotId holder = no_robot;     ///< the assignment edge cell -> holder
+  float holder_priority = 0;     ///< the holder's priority when it reserved the cell
+  std::uint32_t position = 0;    ///< place in the queue, 0 = next
+  std::uint64_t lamport = 0;
+  std::uint32_t ticket = 0;
+};
+
+// ---- Phase 2: distributed deadlock detection (Chandy, Misra, Haas 1983) ---------------
+//
+// A robot blocked for probe_delay ticks sends a Probe to the robot holding the cell it waits
+// for; a blocked robot that receives it appends itself and forwards it along its own
+// wait-for edge. A probe that comes back to its initiator shows a cycle. Each member records
+// its blocking epoch; a Verify pass along the cycle confirms that every member was still
+// blocked in the same epoch, so no false deadlock is ever reported (all edges existed at
+// once). The highest-priority member resolves: a short cycle by asking the lowest-priority
+// member to Yield, a cycle longer than delta through the zone's edge server.
+
+struct CycleMember {
+  RobotId robot = no_robot;
+  std::uint32_t epoch = 0;
+  float priority = 0;
+  CellIndex cell = 0;   ///< where the member is
+  CellIndex wants = 0;  ///< the cell it waits for (held by the next member)
+  std::uint32_t free_neighbours = 0;  ///< sensed empty neighbour cells: can it step aside?
+};
+inline constexpr std::size_t max_probe_path = 32;
+
+struct Probe {
+  static constexpr std::string_view hac_type_name = "fleet.Probe";
+  bool verify = false;            ///< second pass
+  std::uint32_t length = 0;       ///< members so far (may exceed max_probe_path)
+  CycleMember path[max_probe_path]{};  ///< path[0] is the initiator (unused entries zero)
+};
+
+/// Resolver -> the lowest-priority member: step back, release what you hold ahead, back off
+/// gamma / P and plan again around the others.
+struct Yield {
+  static constexpr std::string_view hac_type_name = "fleet.Yield";
+  RobotId from = no_robot;
+  std::uint32_t epoch = 0;      ///< the victim's blocking epoch in the verified cycle
+  bool to_edge_server = false;  ///< a long cycle: also hand the task to the edge server
+  std::uint32_t length = 0;
+  CellIndex avoid[max_probe_path]{};  ///< cells of the cycle's members (unused entries zero)
+  CellIndex wanted[max_probe_path]{}; ///< the cells they wait for
+};
+
+/// A waiting robot -> the robot holding the cell it needs: please step aside. Priority
+/// inheritance (as in PIBT, Okumura et al. 2019): an idle or waiting holder of lower
+/// priority gives way, and a boxed-in one passes the request on with the same priority.
+struct MakeWay {
+  static constexpr std::string_view hac_type_name = "fleet.MakeWay";
+  RobotId from = no_robot;
+  float priority = 0;  ///< the (inherited) effective priority of the request
+  CellIndex from_cell = 0;
+  CellIndex avoid[4]{};  ///< the next cells of the requester's path (unused entries zero)
+  std::uint32_t avoid_count = 0;
+};
+
+/// Resolver -> edge server of its zone: a long cycle; reallocate the victim's task.
+struct DeadlockReport {
+  static constexpr std::string_view hac_type_name = "fleet.DeadlockReport";
+  RobotId victim = no_robot;
+  TaskInfo task;
+  ActorRef task_actor;
+  std::uint32_t length = 0;
+};
+
+/// A robot -> the edge server of its zone: no progress for K ticks.
+struct StuckReport {
+  static constexpr std::string_view hac_type_name = "fleet.StuckReport";
+  RobotId robot = no_robot;
+  std::uint32_t ticks = 0;
+};
+
+/// Edge server -> robots near a task: your Eq. 13 cost for it?
+struct CostQuery {
+  static constexpr std::string_view hac_type_name = "fleet.CostQuery";
+  TaskInfo task;
+  std::uint32_t round = 0;
+};
+/// Robot -> edge server: Eq. 13, Cost = D/V + omega1 (1 - B) + omega2 Q.
+struct CostReply {
+  static constexpr std::string_view hac_type_name = "fleet.CostReply";
+  TaskId task = 0;
+  RobotId robot = no_robot;
+  std::uint32_t round = 0;
+  double cost = 0;
+};
+/// Edge server -> the victim: drop this task, it has a new robot.
+struct Revoke {
+  static constexpr std::string_view hac_type_name = "fleet.Revoke";
+  TaskId task = 0;
+};
+
 // ---- Self-addressed timers ------------------------------------------------------------
 
 /// Robot -> itself at a tick boundary: move one cell, or continue handling / charging.
@@ -127,8 +267,23 @@ struct Reannounce {
 };
 /// Task -> itself: the deadline passed.
 struct DeadlineReached {};
+/// Task -> TaskSource (round robin): delivered; reveal the robot's next errand.
+struct TaskDone {
+  static constexpr std::string_view hac_type_name = "fleet.TaskDone";
+  TaskId task = 0;
+  RobotId robot = no_robot;
+};
+
 /// TaskSource / Dispatcher -> itself.
 struct NextArrival {};
 struct DispatchRound {};
+/// Robot -> itself: the backoff after a Yield is over.
+struct BackoffOver {
+  std::uint32_t epoch = 0;
+};
+/// Edge server -> itself: the cost replies are in.
+struct CostDeadline {
+  std::uint32_t round = 0;
+};
 
 }  // namespace hac::fleet

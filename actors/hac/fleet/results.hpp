@@ -65,6 +65,21 @@ struct Results {
   std::uint64_t vertex_conflicts = 0;
   std::uint64_t edge_conflicts = 0;
 
+  // Phase 2: reservations and deadlocks.
+  bool reservation = false;
+  std::uint32_t window = 0;
+  std::uint64_t reservations = 0;          ///< Reserve requests sent
+  std::uint64_t deadlocks_detected = 0;    ///< distinct cycles confirmed (verified probes)
+  std::uint64_t resolved_by_yield = 0;     ///< short cycles: the lower-priority robot yielded
+  std::uint64_t resolved_by_edge = 0;      ///< long cycles: the edge server reallocated a task
+  std::uint64_t livelocks = 0;             ///< robots reported stuck for K ticks
+  std::uint64_t make_way = 0;              ///< idle robots asked to step aside
+  double robot_seconds_waiting = 0;        ///< sum over robots of time blocked on a cell
+  double longest_wait = 0;                 ///< s, the longest single wait for a cell
+  double deadlock_frequency = 0;           ///< % of completed tasks whose robot met a deadlock
+  double reservation_messages_per_robot_tick = 0;  ///< Reserve/Release/Granted/Waiting
+  double detection_messages_per_robot_tick = 0;    ///< probes and verifications
+
   // Messages by type (fleet protocol plus runtime totals).
   std::map<std::string, MessageCount> messages;
   std::uint64_t messages_total = 0;

@@ -301,6 +301,22 @@ std::ostream& write_results_json(const Results& r, std::ostream& out) {
   j.field("edge_conflicts", r.edge_conflicts);
   j.close();
 
+  j.open("phase2");
+  j.field("reservation", r.reservation);
+  j.field("window", r.window);
+  j.field("reservations", r.reservations);
+  j.field("deadlocks_detected", r.deadlocks_detected);
+  j.field("resolved_by_yield", r.resolved_by_yield);
+  j.field("resolved_by_edge", r.resolved_by_edge);
+  j.field("livelocks", r.livelocks);
+  j.field("make_way", r.make_way);
+  j.field("robot_seconds_waiting", r.robot_seconds_waiting);
+  j.field("longest_wait", r.longest_wait);
+  j.field("deadlock_frequency", r.deadlock_frequency);
+  j.field("reservation_messages_per_robot_tick", r.reservation_messages_per_robot_tick);
+  j.field("detection_messages_per_robot_tick", r.detection_messages_per_robot_tick);
+  j.close();
+
   j.open("messages");
   j.field("messages_total", r.messages_total);
   j.field("dead_letters", r.dead_letters);
@@ -389,6 +405,31 @@ std::string summary_table(const Results& r, const WallStats& w) {
   t.section("Conflicts (independent validator, every tick)");
   t.row("vertex conflicts", std::to_string(r.vertex_conflicts));
   t.row("edge conflicts", std::to_string(r.edge_conflicts));
+
+  t.section("Phase 2 (cell reservation, deadlocks)");
+  if (!r.reservation) {
+    t.row("reservation", "off", "Phase 1 only: robots do not reserve cells");
+  } else {
+    t.row("reservation", "on",
+          r.window == 0   ? "window: the whole path"
+          : r.window == 1 ? "window 1 cell"
+                          : "window " + std::to_string(r.window) + " cells");
+    t.row("reserve requests", std::to_string(r.reservations));
+    t.row("deadlocks detected", std::to_string(r.deadlocks_detected));
+    t.row("  resolved by yield", std::to_string(r.resolved_by_yield),
+          percent(r.resolved_by_yield, r.deadlocks_detected));
+    t.row("  resolved by edge", std::to_string(r.resolved_by_edge),
+          percent(r.resolved_by_edge, r.deadlocks_detected));
+    t.row("livelocks", std::to_string(r.livelocks), "robots stuck for K ticks");
+    t.row("make-way requests", std::to_string(r.make_way), "idle robots asked to step aside");
+    t.row("waiting", human(r.robot_seconds_waiting) + " robot-s",
+          "longest single wait " + human(r.longest_wait) + " s");
+    t.row("deadlock frequency", fixed(r.deadlock_frequency, 2) + " %",
+          "of completed tasks whose robot met a deadlock");
+    t.row("reservation messages", human(r.reservation_messages_per_robot_tick),
+          "per robot per tick");
+    t.row("detection messages", human(r.detection_messages_per_robot_tick), "per robot per tick");
+  }
 
   t.section("Messages");
   std::uint64_t total_bytes = 0;

@@ -41,8 +41,10 @@ std::ostream& write_wall_json(const WallStats& w, std::ostream& out);
 std::ostream& write_series_csv(std::span<const TickSample> series, std::ostream& out);
 
 /// A plain-text table for the terminal: tasks (success rate, deadline misses), completion
-/// time, energy, distance, conflicts, messages (total and the largest types), density, ticks,
-/// simulated and wall time. Columns aligned with spaces; ends with a newline.
+/// time, energy, distance, conflicts, Phase 2 (reservation, deadlocks detected and resolved by
+/// yield / edge server, livelocks, waiting, deadlock frequency, message costs), messages (total
+/// and the largest types), density, ticks, simulated and wall time. Columns aligned with
+/// spaces; ends with a newline.
 std::string summary_table(const Results& r, const WallStats& w);
 
 /// Where the wall statistics of results file `output` go: beside it, `<stem>.wall.json`

@@ -22,6 +22,15 @@ std::uint64_t Robot::now_tick(const Context& ctx) const {
 
 double Robot::battery_fraction() const { return driver_->battery() / class_->battery_capacity; }
 
+float Robot::priority() const { return current_ ? current_->info.priority : 0.0f; }
+
+float Robot::effective_priority(std::uint64_t tick) const {
+  // Ageing while waiting, so that every waiting robot in time outranks the others (as
+  // PIBT raises the priority of agents that have not reached their goal).
+  const std::uint64_t waited = blocked_ && tick > blocked_since_ ? tick - blocked_since_ : 0;
+  return priority() + 0.02f * static_cast<float>(waited);
+}
+
 CellIndex Robot::available_at() const {
   if (!queue_.empty()) return queue_.back().info.drop;
   if (current_) return current_->info.drop;
@@ -68,6 +77,15 @@ std::optional<double> Robot::evaluate(const TaskInfo& t, float congestion) const
   return bid(*env_.auction, s, *env_.phi, id_);
 }
 
+std::optional<double> Robot::reallocation_cost(const TaskInfo& t) const {
+  if (!evaluate(t, 0.0f)) return std::nullopt;  // the same feasibility as a bid
+  const ReservationParams& p = *env_.reservation;
+  const double d = env_.world->distance(available_at(), t.pickup, class_->aerial);
+  return d / class_->speed + p.omega1 * (1.0 - battery_fraction()) + p.omega2 * static_cast<double>(queued());
+}
+
+// ---- Phase 1 -----------------------------------------------------------------------------
+
 void Robot::on(Context& ctx, const Announce& a) {
   const std::optional<double> cost = evaluate(a.task, a.congestion);
   if (!cost) return;  // cannot take it: stay silent (the task only waits for bids)
@@ -99,8 +117,38 @@ void Robot::on(Context& ctx, const Award& a) {
   report_status(ctx);
 }
 
+bool Robot::can_afford(const TaskInfo& t) const {
+  // The rest of the job from here, then the way to a charger, and the reserve.
+  const World& w = *env_.world;
+  const bool air = class_->aerial;
+  const double here = driver_->position();
+  (void)here;
+  const std::uint32_t a = w.distance(driver_->position(), t.pickup, air);
+  const std::uint32_t b = w.distance(t.pickup, t.drop, air);
+  const std::uint32_t c = w.charger_distance(t.drop, air);
+  constexpr std::uint32_t far = planning::unreachable_distance;
+  if (a == far || b == far || c == far) return false;
+  const double need = move_energy(*class_, a + c, 0.0) + move_energy(*class_, b, t.payload) + 2 * class_->energy_per_load +
+                      env_.auction->battery_reserve * class_->battery_capacity;
+  return driver_->battery() >= need;
+}
+
+void Robot::give_back_all(Context& ctx) {
+  for (const Job& j : queue_)
+    if (j.task) ctx.send(j.task, GiveBack{j.info.id, id_});
+  queue_.clear();
+}
+
 void Robot::start_next(Context& ctx) {
   if (mode_ == Mode::dead) return;
+  // Not enough energy for the next job: give the queue back and charge first.
+  if (!queue_.empty() && !can_afford(queue_.front().info)) {
+    give_back_all(ctx);
+    current_.reset();
+    go_charge(ctx);
+    report_status(ctx);
+    return;
+  }
   if (queue_.empty()) {
     current_.reset();
     if (battery_fraction() < env_.sim->battery_low) {
@@ -117,16 +165,26 @@ void Robot::start_next(Context& ctx) {
   start_leg(ctx, current_->info.pickup, Mode::to_pickup);
 }
 
-void Robot::start_leg(Context& ctx, CellIndex target, Mode moving) {
+void Robot::start_leg(Context& ctx, CellIndex target, Mode moving, bool around_traffic) {
   mode_ = moving;
+  leg_target_ = target;
   env_.world->robot_record(id_).activity = RobotActivity::moving;
-  path_ = env_.world->plan(driver_->position(), target, class_->aerial);
+  path_ = env_.world->plan(driver_->position(), target, class_->aerial, avoid_, around_traffic);
+  if (path_.empty() && !avoid_.empty()) path_ = env_.world->plan(driver_->position(), target, class_->aerial, {});
+  avoid_.clear();
   path_pos_ = 0;
   if (path_.empty()) path_.push_back(driver_->position());  // unreachable: arrive at once, it fails there
+  if (reserving()) {
+    release_claims(ctx, true);
+    unblock(ctx);
+    last_progress_ = now_tick(ctx);
+    reported_stuck_ = false;
+  }
   if (path_.size() == 1) {
     arrive(ctx);
     return;
   }
+  if (reserving()) reserve_ahead(ctx);
   // The next move is allowed `period` ticks after the last one.
   const std::uint64_t k = now_tick(ctx);
   const std::uint64_t earliest = last_move_tick_ + env_.world->move_period(id_);
@@ -150,11 +208,69 @@ void Robot::on(Context& ctx, const Step& s) {
     die(ctx);
     return;
   }
+  if (backing_off_) return;  // BackoffOver restarts the leg
+  // On the way to a pickup, every 8 ticks: can we still afford the job? If not (waits and
+  // detours cost energy the bid did not foresee), give it back and go charging.
+  // Carrying: if the drop and then a charger are out of reach, charge first, load and all.
+  const bool carrying = mode_ == Mode::to_drop || (mode_ == Mode::making_way && resume_ == Mode::to_drop);
+  if (carrying && current_ && s.tick >= next_energy_check_) {
+    next_energy_check_ = s.tick + 8;
+    const World& w = *env_.world;
+    const std::uint32_t a = w.distance(driver_->position(), current_->info.drop, class_->aerial);
+    const std::uint32_t c = w.charger_distance(current_->info.drop, class_->aerial);
+    const double need = move_energy(*class_, a, load_kg_) + class_->energy_per_load + move_energy(*class_, c, 0.0) +
+                        env_.auction->battery_reserve * class_->battery_capacity;
+    if (a != planning::unreachable_distance && c != planning::unreachable_distance && driver_->battery() < need) {
+      if (reserving()) {
+        path_.resize(path_pos_ + 1);
+        release_claims(ctx, false);
+        unblock(ctx);
+      }
+      charge_then_drop_ = true;
+      go_charge(ctx);
+      return;
+    }
+  }
+  const bool before_pickup =
+      mode_ == Mode::to_pickup || (mode_ == Mode::making_way && resume_ == Mode::to_pickup);
+  const bool check_energy = before_pickup && current_ && s.tick >= next_energy_check_;
+  if (check_energy) next_energy_check_ = s.tick + 8;
+  if (check_energy && !can_afford(current_->info)) {
+    if (current_->task) ctx.send(current_->task, GiveBack{current_->info.id, id_});
+    give_back_all(ctx);
+    current_.reset();
+    if (reserving()) {
+      path_.resize(path_pos_ + 1);
+      release_claims(ctx, false);
+      unblock(ctx);
+    }
+    go_charge(ctx);
+    report_status(ctx);
+    return;
+  }
   switch (mode_) {
     case Mode::to_pickup:
     case Mode::to_drop:
-    case Mode::to_charger: {
+    case Mode::to_charger:
+    case Mode::making_way: {
       const CellIndex next = path_[path_pos_ + 1];
+      auto claim = claims_.end();
+      if (reserving()) {
+        // Enter only a cell we hold (Eq. 11); otherwise wait, and watch for deadlock.
+        claim = find_claim(next);
+        if (claim == claims_.end()) {
+          reserve_ahead(ctx);
+          claim = find_claim(next);
+        }
+        const Claim& c = *claim;
+        if (!c.granted) {
+          if (c.holder != no_robot && c.holder != id_) block_on(ctx, c.holder);
+          while_blocked(ctx, s.tick);
+          if (!backing_off_ && pending_step_ == 0) schedule_step(ctx, 1);
+          return;
+        }
+      }
+      const CellIndex from = driver_->position();
       const Driver::Completion c = driver_->move_to(ctx, next, load_kg_);
       if (c == Driver::Completion::refused) {
         if (driver_->battery() <= 0) {
@@ -166,6 +282,16 @@ void Robot::on(Context& ctx, const Step& s) {
       }
       ++path_pos_;
       last_move_tick_ = s.tick;
+      if (reserving()) {
+        // Leave the old cell behind: release it; the claim we moved into is now our cell.
+        ctx.send(cell_ref(from), Release{id_, from, send_stamp(), current_ticket_});
+        current_ticket_ = claim->ticket;
+        claims_.erase(claim);
+        unblock(ctx);
+        last_progress_ = s.tick;
+        reported_stuck_ = false;
+        reserve_ahead(ctx);
+      }
       if (path_pos_ + 1 >= path_.size()) {
         arrive(ctx);
       } else {
@@ -184,6 +310,11 @@ void Robot::on(Context& ctx, const Step& s) {
     case Mode::charging: {
       driver_->charge(ctx, env_.world->tick_seconds() * 4);
       if (battery_fraction() >= 0.95) {
+        if (charge_then_drop_ && current_) {  // charged with the load on board: deliver it
+          charge_then_drop_ = false;
+          start_leg(ctx, current_->info.drop, Mode::to_drop);
+          return;
+        }
         start_next(ctx);
         report_status(ctx);
       } else {
@@ -204,26 +335,55 @@ void Robot::on(Context& ctx, const DriverEvent& e) {
 }
 
 void Robot::arrive(Context& ctx) {
-  const std::uint64_t handling = std::max<std::uint64_t>(
-      1, static_cast<std::uint64_t>(std::ceil(env_.tasks->handling_time / env_.world->tick_seconds() - 1e-9)));
+  const auto handling =
+      static_cast<std::uint64_t>(std::ceil(env_.tasks->handling_time / env_.world->tick_seconds() - 1e-9));
   switch (mode_) {
     case Mode::to_pickup:
       driver_->handle_load(ctx);
       mode_ = Mode::at_pickup;
       env_.world->robot_record(id_).activity = RobotActivity::handling;
-      schedule_step(ctx, handling);
+      if (handling == 0) {  // no handling time (LoRR errands): on at once
+        load_kg_ = current_->info.payload;
+        start_leg(ctx, current_->info.drop, Mode::to_drop);
+      } else {
+        schedule_step(ctx, handling);
+      }
       return;
     case Mode::to_drop:
       driver_->handle_load(ctx);
       mode_ = Mode::at_drop;
       env_.world->robot_record(id_).activity = RobotActivity::handling;
-      schedule_step(ctx, handling);
+      if (handling == 0) {
+        finish_job(ctx);
+      } else {
+        schedule_step(ctx, handling);
+      }
       return;
     case Mode::to_charger:
       mode_ = Mode::charging;
       env_.world->robot_record(id_).activity = RobotActivity::charging;
       schedule_step(ctx, 4);
       return;
+    case Mode::making_way: {
+      const Mode resume = resume_;
+      mode_ = Mode::idle;
+      env_.world->robot_record(id_).activity = RobotActivity::idle;
+      if (resume == Mode::to_pickup || resume == Mode::to_drop || resume == Mode::to_charger) {
+        if (backoff_after_aside_ > 0) {  // stepped aside to resolve a deadlock: now back off
+          mode_ = resume;
+          leg_target_ = resume_target_;
+          backing_off_ = true;
+          const double seconds = backoff_after_aside_;
+          backoff_after_aside_ = 0;
+          ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(seconds * 1e9)), BackoffOver{++backoff_epoch_});
+          return;
+        }
+        start_leg(ctx, resume_target_, resume);
+      } else if (!current_) {
+        start_next(ctx);
+      }
+      return;
+    }
     default:
       return;
   }
@@ -233,6 +393,7 @@ void Robot::finish_job(Context& ctx) {
   load_kg_ = 0;
   RobotRecord& rec = env_.world->robot_record(id_);
   ++rec.tasks_done;
+  if (current_->met_deadlock) ++rec.tasks_with_deadlock;
   const double energy = rec.energy_used - current_->started_energy;
   if (current_->task) ctx.send(current_->task, Delivered{current_->info.id, id_, now_s(ctx), energy});
   current_.reset();
@@ -240,13 +401,13 @@ void Robot::finish_job(Context& ctx) {
   report_status(ctx);
 }
 
-void Robot::go_charge(Context& ctx) {
-  const CellIndex charger = env_.world->nearest_charger(driver_->position(), class_->aerial);
+void Robot::go_charge(Context& ctx, CellIndex except) {
+  const CellIndex charger = env_.world->free_charger(driver_->position(), class_->aerial, except);
   if (charger == mapping::invalid_cell) {
     mode_ = Mode::idle;
     return;
   }
-  ++env_.world->robot_record(id_).charging_trips;
+  if (mode_ != Mode::to_charger) ++env_.world->robot_record(id_).charging_trips;  // a re-choice is the same trip
   env_.world->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::charge), id_, charger, battery_fraction(),
                       ctx.self_logical()});
   start_leg(ctx, charger, Mode::to_charger);
@@ -258,6 +419,13 @@ void Robot::die(Context& ctx) {
   rec.activity = RobotActivity::dead;
   rec.depleted = true;
   rec.battery = 0;
+  // The body stays where it is and keeps its cell: an obstacle until removed. What it had
+  // asked for ahead is given back.
+  if (reserving()) {
+    path_.resize(path_pos_ + 1);
+    release_claims(ctx, false);
+    unblock(ctx);
+  }
   report_status(ctx);
 }
 
@@ -270,6 +438,438 @@ void Robot::report_status(Context& ctx) {
   s.queued = static_cast<std::uint32_t>(queued());
   s.can_take = can_take_more();
   ctx.send(env_.dispatcher, s);
+}
+
+// ---- Phase 2: reservations ---------------------------------------------------------------
+
+bool Robot::reserving() const { return env_.reservation != nullptr && env_.reservation->enabled; }
+
+ActorRef Robot::cell_ref(CellIndex c) const { return env_.world->cell_ref(c, class_->aerial); }
+
+std::uint64_t Robot::send_stamp() { return ++lamport_; }  // Lamport: increment on send
+
+void Robot::receive_stamp(std::uint64_t l) { lamport_ = std::max(lamport_, l) + 1; }  // on receive
+
+std::uint32_t Robot::free_neighbours() const {
+  const mapping::GridMap& m = class_->aerial ? env_.world->air_map() : env_.world->map();
+  std::array<CellIndex, 4> nb{};
+  const std::size_t n = m.neighbours(driver_->position(), nb);
+  std::uint32_t free = 0;
+  for (std::size_t i = 0; i < n; ++i) free += env_.world->occupied(nb[i], class_->aerial) ? 0 : 1;
+  return free;
+}
+
+std::vector<Robot::Claim>::iterator Robot::find_claim(CellIndex c) {
+  return std::find_if(claims_.begin(), claims_.end(), [&](const Claim& k) { return k.cell == c; });
+}
+
+bool Robot::is_next(CellIndex c) const { return path_pos_ + 1 < path_.size() && path_[path_pos_ + 1] == c; }
+
+bool Robot::holds(CellIndex c) const {
+  if (c == driver_->position()) return true;
+  return std::any_of(claims_.begin(), claims_.end(), [&](const Claim& k) { return k.cell == c && k.granted; });
+}
+
+void Robot::reserve_ahead(Context& ctx) {
+  const std::uint32_t w = env_.reservation->window;
+  const std::size_t last = w == 0 ? path_.size() - 1 : std::min(path_.size() - 1, path_pos_ + w);
+  for (std::size_t i = path_pos_ + 1; i <= last; ++i) {
+    const CellIndex cell = path_[i];
+    if (std::any_of(claims_.begin(), claims_.end(), [&](const Claim& k) { return k.cell == cell; })) continue;
+    const std::uint32_t ticket = next_ticket_++;
+    claims_.push_back(Claim{cell, ticket});
+    ctx.send(cell_ref(cell), Reserve{id_, cell, send_stamp(), priority(), ticket});
+    env_.world->count_reservation();
+  }
+}
+
+void Robot::release_claims(Context& ctx, bool keep_path_cells) {
+  // Keep the claims on the new path ahead (in path order); give the others back.
+  std::vector<Claim> kept;
+  const std::uint32_t w = env_.reservation->window;
+  const std::size_t last = w == 0 ? path_.size() - 1 : std::min(path_.size() - 1, path_pos_ + w);
+  if (keep_path_cells) {
+    for (std::size_t i = path_pos_ + 1; i <= last && i < path_.size(); ++i)
+      for (const Claim& k : claims_)
+        if (k.cell == path_[i]) kept.push_back(k);
+  }
+  for (const Claim& k : claims_) {
+    const bool keep = std::any_of(kept.begin(), kept.end(), [&](const Claim& c) { return c.ticket == k.ticket; });
+    if (!keep) ctx.send(cell_ref(k.cell), Release{id_, k.cell, send_stamp(), k.ticket});
+  }
+  claims_ = std::move(kept);
+}
+
+void Robot::on(Context& ctx, const Granted& g) {
+  receive_stamp(g.lamport);
+  if (g.cell == driver_->position() && g.ticket == current_ticket_) return;  // our own cell again
+  auto it = std::find_if(claims_.begin(), claims_.end(),
+                         [&](const Claim& k) { return k.cell == g.cell && k.ticket == g.ticket; });
+  if (it == claims_.end()) {
+    // A grant we no longer want (we re-planned, or yielded): hand it straight back, or the
+    // cell would stay held by nobody's body.
+    ctx.send(cell_ref(g.cell), Release{id_, g.cell, send_stamp(), g.ticket});
+    return;
+  }
+  it->granted = true;
+  it->holder = id_;
+  if (is_next(it->cell)) {
+    unblock(ctx);
+    if (!backing_off_) schedule_step(ctx, 1);
+  }
+}
+
+void Robot::on(Context& ctx, const Waiting& w) {
+  receive_stamp(w.lamport);
+  auto it = std::find_if(claims_.begin(), claims_.end(),
+                         [&](const Claim& k) { return k.cell == w.cell && k.ticket == w.ticket; });
+  if (it == claims_.end() || it->granted) return;
+  it->holder = w.holder;
+  if (is_next(it->cell) && w.holder != no_robot && w.holder != id_) block_on(ctx, w.holder);
+}
+
+void Robot::block_on(Context& ctx, RobotId holder) {
+  if (blocked_ && holder == blocker_) return;
+  if (!blocked_) {
+    blocked_since_ = now_tick(ctx);
+    blocked_since_s_ = now_s(ctx);
+  }
+  blocked_ = true;
+  blocker_ = holder;
+  ++block_epoch_;  // a new wait-for edge: probes of the old one are void
+  probed_ = false;
+  asked_way_ = false;
+  rerouted_ = false;
+}
+
+void Robot::unblock(Context& ctx) {
+  if (!blocked_) return;
+  record_wait_end(ctx);
+  blocked_ = false;
+  blocker_ = no_robot;
+  ++block_epoch_;
+}
+
+void Robot::record_wait_end(Context& ctx) {
+  RobotRecord& rec = env_.world->robot_record(id_);
+  const double waited = now_s(ctx) - blocked_since_s_;
+  rec.seconds_waiting += waited;
+  rec.longest_wait = std::max(rec.longest_wait, waited);
+}
+
+void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
+  const ReservationParams& p = *env_.reservation;
+  if (!p.deadlock_handling) return;  // the comparison run: wait forever if need be
+  const std::uint64_t waited = blocked_ ? tick - blocked_since_ : 0;
+  if (blocked_ && blocker_ != no_robot && !rerouted_ && waited >= 2 && mode_ != Mode::making_way) {
+    // Congestion: plan again around the robots we sense before anything else; in two-lane
+    // aisles this takes the other lane instead of queueing or forming a cycle.
+    rerouted_ = true;
+    const CellIndex before = path_[path_pos_ + 1];
+    const std::uint32_t epoch = block_epoch_;
+    const std::uint64_t since = blocked_since_;
+    const double since_s = blocked_since_s_;
+    start_leg(ctx, leg_target_, mode_, true);
+    if (path_.size() > 1 && path_[path_pos_ + 1] != before) return;  // a way round: take it
+    // Same next cell: still waiting on the same robot; keep the episode as it was.
+    if (!blocked_) {
+      blocked_ = true;
+      blocker_ = claims_.empty() ? blocker_ : claims_.front().holder;
+      block_epoch_ = epoch;
+      blocked_since_ = since;
+      blocked_since_s_ = since_s;
+    }
+  }
+  if (blocked_ && blocker_ != no_robot) {
+    if (waited >= p.make_way_delay && (!asked_way_ || waited % (2 * p.make_way_delay) == 0)) {
+      // The holder may be idle or waiting in our way: ask it to step aside; it gives way if
+      // our priority is higher (or it has nothing to do), else it leaves by itself.
+      MakeWay m;
+      m.from = id_;
+      m.priority = effective_priority(tick);
+      m.from_cell = driver_->position();
+      for (std::size_t i = path_pos_ + 1; i < path_.size() && m.avoid_count < 4; ++i) m.avoid[m.avoid_count++] = path_[i];
+      ctx.send(env_.world->robot_ref(blocker_), m);
+      asked_way_ = true;
+    }
+    if (waited >= p.probe_delay && (!probed_ || waited % (2 * p.probe_delay) == 0)) {
+      Probe probe;
+      probe.length = 1;
+      probe.path[0] = CycleMember{id_, block_epoch_, priority(), driver_->position(), path_[path_pos_ + 1],
+                                  free_neighbours()};
+      ctx.send(env_.world->robot_ref(blocker_), probe);
+      env_.world->count_probe();
+      probed_ = true;
+    }
+  }
+  // Livelock: no progress for K ticks while wanting to move. Report it (the edge server
+  // may give our task to another robot), step aside if we can, and plan again around the
+  // cell that blocks us after a backoff.
+  if (!reported_stuck_ && tick - last_progress_ >= p.stuck_ticks) {
+    reported_stuck_ = true;
+    env_.world->count_livelock();
+    if (current_ && current_->task && mode_ == Mode::to_pickup) {
+      DeadlockReport r{id_, current_->info, current_->task, 0};
+      ctx.send(env_.world->edge_ref(driver_->position()), r);
+    }
+    last_progress_ = tick;
+    const CellIndex blocked_cell = path_[path_pos_ + 1];
+    if (mode_ == Mode::to_charger) {  // that charger is taken: pick another free one
+      go_charge(ctx, leg_target_);
+      return;
+    }
+    const Mode moving = mode_;
+    const CellIndex target = leg_target_;
+    if (moving != Mode::making_way) {
+      resume_ = moving;
+      resume_target_ = target;
+      backoff_after_aside_ = env_.reservation->gamma / std::max(0.05f, priority());
+      const CellIndex avoid[1] = {blocked_cell};
+      if (step_aside(ctx, avoid, mapping::invalid_cell, true)) {
+        avoid_.assign(1, blocked_cell);
+        return;
+      }
+      backoff_after_aside_ = 0;
+      mode_ = moving;
+      leg_target_ = target;
+    }
+    avoid_.assign(1, blocked_cell);
+    start_leg(ctx, leg_target_, mode_);
+  }
+}
+
+// ---- Phase 2: deadlocks --------------------------------------------------------------
+
+void Robot::on(Context& ctx, const Probe& p) {
+  if (p.length == 0) return;
+
+  const bool initiator = p.path[0].robot == id_;
+  if (initiator) {
+    if (!blocked_ || p.path[0].epoch != block_epoch_) return;  // we moved on: void
+    if (!p.verify) {
+      // The probe came back: a cycle, if every member is still blocked as it was. Check.
+      Probe v = p;
+      v.verify = true;
+      ctx.send(env_.world->robot_ref(blocker_), v);
+      env_.world->count_probe();
+      return;
+    }
+    // Verified: every edge of the cycle existed at once. Whoever confirms it asks the
+    // lowest-priority member (ties: the higher id) to yield; several members may confirm the
+    // same cycle, and the victim acts on the first request only, and counts the deadlock.
+    const std::uint32_t n = std::min<std::uint32_t>(p.length, max_probe_path);
+    auto above = [](const CycleMember& a, const CycleMember& b) {
+      return a.priority != b.priority ? a.priority > b.priority : a.robot < b.robot;
+    };
+    // The victim: the lowest-priority member that can step aside (a free neighbour), else
+    // the lowest-priority member.
+    const CycleMember* victim = nullptr;
+    for (std::uint32_t i = 0; i < n; ++i)
+      if (p.path[i].free_neighbours > 0 && (victim == nullptr || above(*victim, p.path[i]))) victim = &p.path[i];
+    if (victim == nullptr) victim = std::max_element(p.path, p.path + n, above);
+    const bool long_cycle = p.length > env_.reservation->delta;
+    if (current_) current_->met_deadlock = true;
+    Yield y;
+    y.from = id_;
+    y.epoch = victim->epoch;
+    y.to_edge_server = long_cycle;
+    y.length = n;
+    for (std::uint32_t i = 0; i < n; ++i) {
+      y.avoid[i] = p.path[i].cell;
+      y.wanted[i] = p.path[i].wants;
+    }
+    ctx.send(env_.world->robot_ref(victim->robot), y);
+    return;
+  }
+  if (!blocked_ || blocker_ == no_robot) return;  // not waiting: no cycle through us
+  const std::uint32_t n = std::min<std::uint32_t>(p.length, max_probe_path);
+  if (p.verify) {
+    // Forward only if we are still blocked in the epoch we recorded, on the same robot.
+    std::uint32_t i = 1;
+    while (i < n && p.path[i].robot != id_) ++i;
+    if (i == n || p.path[i].epoch != block_epoch_) return;
+    const RobotId next = i + 1 < n ? p.path[i + 1].robot : p.path[0].robot;
+    if (next != blocker_) return;
+    ctx.send(env_.world->robot_ref(blocker_), p);
+    env_.world->count_probe();
+    return;
+  }
+  for (std::uint32_t i = 1; i < n; ++i)
+    if (p.path[i].robot == id_) return;  // a cycle not through the initiator: ours will find it
+  Probe q = p;
+  if (q.length < max_probe_path)
+    q.path[q.length] = CycleMember{id_, block_epoch_, priority(), driver_->position(), path_[path_pos_ + 1],
+                                   free_neighbours()};
+  ++q.length;
+  ctx.send(env_.world->robot_ref(blocker_), q);
+  env_.world->count_probe();
+}
+
+void Robot::on(Context& ctx, const Yield& y) {
+  // One yield per blocking episode: a second confirmation of the same cycle, or one that
+  // arrives after we moved on, changes nothing.
+  if (backing_off_ || mode_ == Mode::dead || !blocked_ || y.epoch != block_epoch_) return;
+  env_.world->count_deadlock(y.to_edge_server);
+  const std::uint32_t n = std::min<std::uint32_t>(y.length, max_probe_path);
+  std::vector<CellIndex> cycle_cells;
+  bool my_cell_wanted = false;
+  for (std::uint32_t i = 0; i < n; ++i) {
+    if (y.avoid[i] != driver_->position()) cycle_cells.push_back(y.avoid[i]);
+    if (y.wanted[i] == driver_->position()) my_cell_wanted = true;
+    if (y.wanted[i] != driver_->position()) cycle_cells.push_back(y.wanted[i]);
+  }
+  if (!current_ || mode_ == Mode::making_way || mode_ == Mode::idle) {
+    // Nothing to resume: step out of the cycle at once rather than wait in it.
+    if (mode_ != Mode::making_way) resume_ = mode_;
+    if (!step_aside(ctx, cycle_cells, mapping::invalid_cell)) schedule_step(ctx, 1);
+    return;
+  }
+  current_->met_deadlock = true;
+  // A long cycle: hand the task to the edge server (Eq. 13), unless it is on board already.
+  if (y.to_edge_server && current_->task && mode_ == Mode::to_pickup)
+    ctx.send(env_.world->edge_ref(driver_->position()), DeadlockReport{id_, current_->info, current_->task, y.length});
+  // Give back everything ahead. If the cycle waits for the very cell we stand on (robots
+  // meeting head on), step aside out of it first, and back off there.
+  const Mode moving = mode_;
+  const CellIndex target = leg_target_;
+  path_.resize(path_pos_ + 1);
+  release_claims(ctx, false);
+  unblock(ctx);
+  const double seconds = env_.reservation->gamma / std::max(0.05f, priority());
+  if (my_cell_wanted && (moving == Mode::to_pickup || moving == Mode::to_drop || moving == Mode::to_charger)) {
+    resume_ = moving;
+    resume_target_ = target;
+    backoff_after_aside_ = seconds;
+    if (step_aside(ctx, cycle_cells, mapping::invalid_cell)) {
+      avoid_ = std::move(cycle_cells);
+      return;
+    }
+    backoff_after_aside_ = 0;
+    mode_ = moving;
+    leg_target_ = target;
+  }
+  avoid_ = std::move(cycle_cells);
+  backing_off_ = true;
+  ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(seconds * 1e9)), BackoffOver{++backoff_epoch_});
+}
+
+void Robot::on(Context& ctx, const BackoffOver& b) {
+  if (b.epoch != backoff_epoch_ || !backing_off_) return;
+  backing_off_ = false;
+  if (mode_ == Mode::to_pickup || mode_ == Mode::to_drop || mode_ == Mode::to_charger || mode_ == Mode::making_way) {
+    const std::vector<CellIndex> avoid = avoid_;
+    start_leg(ctx, leg_target_, mode_);
+    // No way round: the first step would go back into the cycle. Step aside instead.
+    if (path_.size() > 1 && std::find(avoid.begin(), avoid.end(), path_[1]) != avoid.end()) {
+      if (mode_ != Mode::making_way) {
+        resume_ = mode_;
+        resume_target_ = leg_target_;
+      }
+      step_aside(ctx, avoid, path_[1]);
+    }
+  } else if (mode_ == Mode::idle && !current_) {
+    start_next(ctx);
+  }
+}
+
+bool Robot::step_aside(Context& ctx, std::span<const CellIndex> avoid, CellIndex also_avoid, bool shuffle) {
+  const mapping::GridMap& m = class_->aerial ? env_.world->air_map() : env_.world->map();
+  std::array<CellIndex, 4> nb{};
+  const std::size_t n = m.neighbours(driver_->position(), nb);
+  // Prefer a cell nobody stands in (local sensing), then plain floor over stations. A stuck
+  // robot draws the order (its seeded generator: deterministic), so that two robots facing
+  // the same knot do not keep making the same choice.
+  if (shuffle && n > 1) {
+    SplitMix64 rng = ctx.rng();
+    for (std::size_t i = n; i > 1; --i) std::swap(nb[i - 1], nb[rng.below(i)]);
+  }
+  CellIndex best = mapping::invalid_cell;
+  int best_score = -1;
+  for (std::size_t i = 0; i < n; ++i) {
+    const CellIndex c = nb[i];
+    if (c == also_avoid || std::find(avoid.begin(), avoid.end(), c) != avoid.end()) continue;
+    if (env_.world->occupied(c, class_->aerial)) continue;
+    const int score = m.terrain(c) == mapping::Terrain::free ? 1 : 0;
+    if (score > best_score) {
+      best = c;
+      best_score = score;
+    }
+  }
+  if (best == mapping::invalid_cell) return false;
+  env_.world->count_make_way();
+  release_claims(ctx, false);
+  unblock(ctx);
+  mode_ = Mode::making_way;
+  leg_target_ = best;
+  path_ = {driver_->position(), best};
+  path_pos_ = 0;
+  last_progress_ = now_tick(ctx);
+  env_.world->robot_record(id_).activity = RobotActivity::moving;
+  reserve_ahead(ctx);
+  schedule_step(ctx, 1);
+  return true;
+}
+
+void Robot::on(Context& ctx, const MakeWay& m) {
+  if (backing_off_ || mode_ == Mode::dead || m.from == id_) return;
+  const std::uint64_t tick = now_tick(ctx);
+  const bool idle = mode_ == Mode::idle && !current_ && queue_.empty();
+  const bool moving = mode_ == Mode::to_pickup || mode_ == Mode::to_drop || mode_ == Mode::to_charger;
+  // A busy robot that is on its way leaves by itself; one that waits, and ranks below the
+  // request, gives way (priority inheritance); handling and charging robots stay.
+  if (!idle && !(moving && blocked_ && m.priority > effective_priority(tick)) && mode_ != Mode::making_way) return;
+  if (mode_ == Mode::making_way && !blocked_) return;  // already stepping aside
+  std::vector<CellIndex> avoid(m.avoid, m.avoid + std::min<std::uint32_t>(m.avoid_count, 4));
+  if (moving) {
+    resume_ = mode_;
+    resume_target_ = leg_target_;
+  } else if (mode_ != Mode::making_way) {
+    resume_ = Mode::idle;
+  }
+  // Off the requester's path if possible; if not (a corridor), ahead along it, away from
+  // the requester: pushed on until a side opens (as in PIBT).
+  if (step_aside(ctx, avoid, m.from_cell) || step_aside(ctx, {}, m.from_cell)) return;
+  // Boxed in: pass the request on, with the same priority, to a neighbour other than the
+  // requester (it inherits the priority).
+  const mapping::GridMap& map = class_->aerial ? env_.world->air_map() : env_.world->map();
+  std::array<CellIndex, 4> nb{};
+  const std::size_t n = map.neighbours(driver_->position(), nb);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (nb[i] == m.from_cell) continue;
+    const RobotId occupant = env_.world->occupant(nb[i], class_->aerial);
+    if (occupant == no_robot || occupant == id_ || occupant == m.from) continue;
+    MakeWay pass = m;
+    pass.from = id_;
+    pass.from_cell = driver_->position();
+    pass.avoid_count = 0;
+    ctx.send(env_.world->robot_ref(occupant), pass);
+    break;
+  }
+  if (moving) {  // not moved after all: carry on waiting
+    mode_ = resume_;
+    leg_target_ = resume_target_;
+  }
+}
+
+void Robot::on(Context& ctx, const CostQuery& q) {
+  if (const auto c = reallocation_cost(q.task)) ctx.send(ctx.sender(), CostReply{q.task.id, id_, q.round, *c});
+}
+
+void Robot::on(Context& ctx, const Revoke& r) { drop_job(ctx, r.task); }
+
+void Robot::drop_job(Context& ctx, TaskId t) {
+  std::erase_if(queue_, [&](const Job& j) { return j.info.id == t; });
+  if (!current_ || current_->info.id != t || mode_ != Mode::to_pickup) return;
+  current_.reset();
+  path_.resize(path_pos_ + 1);
+  if (reserving()) {
+    release_claims(ctx, false);
+    unblock(ctx);
+  }
+  backing_off_ = false;
+  mode_ = Mode::idle;
+  start_next(ctx);
+  report_status(ctx);
 }
 
 }  // namespace hac::fleet

@@ -1,8 +1,12 @@
 #pragma once
 /// \file
-/// The robot actor: bids for tasks it hears (Phase 1, Eq. 4/9), accepts awards, works its
-/// queue one task at a time by priority, drives its body through a Driver, and goes to a
-/// charger when its battery runs low. Protocol: see protocol.hpp.
+/// The robot actor. Phase 1: bids for tasks it hears (Eq. 4/9), accepts awards, works its
+/// queue one task at a time by priority, drives its body through a Driver, goes to a
+/// charger when its battery runs low. Phase 2: reserves the next W cells of its path from
+/// the cell actors (Lamport-ordered), moves only into cells it holds, releases them behind
+/// it, keeps its wait-for edge from the cells' replies, detects deadlocks with edge-chasing
+/// probes and resolves them (yield and backoff, or the zone's edge server). Protocol:
+/// protocol.hpp and docs/protocol.md.
 
 #include <memory>
 #include <optional>
@@ -22,6 +26,7 @@ class World;
 struct RobotEnv {
   World* world = nullptr;
   const AuctionParams* auction = nullptr;
+  const ReservationParams* reservation = nullptr;
   const SimParams* sim = nullptr;
   const TaskParams* tasks = nullptr;
   const BidAdjustment* phi = nullptr;
@@ -35,6 +40,7 @@ struct Job {
   double cost = 0;     ///< the bid that won it
   double energy_estimate = 0;
   double started_energy = 0;  ///< energy used counter when it started
+  bool met_deadlock = false;  ///< its robot was in a confirmed deadlock while on it
 };
 
 /// Energy a robot of class `c` needs to drive `cells` carrying `kg`.
@@ -42,7 +48,8 @@ double move_energy(const RobotClass& c, double cells, double kg);
 
 class Robot {
  public:
-  using Handles = hac::Handles<Announce, Award, Step, DriverEvent>;
+  using Handles = hac::Handles<Announce, Award, Step, DriverEvent, Granted, Waiting, Probe, Yield, MakeWay,
+                               BackoffOver, CostQuery, Revoke>;  // and it sends GiveBack to tasks
 
   Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver);
 
@@ -50,47 +57,119 @@ class Robot {
   void on(Context& ctx, const Award& a);
   void on(Context& ctx, const Step& s);
   void on(Context& ctx, const DriverEvent& e);
+  void on(Context& ctx, const Granted& g);
+  void on(Context& ctx, const Waiting& w);
+  void on(Context& ctx, const Probe& p);
+  void on(Context& ctx, const Yield& y);
+  void on(Context& ctx, const MakeWay& m);
+  void on(Context& ctx, const BackoffOver& b);
+  void on(Context& ctx, const CostQuery& q);
+  void on(Context& ctx, const Revoke& r);
 
   /// What the robot would bid for `t`, or nothing if it cannot take it (payload, energy,
   /// queue full, charging, dead). Exposed for tests.
   std::optional<double> evaluate(const TaskInfo& t, float congestion) const;
+  /// Eq. 13: Cost = D/V + omega1 (1 - B) + omega2 Q, or nothing if it cannot take `t`.
+  std::optional<double> reallocation_cost(const TaskInfo& t) const;
 
-  enum class Mode : std::uint8_t { idle, to_pickup, at_pickup, to_drop, at_drop, to_charger, charging, dead };
+  enum class Mode : std::uint8_t {
+    idle, to_pickup, at_pickup, to_drop, at_drop, to_charger, charging, making_way, dead
+  };
   Mode mode() const { return mode_; }
   std::size_t queued() const { return queue_.size() + (current_ ? 1 : 0); }
   RobotId id() const { return id_; }
   const Driver& driver() const { return *driver_; }
+  /// Phase 2 state, for tests.
+  bool blocked() const { return blocked_; }
+  RobotId blocker() const { return blocker_; }
+  std::uint32_t block_epoch() const { return block_epoch_; }
+  std::uint64_t lamport() const { return lamport_; }
+  bool holds(CellIndex c) const;
 
  private:
-  // Where and when the robot is free for one more task, and the energy it has promised.
+  /// A cell of the path ahead: requested, and perhaps granted.
+  struct Claim {
+    CellIndex cell;
+    std::uint32_t ticket;
+    bool granted = false;
+    RobotId holder = no_robot;  ///< who holds it while we wait (from Waiting)
+  };
+
+  // Phase 1.
   CellIndex available_at() const;
   double committed_energy() const;
   double battery_fraction() const;
   bool can_take_more() const;
-
   void start_next(Context& ctx);
-  void start_leg(Context& ctx, CellIndex target, Mode moving);
+  bool can_afford(const TaskInfo& t) const;
+  void give_back_all(Context& ctx);
+  void start_leg(Context& ctx, CellIndex target, Mode moving, bool around_traffic = false);
   void arrive(Context& ctx);
   void finish_job(Context& ctx);
-  void go_charge(Context& ctx);
+  void go_charge(Context& ctx, CellIndex except = mapping::invalid_cell);
   void schedule_step(Context& ctx, std::uint64_t ticks_ahead);
   void report_status(Context& ctx);
   void die(Context& ctx);
   std::uint64_t now_tick(const Context& ctx) const;
   double now_s(const Context& ctx) const;
+  float priority() const;
+  float effective_priority(std::uint64_t tick) const;
+
+  // Phase 2.
+  bool reserving() const;
+  std::vector<Claim>::iterator find_claim(CellIndex c);
+  bool is_next(CellIndex c) const;
+  std::uint32_t free_neighbours() const;
+  ActorRef cell_ref(CellIndex c) const;
+  std::uint64_t send_stamp();
+  void receive_stamp(std::uint64_t l);
+  void reserve_ahead(Context& ctx);
+  void release_claims(Context& ctx, bool keep_path_cells);
+  void block_on(Context& ctx, RobotId holder);
+  void unblock(Context& ctx);
+  void while_blocked(Context& ctx, std::uint64_t tick);
+  bool step_aside(Context& ctx, std::span<const CellIndex> avoid, CellIndex also_avoid, bool shuffle = false);
+  void drop_job(Context& ctx, TaskId t);
+  void record_wait_end(Context& ctx);
 
   RobotEnv env_;
   RobotId id_;
   const RobotClass* class_;
   std::unique_ptr<Driver> driver_;
   Mode mode_ = Mode::idle;
+  Mode resume_ = Mode::idle;  ///< after making way
+  CellIndex resume_target_ = 0;
   std::optional<Job> current_;
   std::vector<Job> queue_;  ///< by priority (high first), then task id
   planning::GridPath path_;
   std::size_t path_pos_ = 0;
+  CellIndex leg_target_ = 0;
   std::uint64_t pending_step_ = 0;  ///< tick of the Step in flight (0 = none)
   std::uint64_t last_move_tick_ = 0;
   double load_kg_ = 0;
+
+  // Phase 2.
+  std::uint64_t lamport_ = 0;
+  std::uint32_t next_ticket_ = 1;
+  std::vector<Claim> claims_;        ///< in path order, excluding the current cell
+  std::uint32_t current_ticket_ = 0; ///< the grant of the cell we stand on
+  bool blocked_ = false;
+  RobotId blocker_ = no_robot;
+  std::uint32_t block_epoch_ = 0;
+  std::uint64_t blocked_since_ = 0;  ///< tick
+  double blocked_since_s_ = 0;
+  std::uint64_t last_progress_ = 0;  ///< tick of the last move (or leg start)
+  bool probed_ = false;
+  bool asked_way_ = false;
+  bool rerouted_ = false;
+  bool reported_stuck_ = false;
+  bool backing_off_ = false;
+  double backoff_after_aside_ = 0;   ///< s to back off once a deadlock step-aside is done
+  std::uint32_t backoff_epoch_ = 0;
+  std::vector<CellIndex> avoid_;     ///< cells to plan around next (after a Yield)
+  std::uint32_t edge_round_ = 0;
+  std::uint64_t next_energy_check_ = 0;  ///< tick of the next "can I still afford it" check
+  bool charge_then_drop_ = false;        ///< charging with a load on board
 };
 
 }  // namespace hac::fleet

@@ -9,6 +9,7 @@
 #include "hac/fleet/assignment.hpp"
 #include "hac/fleet/cell.hpp"
 #include "hac/fleet/dispatcher.hpp"
+#include "hac/fleet/edge_server.hpp"
 #include "hac/fleet/robot.hpp"
 #include "hac/fleet/task_source.hpp"
 #include "hac/fleet/world.hpp"
@@ -122,11 +123,13 @@ Distribution summarise(std::vector<double> v) {
 /// costs its bid plus lambda2 * j. The optimum solves the same costs exactly: one
 /// row per (robot, j) with cost bid + lambda2 * j, each used at most once (LEMON). So
 /// optimal <= auction, and the ratio measures what greedy, per-task awarding loses.
-void compare_with_optimal(const std::vector<TaskRecord>& tasks, double window, double lambda2, Results& r) {
+void compare_with_optimal(const World& world, double window, double lambda2, Results& r) {
   std::map<std::int64_t, std::vector<const TaskRecord*>> windows;
-  for (const TaskRecord& t : tasks)
+  for (TaskId id = 0; id < world.task_count(); ++id) {
+    const TaskRecord& t = world.task_record(id);
     if (t.awarded >= 0 && !t.final_bids.empty() && t.robot != no_robot)
       windows[static_cast<std::int64_t>(std::floor(t.awarded / window))].push_back(&t);
+  }
   double ratio_sum = 0;
   std::uint64_t snapshots = 0;
   for (auto& [w, group] : windows) {
@@ -193,8 +196,9 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
                                     ? generate_tasks(cfg.tasks, find_stations(map), cfg.sim.seed)
                                     : tasks_from_errands(cfg.tasks, loaded->errands, cfg.sim.seed);
 
+  if (cfg.allocator == AllocatorKind::roundrobin && loaded->errands.empty())
+    return bad("allocator: roundrobin needs errands: a LoRR instance (map.kind: lorr) or tasks.file");
   World world(loaded->map, cfg, classes, starts);
-  world.set_task_capacity(tasks.size());
   if (!cfg.trace.empty() && !world.open_trace(cfg.trace)) return bad(cfg.trace + ": cannot write the trace file");
 
   ActorSystem sys(SystemConfig{.mode = ClockMode::virtual_,
@@ -203,27 +207,42 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
                                .name = "fleet",
                                .count_by_type = true});
 
-  // Every free cell is an actor: the reservation points of Phase 2.
+  // Every free cell is an actor: the reservation point of Phase 2. A robot starts holding
+  // its cell. Drones reserve in their own layer, where every cell of the map is open.
+  std::vector<RobotId> ground_at(map.size(), no_robot), air_at(map.size(), no_robot);
+  bool any_aerial = false;
+  for (RobotId r = 0; r < cfg.robots; ++r) {
+    (world.aerial(r) ? air_at : ground_at)[starts[r]] = r;
+    any_aerial = any_aerial || world.aerial(r);
+  }
   std::uint64_t cells = 0;
   for (std::size_t i = 0; i < map.size(); ++i) {
     const auto c = static_cast<CellIndex>(i);
-    if (!map.passable(c)) continue;
-    sys.spawn_with<Cell>(SpawnOptions{cell_logical(c)}, c);
-    ++cells;
+    if (map.passable(c)) {
+      world.set_cell_ref(c, false, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c)}, c, ground_at[c]));
+      ++cells;
+    }
+    if (any_aerial)
+      world.set_cell_ref(c, true, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c) ^ 0xA1Aull}, c, air_at[c]));
   }
+  if (cfg.reservation.enabled)
+    for (std::uint32_t z = 0; z < world.zone_count(); ++z)
+      world.set_edge_ref(z, sys.spawn_with<EdgeServer>(SpawnOptions{singleton_logical(100 + z)}, &world, z));
 
   const ZeroAdjustment zero;
   const BidAdjustment* phi = hooks.phi ? hooks.phi.get() : &zero;
   ActorRef dispatcher;
-  if (cfg.allocator != AllocatorKind::hacfrl)
+  if (cfg.allocator == AllocatorKind::greedy || cfg.allocator == AllocatorKind::optimal)
     dispatcher = sys.spawn_with<Dispatcher>(SpawnOptions{singleton_logical(1)}, &world, cfg.allocator);
-  RobotEnv env{&world, &cfg.auction, &cfg.sim, &cfg.tasks, phi, dispatcher};
+  RobotEnv env{&world, &cfg.auction, &cfg.reservation, &cfg.sim, &cfg.tasks, phi, dispatcher};
   for (RobotId r = 0; r < cfg.robots; ++r) {
     auto driver = std::make_unique<SimDriver>(world, r, starts[r]);
     world.set_robot_ref(r, sys.spawn_with<Robot>(SpawnOptions{robot_logical(r)}, env, r, std::move(driver)));
   }
-  const std::size_t total_tasks = tasks.size();
-  sys.spawn_with<TaskSource>(SpawnOptions{singleton_logical(2)}, &world, &cfg.auction, dispatcher, std::move(tasks));
+  const bool round_robin = cfg.allocator == AllocatorKind::roundrobin;
+  const std::size_t total_tasks = round_robin ? 0 : tasks.size();  // lifelong: as many as revealed
+  sys.spawn_with<TaskSource>(SpawnOptions{singleton_logical(2)}, &world, &cfg.auction, dispatcher, std::move(tasks),
+                             round_robin);
 
   // Advance tick by tick; every tick is committed and validated.
   const double dt = world.tick_seconds();
@@ -248,13 +267,12 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       last_ended = ended;
       last_progress_tick = k;
     }
-    if (cfg.sim.duration <= 0) {
+    if (cfg.sim.duration <= 0 && !round_robin) {
       if (ended >= total_tasks) break;
       if (static_cast<double>(k - last_progress_tick) * dt > stall_limit) break;
     }
   }
   world.close_trace();
-
   // Aggregate, in index order (deterministic).
   RunOutput out;
   Results& r = out.results;
@@ -270,10 +288,11 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   r.ticks = k;
   r.tick_seconds = dt;
   r.sim_seconds = static_cast<double>(k) * dt;
-  r.tasks_created = total_tasks;
+  r.tasks_created = world.task_count();
   std::vector<double> completion, latency, wall_latency_us;
   double task_energy = 0;
-  for (const TaskRecord& t : world.task_records()) {
+  for (TaskId id = 0; id < world.task_count(); ++id) {
+    const TaskRecord& t = world.task_record(id);
     switch (t.state) {
       case TaskRecord::State::on_time: ++r.tasks_completed_on_time; break;
       case TaskRecord::State::late: ++r.tasks_completed_late; break;
@@ -292,21 +311,35 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     r.awards_rejected += t.rejections;
   }
   (void)task_energy;
-  r.success_rate = total_tasks ? static_cast<double>(r.tasks_completed_on_time) / static_cast<double>(total_tasks) : 0;
+  r.success_rate = r.tasks_created ? static_cast<double>(r.tasks_completed_on_time) / static_cast<double>(r.tasks_created) : 0;
   r.deadline_misses = r.tasks_completed_late + r.tasks_expired;
   r.completion_time = summarise(std::move(completion));
   r.auction_latency = summarise(std::move(latency));
+  std::uint64_t tasks_with_deadlock = 0;
   for (RobotId i = 0; i < cfg.robots; ++i) {
     const RobotRecord& rr = world.robot_record(i);
     r.energy_total_j += rr.energy_used;
     r.distance_cells += rr.cells_moved;
     r.charging_trips += rr.charging_trips;
     r.robots_depleted += rr.depleted ? 1 : 0;
+    r.robot_seconds_waiting += rr.seconds_waiting;
+    r.longest_wait = std::max(r.longest_wait, rr.longest_wait);
+    tasks_with_deadlock += rr.tasks_with_deadlock;
   }
   const std::uint64_t completed = r.tasks_completed_on_time + r.tasks_completed_late;
   r.energy_per_task_j = completed ? r.energy_total_j / static_cast<double>(completed) : 0;
   r.vertex_conflicts = world.vertex_conflicts();
   r.edge_conflicts = world.edge_conflicts();
+  r.reservation = cfg.reservation.enabled;
+  r.window = cfg.reservation.window;
+  r.reservations = world.reservations();
+  r.deadlocks_detected = world.deadlocks();
+  r.resolved_by_yield = world.resolved_by_yield();
+  r.resolved_by_edge = world.resolved_by_edge();
+  r.livelocks = world.livelocks();
+  r.make_way = world.make_ways();
+  r.deadlock_frequency =
+      completed ? 100.0 * static_cast<double>(tasks_with_deadlock) / static_cast<double>(completed) : 0;
   const SystemStats st = sys.stats();
   for (const TypeStats& t : st.by_type) {
     MessageCount& m = r.messages[std::string(t.name)];
@@ -315,9 +348,20 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     r.messages_total += t.count;
   }
   r.dead_letters = st.dead_letters;
+  {
+    std::uint64_t reservation_msgs = 0, detection_msgs = 0;
+    for (const auto& [name, m] : r.messages) {
+      if (name == "fleet.Reserve" || name == "fleet.Release" || name == "fleet.Granted" || name == "fleet.Waiting")
+        reservation_msgs += m.count;
+      if (name == "fleet.Probe" || name == "fleet.Yield" || name == "fleet.MakeWay") detection_msgs += m.count;
+    }
+    const double robot_ticks = static_cast<double>(cfg.robots) * static_cast<double>(std::max<std::uint64_t>(k, 1));
+    r.reservation_messages_per_robot_tick = static_cast<double>(reservation_msgs) / robot_ticks;
+    r.detection_messages_per_robot_tick = static_cast<double>(detection_msgs) / robot_ticks;
+  }
   r.trace_hash = sys.trace_hash();
   if (cfg.allocator == AllocatorKind::hacfrl)
-    compare_with_optimal(world.task_records(), 1.0, cfg.auction.lambda2, r);
+    compare_with_optimal(world, 1.0, cfg.auction.lambda2, r);
 
   WallStats& w = out.wall;
   w.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();

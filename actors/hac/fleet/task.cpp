@@ -14,19 +14,27 @@ std::chrono::nanoseconds secs(double s) {
 }
 }  // namespace
 
-Task::Task(World* world, const AuctionParams* auction, ActorRef dispatcher, TaskInfo info)
-    : world_(world), auction_(auction), dispatcher_(dispatcher), info_(info), backoff_(auction->backoff_initial) {}
+Task::Task(World* world, const AuctionParams* auction, ActorRef dispatcher, TaskInfo info, RobotId preassigned,
+           ActorRef source)
+    : world_(world), auction_(auction), dispatcher_(dispatcher), info_(info), preassigned_(preassigned),
+      source_(source), backoff_(auction->backoff_initial) {}
 
 double Task::now_s(const Context& ctx) const { return static_cast<double>(ctx.now().count()) * 1e-9; }
 
 void Task::on_start(Context& ctx) {
-  TaskRecord& rec = world_->task_record(info_.id);
+  TaskRecord& rec = world_->task_record(info_.id);  // created by the task source
   rec.info = info_;
   world_->count_created();
   world_->record({info_.created, static_cast<std::uint8_t>(EventKind::task_created), info_.id, info_.pickup,
                   static_cast<double>(info_.drop), ctx.self_logical()});
   if (info_.deadline > info_.created) ctx.schedule(secs(info_.deadline - now_s(ctx)), DeadlineReached{});
-  if (dispatcher_) {
+  if (preassigned_ != no_robot) {
+    ++round_;
+    rec.first_announce = now_s(ctx);
+    bids_.assign(1, Bid{info_.id, preassigned_, round_, 0.0});
+    next_bid_ = 0;
+    award_next(ctx);
+  } else if (dispatcher_) {
     ctx.send(dispatcher_, TaskOpen{info_});
   } else {
     announce(ctx);
@@ -114,7 +122,11 @@ void Task::on(Context& ctx, const Reannounce& r) {
 }
 
 void Task::on(Context& ctx, const Assigned& a) {
-  if (done_ || awarded_) return;
+  if (done_) return;
+  if (awarded_) {  // reallocated by an edge server (Phase 2): a new robot carries it now
+    world_->task_record(info_.id).robot = a.robot;
+    return;
+  }
   awarded_ = true;
   TaskRecord& rec = world_->task_record(info_.id);
   rec.state = TaskRecord::State::awarded;
@@ -122,6 +134,21 @@ void Task::on(Context& ctx, const Assigned& a) {
   if (rec.first_announce < 0) rec.first_announce = info_.created;
   rec.robot = a.robot;
   rec.winning_bid = a.cost;
+}
+
+void Task::on(Context& ctx, const GiveBack& g) {
+  TaskRecord& rec = world_->task_record(info_.id);
+  if (done_ || !awarded_ || rec.robot != g.robot) return;
+  // Back to the market: a fresh round, as if it had just arrived.
+  awarded_ = false;
+  rec.state = TaskRecord::State::open;
+  rec.robot = no_robot;
+  backoff_ = auction_->backoff_initial;
+  if (dispatcher_) {
+    ctx.send(dispatcher_, TaskOpen{info_});
+  } else {
+    announce(ctx);
+  }
 }
 
 void Task::on(Context& ctx, const Delivered& d) {
@@ -134,6 +161,7 @@ void Task::on(Context& ctx, const Delivered& d) {
   world_->count_completed();
   world_->record({d.time, static_cast<std::uint8_t>(EventKind::delivered), info_.id, d.robot, d.energy,
                   ctx.self_logical()});
+  if (source_) ctx.send(source_, TaskDone{info_.id, d.robot});
   ctx.stop();
 }
 

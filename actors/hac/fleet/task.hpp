@@ -18,15 +18,20 @@ class World;
 
 class Task {
  public:
-  using Handles = hac::Handles<Bid, AwardReply, Delivered, Assigned, BidDeadline, Reannounce, DeadlineReached>;
+  using Handles = hac::Handles<Bid, AwardReply, Delivered, Assigned, GiveBack, BidDeadline, Reannounce, DeadlineReached>;
 
-  Task(World* world, const AuctionParams* auction, ActorRef dispatcher, TaskInfo info);
+  /// A task of `info`. With a `dispatcher` it registers there; with a `preassigned` robot
+  /// (League of Robot Runners round robin) it goes straight to that robot and tells
+  /// `source` when it is delivered; otherwise it runs the auction.
+  Task(World* world, const AuctionParams* auction, ActorRef dispatcher, TaskInfo info,
+       RobotId preassigned = no_robot, ActorRef source = {});
 
   void on_start(Context& ctx);
   void on(Context& ctx, const Bid& b);
   void on(Context& ctx, const AwardReply& r);
   void on(Context& ctx, const Delivered& d);
   void on(Context& ctx, const Assigned& a);
+  void on(Context& ctx, const GiveBack& g);
   void on(Context& ctx, const BidDeadline& d);
   void on(Context& ctx, const Reannounce& r);
   void on(Context& ctx, const DeadlineReached&);
@@ -41,6 +46,8 @@ class Task {
   const AuctionParams* auction_;
   ActorRef dispatcher_;
   TaskInfo info_;
+  RobotId preassigned_;
+  ActorRef source_;
   std::uint32_t round_ = 0;
   bool collecting_ = false;
   bool awarded_ = false;

@@ -114,14 +114,40 @@ std::vector<TaskInfo> tasks_from_errands(const TaskParams& p, const std::vector<
   return out;
 }
 
-TaskSource::TaskSource(World* world, const AuctionParams* auction, ActorRef dispatcher, std::vector<TaskInfo> tasks)
-    : world_(world), auction_(auction), dispatcher_(dispatcher), tasks_(std::move(tasks)) {}
+TaskSource::TaskSource(World* world, const AuctionParams* auction, ActorRef dispatcher, std::vector<TaskInfo> tasks,
+                       bool round_robin)
+    : world_(world), auction_(auction), dispatcher_(dispatcher), tasks_(std::move(tasks)), round_robin_(round_robin) {}
 
-void TaskSource::on_start(Context& ctx) { schedule_next(ctx); }
+void TaskSource::on_start(Context& ctx) {
+  if (!round_robin_) {
+    schedule_next(ctx);
+    return;
+  }
+  errand_of_.resize(world_->robot_count());
+  for (RobotId r = 0; r < errand_of_.size(); ++r) {
+    errand_of_[r] = r;
+    reveal(ctx, r);
+  }
+}
+
+void TaskSource::reveal(Context& ctx, RobotId robot) {
+  if (tasks_.empty()) return;
+  TaskInfo t = tasks_[errand_of_[robot] % tasks_.size()];  // the file is cycled
+  errand_of_[robot] += world_->robot_count();
+  t.id = static_cast<TaskId>(spawned_++);
+  t.created = static_cast<double>(ctx.now().count()) * 1e-9;
+  t.deadline = t.created + 1e9;  // lifelong errands: no deadline that matters
+  world_->add_task_record(t.id);
+  ctx.spawn<Task>(world_, auction_, ActorRef{}, t, robot, ctx.self());
+}
+
+void TaskSource::on(Context& ctx, const TaskDone& d) {
+  if (round_robin_ && d.robot < errand_of_.size()) reveal(ctx, d.robot);
+}
 
 void TaskSource::schedule_next(Context& ctx) {
   if (next_ >= tasks_.size()) {
-    ctx.stop();
+    if (!round_robin_) ctx.stop();
     return;
   }
   const auto at = std::chrono::nanoseconds(static_cast<std::int64_t>(std::llround(tasks_[next_].created * 1e9)));
@@ -134,6 +160,8 @@ void TaskSource::on(Context& ctx, const NextArrival&) {
   while (next_ < tasks_.size() && tasks_[next_].created <= now + 1e-9) {
     TaskInfo t = tasks_[next_++];
     t.created = now;
+    ++spawned_;
+    world_->add_task_record(t.id);
     ctx.spawn<Task>(world_, auction_, dispatcher_, t);
   }
   schedule_next(ctx);

@@ -34,22 +34,30 @@ std::vector<TaskInfo> generate_tasks(const TaskParams& p, const Stations& s, std
 std::vector<TaskInfo> tasks_from_errands(const TaskParams& p, const std::vector<std::vector<CellIndex>>& errands,
                                          std::uint64_t seed);
 
-/// Spawns one Task actor per arrival, at its arrival time.
+/// Spawns one Task actor per arrival, at its arrival time. In round-robin mode (League of
+/// Robot Runners 2023: numTasksReveal 1) robot i gets errands i, i + n, i + 2n, ... of the
+/// list, cycling, each revealed when the robot delivered its previous one.
 class TaskSource {
  public:
-  using Handles = hac::Handles<NextArrival>;
-  TaskSource(World* world, const AuctionParams* auction, ActorRef dispatcher, std::vector<TaskInfo> tasks);
+  using Handles = hac::Handles<NextArrival, TaskDone>;
+  TaskSource(World* world, const AuctionParams* auction, ActorRef dispatcher, std::vector<TaskInfo> tasks,
+             bool round_robin = false);
   void on_start(Context& ctx);
   void on(Context& ctx, const NextArrival&);
-  std::size_t spawned() const { return next_; }
+  void on(Context& ctx, const TaskDone& d);
+  std::size_t spawned() const { return spawned_; }
 
  private:
   void schedule_next(Context& ctx);
+  void reveal(Context& ctx, RobotId robot);
   World* world_;
   const AuctionParams* auction_;
   ActorRef dispatcher_;
   std::vector<TaskInfo> tasks_;
+  bool round_robin_;
   std::size_t next_ = 0;
+  std::size_t spawned_ = 0;
+  std::vector<std::uint64_t> errand_of_;  ///< round robin: the next errand index per robot
 };
 
 }  // namespace hac::fleet

@@ -7,6 +7,8 @@
 #include <mutex>
 #include <unordered_map>
 
+#include <spdlog/spdlog.h>
+
 #include "hac/planning/distance_field.hpp"
 
 namespace hac::fleet {
@@ -105,6 +107,8 @@ struct World::ThreadCache {
   FieldCache fields;
   std::unique_ptr<planning::GridPlanner> planners[2];
   World::EventBuffer* events = nullptr;
+  std::vector<float> traffic;      // extra cost per cell (zero except `marked`)
+  std::vector<CellIndex> marked;
 };
 namespace {
 thread_local World::ThreadCache tl_cache;
@@ -147,18 +151,51 @@ World::World(std::shared_ptr<const mapping::GridMap> map, const FleetConfig& cfg
 
   auto chargers = map_->cells_of(mapping::Terrain::charger);
   if (chargers.empty()) chargers = map_->cells_of(mapping::Terrain::drop);  // LoRR maps: service cells
+  chargers_ = chargers;
   charger_dist_[0] = multi_source_bfs(*map_, chargers, charger_of_[0]);
   charger_dist_[1] = multi_source_bfs(*air_map_, chargers, charger_of_[1]);
   stamp_.assign(map_->size(), 0);
+  // Up to 64 M task records (16,384 chunks of 4,096), allocated chunk by chunk as needed.
+  task_chunks_.resize(16384);
+  task_chunk_ptrs_ = std::vector<std::atomic<TaskRecord*>>(16384);
+  cells_.resize(map_->size());
+  air_cells_.resize(map_->size());
+  zone_size_ = std::max<std::uint32_t>(4, cfg_.reservation.zone_size);
+  zone_rows_ = (static_cast<std::uint32_t>(map_->rows()) + zone_size_ - 1) / zone_size_;
+  zone_cols_ = (static_cast<std::uint32_t>(map_->cols()) + zone_size_ - 1) / zone_size_;
+  edges_.resize(zone_rows_ * zone_cols_);
 }
 
 World::~World() { close_trace(); }
 
-TaskRecord& World::task_record(TaskId t) { return task_records_[t]; }
+TaskRecord& World::task_record(TaskId t) {
+  // acquire: pairs with add_task_record's release; the chunk is constructed.
+  return task_chunk_ptrs_[t / task_chunk].load(std::memory_order_acquire)[t % task_chunk];
+}
+const TaskRecord& World::task_record(TaskId t) const {
+  return task_chunk_ptrs_[t / task_chunk].load(std::memory_order_acquire)[t % task_chunk];
+}
+
+TaskRecord& World::add_task_record(TaskId t) {
+  const std::size_t chunk = t / task_chunk;
+  if (chunk >= task_chunk_ptrs_.size()) {
+    spdlog::critical("fleet: more than {} tasks", task_chunk_ptrs_.size() * task_chunk);
+    std::abort();
+  }
+  if (task_chunk_ptrs_[chunk].load(std::memory_order_relaxed) == nullptr) {
+    task_chunks_[chunk] = std::make_unique<TaskRecord[]>(task_chunk);
+    task_chunk_ptrs_[chunk].store(task_chunks_[chunk].get(), std::memory_order_release);
+  }
+  task_count_.store(std::max<std::size_t>(task_count_.load(std::memory_order_relaxed), t + 1), std::memory_order_release);
+  return task_record(t);
+}
 
 void World::rebuild_radio() {
   for (auto& b : buckets_) b.clear();
+  occupancy_.assign(map_->size(), 0);
+  air_occupancy_.assign(map_->size(), 0);
   for (RobotId r = 0; r < pos_.size(); ++r) {
+    (aerial(r) ? air_occupancy_ : occupancy_)[pos_[r]] = r + 1;
     const mapping::Cell c = map_->cell(pos_[r]);
     buckets_[static_cast<std::size_t>((c.row / bucket_size_) * bucket_cols_ + c.col / bucket_size_)].push_back(r);
   }
@@ -196,6 +233,8 @@ World::ThreadCache& World::cache() const {
     tl_cache.planners[0].reset();
     tl_cache.planners[1].reset();
     tl_cache.events = nullptr;
+    tl_cache.traffic.clear();
+    tl_cache.marked.clear();
     tl_cache.world = id_;
   }
   return tl_cache;
@@ -210,12 +249,58 @@ std::uint32_t World::distance(CellIndex from, CellIndex to, bool aerial) const {
 std::uint32_t World::charger_distance(CellIndex cell, bool aerial) const { return charger_dist_[aerial ? 1 : 0][cell]; }
 CellIndex World::nearest_charger(CellIndex cell, bool aerial) const { return charger_of_[aerial ? 1 : 0][cell]; }
 
-planning::GridPath World::plan(CellIndex from, CellIndex to, bool aerial) const {
+CellIndex World::free_charger(CellIndex cell, bool aerial, CellIndex except, std::size_t candidates) const {
+  if (chargers_.empty()) return mapping::invalid_cell;
+  thread_local std::vector<std::pair<std::int32_t, CellIndex>> near;
+  near.clear();
+  for (CellIndex c : chargers_)
+    if (c != except) near.emplace_back(map_->manhattan(cell, c), c);
+  if (near.empty()) return nearest_charger(cell, aerial);
+  const std::size_t k = std::min(candidates, near.size());
+  std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(k), near.end());
+  for (std::size_t i = 0; i < k; ++i)
+    if (!occupied(near[i].second, aerial) && distance(cell, near[i].second, aerial) != planning::unreachable_distance)
+      return near[i].second;
+  return near.front().second;
+}
+
+planning::GridPath World::plan(CellIndex from, CellIndex to, bool aerial, std::span<const CellIndex> avoid,
+                               bool around_traffic) const {
   const auto& m = aerial ? air_map_ : map_;
-  auto& slot = cache().planners[aerial ? 1 : 0];
+  ThreadCache& tc = cache();
+  auto& slot = tc.planners[aerial ? 1 : 0];
   if (!slot) slot = std::make_unique<planning::GridPlanner>(m);
-  auto p = slot->plan(from, to);
+  planning::PlanOptions options;
+  options.blocked = avoid;
+  // Around traffic: the robots the planning robot senses near it (as of the last tick)
+  // make their cells dearer, so that it takes the other lane rather than queue.
+  std::vector<CellIndex>& marked = tc.marked;
+  if (around_traffic) {
+    tc.traffic.resize(m->size(), 0.0f);
+    const mapping::Cell c = m->cell(from);
+    constexpr std::int32_t radius = 8;
+    constexpr float cost = 4.0f;
+    for (std::int32_t dr = -radius; dr <= radius; ++dr)
+      for (std::int32_t dc = -radius + std::abs(dr); dc <= radius - std::abs(dr); ++dc) {
+        const mapping::Cell n{c.row + dr, c.col + dc};
+        if (!m->in_bounds(n)) continue;
+        const CellIndex i = m->index(n);
+        if (i != from && i != to && occupied(i, aerial)) {
+          tc.traffic[i] = cost;
+          marked.push_back(i);
+        }
+      }
+    options.extra_cost = tc.traffic;
+  }
+  auto p = slot->plan(from, to, options);
+  for (CellIndex i : marked) tc.traffic[i] = 0.0f;
+  marked.clear();
   return p ? std::move(*p) : planning::GridPath{};
+}
+
+std::uint32_t World::zone_of(CellIndex c) const {
+  const mapping::Cell rc = map_->cell(c);
+  return static_cast<std::uint32_t>(rc.row) / zone_size_ * zone_cols_ + static_cast<std::uint32_t>(rc.col) / zone_size_;
 }
 
 World::EventBuffer& World::local_events() {

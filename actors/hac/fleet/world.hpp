@@ -37,6 +37,9 @@ struct RobotRecord {
   double energy_used = 0;
   std::uint64_t tasks_done = 0;
   std::uint64_t charging_trips = 0;
+  std::uint64_t tasks_with_deadlock = 0;  ///< delivered tasks during which it met a deadlock
+  double seconds_waiting = 0;             ///< blocked on cells held by others
+  double longest_wait = 0;
   bool depleted = false;
   RobotActivity activity = RobotActivity::idle;
   float battery = 1;
@@ -117,6 +120,13 @@ class World {
   /// last committed tick, in ascending id order.
   void robots_within(CellIndex center, double radius, std::vector<RobotId>& out) const;
   std::uint32_t count_within(CellIndex center, double radius) const;
+  /// Local sensing: is a body (of the same layer) in `c`, as of the last committed tick?
+  bool occupied(CellIndex c, bool aerial) const { return (aerial ? air_occupancy_ : occupancy_)[c] != 0; }
+  /// The robot sensed in `c` (no_robot if none).
+  RobotId occupant(CellIndex c, bool aerial) const {
+    const std::uint32_t o = (aerial ? air_occupancy_ : occupancy_)[c];
+    return o == 0 ? no_robot : o - 1;
+  }
 
   // ---- distances ----
   /// Shortest 4-connected path length from `from` to `to` for a ground (or aerial) robot;
@@ -125,17 +135,54 @@ class World {
   /// Distance to the nearest charger from `cell`, and that charger.
   std::uint32_t charger_distance(CellIndex cell, bool aerial) const;
   CellIndex nearest_charger(CellIndex cell, bool aerial) const;
-  /// A shortest path (ground or aerial); empty if none. Deterministic.
-  planning::GridPath plan(CellIndex from, CellIndex to, bool aerial) const;
+  /// The nearest charger (of the `candidates` closest by Manhattan distance) that no robot
+  /// occupies, as its status beacon reports; the nearest one if all are taken.
+  CellIndex free_charger(CellIndex cell, bool aerial, CellIndex except = mapping::invalid_cell,
+                         std::size_t candidates = 16) const;
+  /// A shortest path (ground or aerial) around the cells in `avoid`; empty if none.
+  /// Deterministic.
+  planning::GridPath plan(CellIndex from, CellIndex to, bool aerial, std::span<const CellIndex> avoid = {},
+                          bool around_traffic = false) const;
+
+  // ---- directory of the reservation points and zone servers (set at setup) ----
+  void set_cell_ref(CellIndex c, bool aerial, ActorRef ref) { (aerial ? air_cells_ : cells_)[c] = ref; }
+  ActorRef cell_ref(CellIndex c, bool aerial) const { return (aerial ? air_cells_ : cells_)[c]; }
+  /// Zones are squares of reservation.zone_size cells, numbered row by row.
+  std::uint32_t zone_of(CellIndex c) const;
+  std::uint32_t zone_count() const { return zone_rows_ * zone_cols_; }
+  void set_edge_ref(std::uint32_t zone, ActorRef ref) { edges_[zone] = ref; }
+  ActorRef edge_ref(CellIndex c) const { return edges_[zone_of(c)]; }
+
+  // ---- Phase 2 counters (commutative: the same totals at any thread count) ----
+  void count_reservation() { reservations_.fetch_add(1, std::memory_order_relaxed); }
+  void count_probe() { probes_.fetch_add(1, std::memory_order_relaxed); }
+  void count_livelock() { livelocks_.fetch_add(1, std::memory_order_relaxed); }
+  void count_make_way() { make_way_.fetch_add(1, std::memory_order_relaxed); }
+  void count_deadlock(bool long_cycle) {
+    deadlocks_.fetch_add(1, std::memory_order_relaxed);
+    (long_cycle ? by_edge_ : by_yield_).fetch_add(1, std::memory_order_relaxed);
+  }
+  void count_reallocation() { reallocations_.fetch_add(1, std::memory_order_relaxed); }
+  std::uint64_t reservations() const { return reservations_.load(std::memory_order_relaxed); }
+  std::uint64_t probes() const { return probes_.load(std::memory_order_relaxed); }
+  std::uint64_t livelocks() const { return livelocks_.load(std::memory_order_relaxed); }
+  std::uint64_t make_ways() const { return make_way_.load(std::memory_order_relaxed); }
+  std::uint64_t deadlocks() const { return deadlocks_.load(std::memory_order_relaxed); }
+  std::uint64_t resolved_by_yield() const { return by_yield_.load(std::memory_order_relaxed); }
+  std::uint64_t resolved_by_edge() const { return by_edge_.load(std::memory_order_relaxed); }
+  std::uint64_t reallocations() const { return reallocations_.load(std::memory_order_relaxed); }
 
   // ---- records ----
   RobotRecord& robot_record(RobotId r) { return robot_records_[r]; }
   const RobotRecord& robot_record(RobotId r) const { return robot_records_[r]; }
-  /// The record of task t; the table is sized once at setup (set_task_capacity), so a
-  /// task's record never moves while actors run.
+  /// The record of task t. Records live in fixed chunks, so one never moves: the task source
+  /// (one actor) creates them in id order with add_task_record while other actors read and
+  /// write theirs.
   TaskRecord& task_record(TaskId t);
-  const std::vector<TaskRecord>& task_records() const { return task_records_; }
-  void set_task_capacity(std::size_t n) { task_records_.resize(n); }
+  const TaskRecord& task_record(TaskId t) const;
+  /// Creates the record of task `t` (== task_count()). Single writer: the task source.
+  TaskRecord& add_task_record(TaskId t);
+  std::size_t task_count() const { return task_count_.load(std::memory_order_acquire); }
   /// Task totals so far (commutative counters: the same at any thread count).
   void count_created() { created_.fetch_add(1, std::memory_order_relaxed); }
   void count_completed() { completed_.fetch_add(1, std::memory_order_relaxed); }
@@ -177,15 +224,24 @@ class World {
   // Radio: robots bucketed by square blocks of cells.
   std::int32_t bucket_size_ = 8, bucket_rows_ = 1, bucket_cols_ = 1;
   std::vector<std::vector<RobotId>> buckets_;
+  std::vector<std::uint32_t> occupancy_, air_occupancy_;  // robot id + 1, 0 = empty
 
   // Charger distance fields (multi-source BFS), ground and air.
   std::vector<std::uint32_t> charger_dist_[2];
+  std::vector<CellIndex> chargers_;
   std::vector<CellIndex> charger_of_[2];
 
   std::vector<RobotRecord> robot_records_;
-  std::vector<TaskRecord> task_records_;
+  static constexpr std::size_t task_chunk = 4096;
+  std::vector<std::unique_ptr<TaskRecord[]>> task_chunks_;  // reserved up front: never reallocates
+  std::vector<std::atomic<TaskRecord*>> task_chunk_ptrs_;
+  std::atomic<std::size_t> task_count_{0};
   // relaxed: pure counters, read on the main thread after the run's barrier.
   std::atomic<std::uint64_t> created_{0}, completed_{0}, expired_{0};
+  std::atomic<std::uint64_t> reservations_{0}, probes_{0}, livelocks_{0}, make_way_{0}, deadlocks_{0},
+      by_yield_{0}, by_edge_{0}, reallocations_{0};
+  std::vector<ActorRef> cells_, air_cells_, edges_;
+  std::uint32_t zone_size_ = 32, zone_rows_ = 1, zone_cols_ = 1;
 
   std::vector<std::unique_ptr<EventBuffer>> event_buffers_;
   std::mutex event_buffers_mutex_;  // registering a thread's buffer only

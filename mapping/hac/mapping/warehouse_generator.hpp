@@ -31,20 +31,20 @@ namespace hac::mapping {
 
 /// Sizes in cells; counts of stations. The defaults are default_warehouse_params().
 struct WarehouseParams {
-  std::int32_t shelf_block_rows = 18;   ///< shelf blocks stacked top to bottom
-  std::int32_t shelf_block_cols = 8;    ///< shelf blocks side by side
+  std::int32_t shelf_block_rows = 24;   ///< shelf blocks stacked top to bottom
+  std::int32_t shelf_block_cols = 14;   ///< shelf blocks side by side
   std::int32_t shelf_block_height = 2;  ///< rows of one block
   std::int32_t shelf_block_width = 10;  ///< columns of one block
   std::int32_t aisle_width = 2;         ///< free cells between neighbouring blocks (>= 1)
   std::int32_t border_width = 3;        ///< free corridor between the blocks and the edges (>= 1)
-  std::int32_t pick_stations = 200;     ///< Terrain::pick cells, spread over the shelf faces
-  std::int32_t drop_stations = 40;      ///< Terrain::drop cells, alternately left and right edge
-  std::int32_t chargers = 60;           ///< Terrain::charger cells along the top edge
+  std::int32_t pick_stations = 400;     ///< Terrain::pick cells, spread over the shelf faces
+  std::int32_t drop_stations = 64;      ///< Terrain::drop cells, alternately left and right edge
+  std::int32_t chargers = 120;          ///< Terrain::charger cells along the top edge
   std::string name = "hac_warehouse";   ///< GridMap::name()
 };
 
-/// 76 x 100 cells, 144 blocks of 2 x 10 shelves, 4,720 passable cells: 1,000 robots fill 21%
-/// of them (the HAC-FRL fleet size at a realistic density).
+/// 100 x 172 cells, 336 blocks of 2 x 10 shelves, 10,480 passable cells: 1,000 robots (the
+/// HAC-FRL fleet size) fill 9.5% of them, a working density for a warehouse fleet.
 WarehouseParams default_warehouse_params();
 
 /// Checks the parameters: positive sizes, at most max_map_cells cells, chargers <= the border's

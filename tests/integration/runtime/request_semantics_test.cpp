@@ -45,28 +45,40 @@ struct Tally {
   explicit Tally(std::size_t n) : per_request(n) {}
 };
 
-/// Sends `n` requests, each with a 300 us timeout, to a responder that takes 0..600 us.
+/// Sends `n` requests one after another (the next when the previous was answered, so each
+/// race is independent of queueing), each with a 300 us timeout, to a responder that takes
+/// 0..600 us.
+struct Next {
+  std::uint32_t i;
+};
 struct Racer {
-  using Handles = hac::Handles<Go>;
+  using Handles = hac::Handles<Go, Next>;
   ActorRef responder;
   Tally* t;
+  std::uint32_t n = 0;
   void on(Context& ctx, const Go& g) {
-    for (std::uint32_t i = 0; i < g.n; ++i) {
-      const std::uint32_t micros = static_cast<std::uint32_t>(ctx.rng().below(600) + (i % 7) * 13) % 600;
-      ctx.request(responder, Work{micros})
-          .timeout(300us)
-          .then(
-              [tt = t, i](std::uint32_t&) {
-                tt->replies.fetch_add(1);
-                tt->per_request[i].fetch_add(1);
-                tt->done.fetch_add(1);
-              },
-              [tt = t, i](Context&, const RequestError& e) {
-                (e.code == RuntimeErrc::timeout ? tt->timeouts : tt->other).fetch_add(1);
-                tt->per_request[i].fetch_add(1);
-                tt->done.fetch_add(1);
-              });
-    }
+    n = g.n;
+    ctx.send(ctx.self(), Next{0});
+  }
+  void on(Context& ctx, const Next& next) {
+    const std::uint32_t i = next.i;
+    if (i >= n) return;
+    const std::uint32_t micros = static_cast<std::uint32_t>(ctx.rng().below(600) + (i % 7) * 13) % 600;
+    ctx.request(responder, Work{micros})
+        .timeout(300us)
+        .then(
+            [tt = t, i](Context& c, std::uint32_t&) {
+              tt->replies.fetch_add(1);
+              tt->per_request[i].fetch_add(1);
+              tt->done.fetch_add(1);
+              c.send(c.self(), Next{i + 1});
+            },
+            [tt = t, i](Context& c, const RequestError& e) {
+              (e.code == RuntimeErrc::timeout ? tt->timeouts : tt->other).fetch_add(1);
+              tt->per_request[i].fetch_add(1);
+              tt->done.fetch_add(1);
+              c.send(c.self(), Next{i + 1});
+            });
   }
 };
 

@@ -73,7 +73,18 @@ TEST(ConfigYaml, EveryFieldRoundTripsExactly) {
   c.tasks.file = "";
   c.auction.lambda2 = 2.5e-5;
   c.auction.max_queue = std::numeric_limits<std::uint32_t>::max();
-  c.allocator = AllocatorKind::optimal;
+  c.reservation.enabled = false;
+  c.reservation.window = 0;
+  c.reservation.deadlock_handling = false;
+  c.reservation.probe_delay = 7;
+  c.reservation.delta = 2;
+  c.reservation.gamma = 0.125;
+  c.reservation.omega1 = 1.0 / 7.0;
+  c.reservation.omega2 = 0;
+  c.reservation.stuck_ticks = std::numeric_limits<std::uint32_t>::max();
+  c.reservation.zone_size = 4;
+  c.reservation.make_way_delay = 9;
+  c.allocator = AllocatorKind::roundrobin;  // valid: map.kind is lorr
   c.sim.seed = std::numeric_limits<std::uint64_t>::max();
   c.sim.threads = 3;
   c.output = "";
@@ -94,7 +105,18 @@ TEST(ConfigYaml, EveryFieldRoundTripsExactly) {
   EXPECT_EQ(back.tasks.rate, 123456.789);
   EXPECT_EQ(back.tasks.priority_min, 0.999999999999);
   EXPECT_EQ(back.auction.max_queue, c.auction.max_queue);
-  EXPECT_EQ(back.allocator, AllocatorKind::optimal);
+  EXPECT_EQ(back.allocator, AllocatorKind::roundrobin);
+  EXPECT_FALSE(back.reservation.enabled);
+  EXPECT_EQ(back.reservation.window, 0u);
+  EXPECT_FALSE(back.reservation.deadlock_handling);
+  EXPECT_EQ(back.reservation.probe_delay, 7u);
+  EXPECT_EQ(back.reservation.delta, 2u);
+  EXPECT_EQ(back.reservation.gamma, 0.125);
+  EXPECT_EQ(back.reservation.omega1, 1.0 / 7.0);
+  EXPECT_EQ(back.reservation.omega2, 0.0);
+  EXPECT_EQ(back.reservation.stuck_ticks, c.reservation.stuck_ticks);
+  EXPECT_EQ(back.reservation.zone_size, 4u);
+  EXPECT_EQ(back.reservation.make_way_delay, 9u);
   EXPECT_EQ(back.sim.seed, c.sim.seed);
   EXPECT_EQ(back.output, "");
   EXPECT_EQ(back.trace, c.trace);
@@ -127,8 +149,13 @@ TEST(ConfigYaml, KeysListEveryLeafWithItsDefault) {
   };
   EXPECT_EQ(value_of("auction.lambda1"), "0.5");
   EXPECT_EQ(value_of("robot_classes[].speed"), "1");
-  EXPECT_EQ(value_of("map.warehouse.chargers"), "60");
+  EXPECT_EQ(value_of("map.warehouse.chargers"), "120");
   EXPECT_EQ(value_of("allocator"), "hacfrl");
+  EXPECT_EQ(value_of("reservation.enabled"), "true");
+  EXPECT_EQ(value_of("reservation.window"), std::to_string(ReservationParams{}.window));
+  EXPECT_EQ(value_of("reservation.deadlock_handling"), "true");
+  EXPECT_EQ(value_of("reservation.gamma"), "0.5");
+  EXPECT_EQ(value_of("reservation.zone_size"), "32");
   EXPECT_EQ(value_of("trace"), "\"\"");
   for (const ConfigKey& k : keys) EXPECT_FALSE(k.doc.empty()) << k.path;
 }
@@ -236,7 +263,11 @@ TEST(ConfigYaml, TypeErrorsOfEveryKind) {
        "expected true or false"},
       {"robot_classes:\n  - name: a\n    aerial: 1\n", "robot_classes[0].aerial",
        "expected true or false"},
-      {"allocator: best\n", "allocator", "expected hacfrl, greedy or optimal"},
+      {"allocator: best\n", "allocator", "expected hacfrl, greedy, optimal or roundrobin"},
+      {"reservation:\n  enabled: on\n", "reservation.enabled", "expected true or false"},
+      {"reservation:\n  window: -1\n", "reservation.window", "must not be negative"},
+      {"reservation:\n  window: 2.5\n", "reservation.window", "expected a whole number"},
+      {"reservation: true\n", "reservation", "expected a mapping"},
       {"map:\n  kind: png\n", "map.kind", "expected generated, movingai or lorr"},
       {"map: generated\n", "map", "expected a mapping"},
       {"robot_classes: agv\n", "robot_classes", "expected a list"},
@@ -303,6 +334,91 @@ TEST(ConfigYaml, RangeErrorsPointAtTheKey) {
   const ConfigError shares = parse_error("robots: 3\nrobot_classes:\n  - {name: a, share: 0}\n");
   EXPECT_EQ(shares.field, "robot_classes");
   EXPECT_EQ(shares.line, 2u);
+}
+
+TEST(ConfigYaml, ReservationSectionReadsEveryKey) {
+  const FleetConfig c = parse_ok(
+      "reservation:\n"
+      "  enabled: true\n"
+      "  window: 0\n"
+      "  deadlock_handling: false\n"
+      "  probe_delay: 1\n"
+      "  delta: 6\n"
+      "  gamma: 2.5\n"
+      "  omega1: 0\n"
+      "  omega2: 1.5\n"
+      "  stuck_ticks: 2\n"
+      "  zone_size: 16\n"
+      "  make_way_delay: 1\n");
+  EXPECT_TRUE(c.reservation.enabled);
+  EXPECT_EQ(c.reservation.window, 0u);
+  EXPECT_FALSE(c.reservation.deadlock_handling);
+  EXPECT_EQ(c.reservation.probe_delay, 1u);
+  EXPECT_EQ(c.reservation.delta, 6u);
+  EXPECT_EQ(c.reservation.gamma, 2.5);
+  EXPECT_EQ(c.reservation.omega1, 0.0);
+  EXPECT_EQ(c.reservation.omega2, 1.5);
+  EXPECT_EQ(c.reservation.stuck_ticks, 2u);
+  EXPECT_EQ(c.reservation.zone_size, 16u);
+  EXPECT_EQ(c.reservation.make_way_delay, 1u);
+  // Keys left out keep their defaults.
+  const FleetConfig part = parse_ok("reservation: {window: 12}\n");
+  EXPECT_EQ(part.reservation.window, 12u);
+  EXPECT_EQ(part.reservation.delta, ReservationParams{}.delta);
+  EXPECT_TRUE(part.reservation.deadlock_handling);
+  const ConfigError typo = parse_error("reservation:\n  windw: 3\n");
+  EXPECT_EQ(typo.field, "reservation.windw");
+  EXPECT_EQ(typo.line, 2u);
+  EXPECT_NE(typo.what.find("did you mean \"window\""), std::string::npos) << typo.what;
+}
+
+TEST(ConfigYaml, ReservationRangeErrorsPointAtTheKey) {
+  struct Case {
+    const char* key;
+    const char* value;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"probe_delay", "0", "reservation.probe_delay: must be at least 1, is 0"},
+      {"delta", "1", "reservation.delta: must be at least 2, is 1"},
+      {"gamma", "0", "reservation.gamma: must be greater than 0, is 0"},
+      {"gamma", "-1.5", "reservation.gamma: must be greater than 0, is -1.5"},
+      {"omega1", "-0.5", "reservation.omega1: must not be negative, is -0.5"},
+      {"omega2", "-1", "reservation.omega2: must not be negative, is -1"},
+      {"stuck_ticks", "1", "reservation.stuck_ticks: must be at least 2, is 1"},
+      {"zone_size", "3", "reservation.zone_size: must be at least 4, is 3"},
+      {"make_way_delay", "0", "reservation.make_way_delay: must be at least 1, is 0"},
+  };
+  for (const Case& k : cases) {
+    const std::string yaml = std::string("robots: 10\nreservation:\n  window: 8\n  ") + k.key +
+                             ": " + k.value + "\n";
+    SCOPED_TRACE(yaml);
+    const ConfigError e = parse_error(yaml);
+    EXPECT_EQ(e.line, 4u);
+    EXPECT_EQ(e.column, std::string(k.key).size() + 5);  // "  key: " then the value
+    EXPECT_EQ(e.message(), "test.yaml:4:" + std::to_string(std::string(k.key).size() + 5) + ": " +
+                               k.message);
+  }
+  // The boundaries themselves are valid.
+  parse_ok(
+      "reservation: {window: 0, probe_delay: 1, delta: 2, gamma: 1e-9, omega1: 0, omega2: 0, "
+      "stuck_ticks: 2, zone_size: 4, make_way_delay: 1}\n");
+}
+
+TEST(ConfigYaml, RoundRobinNeedsTheErrandsOfALorrInstance) {
+  const ConfigError e = parse_error("robots: 10\nallocator: roundrobin\n");
+  EXPECT_EQ(e.field, "allocator");
+  EXPECT_EQ(e.line, 2u);
+  EXPECT_EQ(e.column, 12u);
+  EXPECT_NE(e.what.find("needs map.kind: lorr (with map.path) or tasks.file"), std::string::npos)
+      << e.what;
+  const FleetConfig lorr = parse_ok("map: {kind: lorr, path: inst.json}\nallocator: roundrobin\n");
+  EXPECT_EQ(lorr.allocator, AllocatorKind::roundrobin);
+  const FleetConfig file = parse_ok("tasks: {file: inst.json}\nallocator: roundrobin\n");
+  EXPECT_EQ(file.allocator, AllocatorKind::roundrobin);
+  const ConfigError movingai =
+      parse_error("map: {kind: movingai, path: w.map}\nallocator: roundrobin\n");
+  EXPECT_EQ(movingai.field, "allocator");
 }
 
 TEST(ConfigYaml, LoadNamesTheFile) {
@@ -407,7 +523,28 @@ TEST(ConfigValidation, EveryRuleNamesTheField) {
       {"battery_reserve 1", [](FleetConfig& c) { c.auction.battery_reserve = 1; },
        "auction.battery_reserve", "must be in [0, 1)"},
       {"unknown allocator", [](FleetConfig& c) { c.allocator = static_cast<AllocatorKind>(7); },
-       "allocator", "is not one of hacfrl, greedy or optimal"},
+       "allocator", "is not one of hacfrl, greedy, optimal or roundrobin"},
+      {"roundrobin on the generated map",
+       [](FleetConfig& c) { c.allocator = AllocatorKind::roundrobin; }, "allocator",
+       "needs map.kind: lorr"},
+      {"probe_delay 0", [](FleetConfig& c) { c.reservation.probe_delay = 0; },
+       "reservation.probe_delay", "must be at least 1, is 0"},
+      {"delta 1", [](FleetConfig& c) { c.reservation.delta = 1; }, "reservation.delta",
+       "must be at least 2, is 1"},
+      {"gamma 0", [](FleetConfig& c) { c.reservation.gamma = 0; }, "reservation.gamma",
+       "must be greater than 0"},
+      {"nan gamma", [nan](FleetConfig& c) { c.reservation.gamma = nan; }, "reservation.gamma",
+       "finite"},
+      {"negative omega1", [](FleetConfig& c) { c.reservation.omega1 = -1; }, "reservation.omega1",
+       "must not be negative"},
+      {"negative omega2", [](FleetConfig& c) { c.reservation.omega2 = -1; }, "reservation.omega2",
+       "must not be negative"},
+      {"stuck_ticks 1", [](FleetConfig& c) { c.reservation.stuck_ticks = 1; },
+       "reservation.stuck_ticks", "must be at least 2"},
+      {"zone_size 2", [](FleetConfig& c) { c.reservation.zone_size = 2; }, "reservation.zone_size",
+       "must be at least 4, is 2"},
+      {"make_way_delay 0", [](FleetConfig& c) { c.reservation.make_way_delay = 0; },
+       "reservation.make_way_delay", "must be at least 1"},
       {"too many threads", [](FleetConfig& c) { c.sim.threads = 5000; }, "sim.threads",
        "must be in [0, 1024]"},
       {"negative duration", [](FleetConfig& c) { c.sim.duration = -1; }, "sim.duration",
@@ -456,6 +593,12 @@ TEST(ConfigOverride, SetsAnyKey) {
   EXPECT_EQ(c.output, "");
   ASSERT_TRUE(apply_config_override(c, "allocator=optimal"));
   EXPECT_EQ(c.allocator, AllocatorKind::optimal);
+  ASSERT_TRUE(apply_config_override(c, "reservation.enabled=false"));
+  EXPECT_FALSE(c.reservation.enabled);
+  ASSERT_TRUE(apply_config_override(c, "reservation.window=0"));
+  EXPECT_EQ(c.reservation.window, 0u);
+  ASSERT_TRUE(apply_config_override(c, "reservation.gamma=0.5"));
+  EXPECT_EQ(c.reservation.gamma, 0.5);
   ASSERT_TRUE(apply_config_override(c, "map.warehouse.name=a b"));
   EXPECT_EQ(c.map.warehouse.name, "a b");
   ASSERT_TRUE(apply_config_override(c, "map.warehouse.name='a b: c'"));  // YAML quoting
@@ -479,6 +622,8 @@ TEST(ConfigOverride, ErrorsNameTheKey) {
       {"=3", "", "no key"},
       {"auction..lambda1=1", "auction..lambda1", "not a dotted key path"},
       {"auction=1", "auction", "expected a mapping"},
+      {"reservation.enabled=on", "reservation.enabled", "expected true or false"},
+      {"reservation.delt=3", "reservation.delt", "did you mean \"delta\""},
   };
   for (const Case& k : cases) {
     SCOPED_TRACE(k.assignment);
@@ -533,6 +678,10 @@ TEST(ConfigNames, KindsFromNamesAndExtensions) {
   EXPECT_EQ(map_kind_from_name("LORR"), std::nullopt);
   EXPECT_EQ(allocator_from_name("greedy"), AllocatorKind::greedy);
   EXPECT_EQ(allocator_from_name("auction"), std::nullopt);
+  EXPECT_EQ(allocator_from_name("roundrobin"), AllocatorKind::roundrobin);
+  for (auto k : {AllocatorKind::hacfrl, AllocatorKind::greedy, AllocatorKind::optimal,
+                 AllocatorKind::roundrobin})
+    EXPECT_EQ(allocator_from_name(to_string(k)), k);
   for (auto k : {MapSource::Kind::generated, MapSource::Kind::movingai, MapSource::Kind::lorr})
     EXPECT_EQ(map_kind_from_name(map_kind_name(k)), k);
   EXPECT_EQ(map_kind_from_extension("a/warehouse.map"), MapSource::Kind::movingai);

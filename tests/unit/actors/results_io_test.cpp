@@ -58,6 +58,19 @@ Results sample_results() {
   r.trace_hash = 0x0123456789abcdefull;
   r.optimality_snapshots = 4;
   r.auction_over_optimal = 1.0625;
+  r.reservation = true;
+  r.window = 4;
+  r.reservations = 45678;
+  r.deadlocks_detected = 13;
+  r.resolved_by_yield = 10;
+  r.resolved_by_edge = 3;
+  r.livelocks = 2;
+  r.make_way = 21;
+  r.robot_seconds_waiting = 1234.25;
+  r.longest_wait = 37.5;
+  r.deadlock_frequency = 1.25;
+  r.reservation_messages_per_robot_tick = 0.875;
+  r.detection_messages_per_robot_tick = 0.0625;
   return r;
 }
 
@@ -115,6 +128,44 @@ TEST(ResultsJson, IsValidJsonWithEveryValue) {
   EXPECT_EQ(j["messages"]["messages_total"], 169);
   EXPECT_EQ(j["messages"]["trace_hash"], "0123456789abcdef");
   EXPECT_EQ(j["messages"]["by_type"]["fleet.Bid"]["bytes"], 3520);
+  const auto& p = j["phase2"];
+  EXPECT_EQ(p["reservation"], true);
+  EXPECT_EQ(p["window"], 4);
+  EXPECT_EQ(p["reservations"], 45678);
+  EXPECT_EQ(p["deadlocks_detected"], 13);
+  EXPECT_EQ(p["resolved_by_yield"], 10);
+  EXPECT_EQ(p["resolved_by_edge"], 3);
+  EXPECT_EQ(p["livelocks"], 2);
+  EXPECT_EQ(p["make_way"], 21);
+  EXPECT_EQ(p["robot_seconds_waiting"], 1234.25);
+  EXPECT_EQ(p["longest_wait"], 37.5);
+  EXPECT_EQ(p["deadlock_frequency"], 1.25);
+  EXPECT_EQ(p["reservation_messages_per_robot_tick"], 0.875);
+  EXPECT_EQ(p["detection_messages_per_robot_tick"], 0.0625);
+}
+
+TEST(ResultsJson, Phase2KeysInTheDocumentedOrder) {
+  const std::string text = results_json(sample_results());
+  std::size_t last = text.find("\"phase2\"");
+  ASSERT_NE(last, std::string::npos);
+  for (const char* key :
+       {"reservation", "window", "reservations", "deadlocks_detected", "resolved_by_yield",
+        "resolved_by_edge", "livelocks", "make_way", "robot_seconds_waiting", "longest_wait",
+        "deadlock_frequency", "reservation_messages_per_robot_tick",
+        "detection_messages_per_robot_tick"}) {
+    std::string quoted = "\"";  // appends only: GCC 12 warns (-Wrestrict) about "x" + string
+    quoted += key;
+    quoted += "\": ";
+    const std::size_t at = text.find(quoted, last);
+    ASSERT_NE(at, std::string::npos) << key;
+    last = at;
+  }
+  EXPECT_LT(last, text.find("\"messages\""));
+  // A Phase 1-only run still writes the object, with reservation false.
+  Results off;
+  const auto j = nlohmann::json::parse(results_json(off));
+  EXPECT_EQ(j["phase2"]["reservation"], false);
+  EXPECT_EQ(j["phase2"]["deadlocks_detected"], 0);
 }
 
 TEST(ResultsJson, StatesTheConservationEquation) {
@@ -151,7 +202,7 @@ TEST(ResultsJson, IdenticalResultsGiveIdenticalBytesInAFixedKeyOrder) {
   std::size_t last = 0;
   for (const char* key :
        {"\"format\"", "\"run\"", "\"time\"", "\"tasks\"", "\"auction\"", "\"robots\"", "\"safety\"",
-        "\"messages\"", "\"fleet.Announce\"", "\"fleet.Award\"", "\"fleet.Bid\""}) {
+        "\"phase2\"", "\"messages\"", "\"fleet.Announce\"", "\"fleet.Award\"", "\"fleet.Bid\""}) {
     const std::size_t at = text.find(key, last);
     ASSERT_NE(at, std::string::npos) << key;
     last = at;
@@ -252,6 +303,43 @@ TEST(SummaryTable, ShowsTheHeadlineFiguresAligned) {
   // Message types: the largest first.
   EXPECT_LT(t.find("fleet.Announce"), t.find("fleet.Bid"));
   EXPECT_LT(t.find("fleet.Bid"), t.find("fleet.Award"));
+}
+
+TEST(SummaryTable, ShowsThePhase2Block) {
+  WallStats w;
+  const std::string t = summary_table(sample_results(), w);
+  for (const char* part : {"Phase 2",
+                           "reservation",
+                           "window 4 cells",
+                           "deadlocks detected",
+                           "13",
+                           "resolved by yield",
+                           "76.9 %",
+                           "resolved by edge",
+                           "23.1 %",
+                           "livelocks",
+                           "make-way requests",
+                           "1234 robot-s",
+                           "longest single wait 37.50 s",
+                           "deadlock frequency",
+                           "1.25 %",
+                           "0.875",
+                           "0.0625"})
+    EXPECT_NE(t.find(part), std::string::npos) << "missing \"" << part << "\" in\n" << t;
+  EXPECT_LT(t.find("edge conflicts"), t.find("Phase 2"));
+  EXPECT_LT(t.find("Phase 2"), t.find("Messages"));
+
+  Results whole = sample_results();
+  whole.window = 0;
+  EXPECT_NE(summary_table(whole, w).find("the whole path"), std::string::npos);
+  whole.window = 1;
+  EXPECT_NE(summary_table(whole, w).find("window 1 cell\n"), std::string::npos);
+
+  Results off = sample_results();
+  off.reservation = false;
+  const std::string o = summary_table(off, w);
+  EXPECT_NE(o.find("Phase 1 only"), std::string::npos) << o;
+  EXPECT_EQ(o.find("deadlocks detected"), std::string::npos) << o;
 }
 
 TEST(SummaryTable, FlagsBrokenConservation) {

@@ -35,8 +35,9 @@ struct Bench {
     cfg.classes = {cls};
     cfg.tasks.handling_time = 1.0;
     world = std::make_unique<World>(map, cfg, std::vector<std::uint32_t>{0}, std::vector<CellIndex>{0});
-    world->set_task_capacity(8);
-    RobotEnv env{world.get(), &cfg.auction, &cfg.sim, &cfg.tasks, &zero, ActorRef{}};
+    for (TaskId t = 0; t < 8; ++t) world->add_task_record(t);
+    cfg.reservation.enabled = false;  // Phase 1 here; reservation_test.cpp covers Phase 2
+    RobotEnv env{world.get(), &cfg.auction, &cfg.reservation, &cfg.sim, &cfg.tasks, &zero, ActorRef{}};
     robot = fx.spawn<Robot>(env, RobotId{0}, std::make_unique<SimDriver>(*world, 0, 0));
     world->set_robot_ref(0, robot);
     sink = fx.spawn<Sink>();

@@ -33,7 +33,7 @@ struct Bench {
     cfg.auction.bid_window = 0.02;
     cfg.auction.backoff_initial = 0.5;
     world = std::make_unique<World>(map, cfg, std::vector<std::uint32_t>(starts.size(), 0), starts);
-    world->set_task_capacity(4);
+    world->add_task_record(0);
     for (RobotId r = 0; r < starts.size(); ++r) {
       robots.push_back(fx.spawn<Silent>());
       world->set_robot_ref(r, robots.back());

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "../actors/scratch_dir.hpp"
 #include "hac/fleet/config_io.hpp"
@@ -53,9 +56,12 @@ TEST_F(Cli, HelpDocumentsEveryOptionWithDefaults) {
   EXPECT_EQ(top.code, 0);
   EXPECT_NE(top.out.find("run"), std::string::npos);
   EXPECT_NE(top.out.find("demo"), std::string::npos);
+  EXPECT_NE(top.out.find("experiment"), std::string::npos);
 
   const Outcome run = hacfrl("run --help");
   EXPECT_EQ(run.code, 0);
+  const std::string window = "--window N=" + std::to_string(ReservationParams{}.window);
+  EXPECT_NE(run.out.find(window), std::string::npos) << window << " in\n" << run.out;
   for (const char* part : {"--config",
                            "--map ",
                            "--map-kind",
@@ -72,6 +78,9 @@ TEST_F(Cli, HelpDocumentsEveryOptionWithDefaults) {
                            "--trace",
                            "--series",
                            "--set",
+                           "--reservation on|off=on",
+                           "--no-deadlock-handling",
+                           "roundrobin",
                            "--print-config",
                            "--no-progress",
                            "--progress",
@@ -96,7 +105,17 @@ TEST_F(Cli, BadOptionValuesExitWithTwoAndNameTheOption) {
   expect_bad_input("run --robots 0", "--robots: robots: must be at least 1, is 0");
   expect_bad_input("run --rate -1", "--rate: tasks.rate: must be greater than 0");
   expect_bad_input("run --allocator best",
-                   "--allocator best: allocator: expected hacfrl, greedy or optimal");
+                   "--allocator best: allocator: expected hacfrl, greedy, optimal or roundrobin");
+  expect_bad_input("run --allocator roundrobin",
+                   "--allocator: allocator: roundrobin deals out the errands of a League of Robot "
+                   "Runners instance");
+  expect_bad_input("run --reservation maybe", "--reservation maybe: expected on or off");
+  expect_bad_input("run --window -1", "--window -1: reservation.window: must not be negative");
+  expect_bad_input("run --window x", "--window x: reservation.window: expected a whole number");
+  expect_bad_input("run --set reservation.delta=1",
+                   "--set: reservation.delta: must be at least 2, is 1");
+  expect_bad_input("run --set reservation.zone_size=2",
+                   "--set: reservation.zone_size: must be at least 4, is 2");
   expect_bad_input("run --robot-mix agv:1,robot:2",
                    "no robot class is named \"robot\"; the classes are agv, fast, heavy, drone");
   expect_bad_input("run --robot-mix agv:0", "--robot-mix agv:0: the shares sum to 0");
@@ -124,6 +143,11 @@ TEST_F(Cli, BadConfigFilesNameFileLineAndField) {
   write_file(dir() / "range.yaml", "tasks:\n  priority_min: 1.5\n");
   expect_bad_input("run --config range.yaml",
                    "range.yaml:2:17: tasks.priority_min: must be in (0, 1), is 1.5");
+  write_file(dir() / "zone.yaml", "robots: 10\nreservation:\n  window: 0\n  zone_size: 2\n");
+  expect_bad_input("run --config zone.yaml",
+                   "zone.yaml:4:14: reservation.zone_size: must be at least 4, is 2");
+  write_file(dir() / "rr.yaml", "robots: 10\nallocator: roundrobin\n");
+  expect_bad_input("run --config rr.yaml", "rr.yaml:2:12: allocator: roundrobin deals out");
 }
 
 TEST_F(Cli, BadMapFilesNameFileAndLine) {
@@ -177,6 +201,32 @@ TEST_F(Cli, OptionsOverrideTheFileAndSetComesLast) {
   EXPECT_EQ(cfg->series, "s.csv");
 }
 
+TEST_F(Cli, ReservationOptionsSetThePhase2Keys) {
+  const Outcome o =
+      hacfrl("run --reservation off --window 0 --no-deadlock-handling --print-config");
+  ASSERT_EQ(o.code, 0) << o.err;
+  auto cfg = parse_config_yaml(o.out, "stdout");
+  ASSERT_TRUE(cfg.has_value()) << cfg.error().message();
+  EXPECT_FALSE(cfg->reservation.enabled);
+  EXPECT_EQ(cfg->reservation.window, 0u);
+  EXPECT_FALSE(cfg->reservation.deadlock_handling);
+
+  // Options override the file.
+  write_file(dir() / "r.yaml", "reservation:\n  enabled: false\n  window: 9\n");
+  const Outcome on = hacfrl("run --config r.yaml --reservation on --print-config");
+  ASSERT_EQ(on.code, 0) << on.err;
+  cfg = parse_config_yaml(on.out, "stdout");
+  ASSERT_TRUE(cfg.has_value()) << cfg.error().message();
+  EXPECT_TRUE(cfg->reservation.enabled);
+  EXPECT_EQ(cfg->reservation.window, 9u);
+  EXPECT_TRUE(cfg->reservation.deadlock_handling);
+
+  // roundrobin is accepted with a LoRR map.
+  const Outcome rr = hacfrl("run --map inst.json --allocator roundrobin --print-config");
+  ASSERT_EQ(rr.code, 0) << rr.err;
+  EXPECT_NE(rr.out.find("allocator: roundrobin"), std::string::npos);
+}
+
 TEST_F(Cli, MapOptionTellsTheKindFromTheExtension) {
   write_file(dir() / "m.map", "type octile\nheight 2\nwidth 3\nmap\n...\n...\n");
   const Outcome o = hacfrl("run --map m.map --print-config");
@@ -209,12 +259,14 @@ TEST_F(Cli, SmallRunWritesResultsWallStatsSeriesAndASummary) {
   ASSERT_EQ(o.code, 0) << o.err;
   EXPECT_EQ(o.err, "");  // no progress bar: stderr is not a terminal
   for (const char* part : {"success rate", "completion time", "vertex conflicts", "ms per tick",
-                           "results: out.json", "wall stats: out.wall.json"})
+                           "Phase 2", "results: out.json", "wall stats: out.wall.json"})
     EXPECT_NE(o.out.find(part), std::string::npos) << part << " in\n" << o.out;
   const auto results = nlohmann::json::parse(read_file(dir() / "out.json"));
   EXPECT_EQ(results["tasks"]["tasks_created"], 40);
   EXPECT_EQ(results["tasks"]["conservation_holds"], true);
   EXPECT_EQ(results["run"]["robots"], 20);
+  EXPECT_TRUE(results["phase2"]["reservation"].is_boolean());
+  EXPECT_TRUE(results["phase2"]["deadlocks_detected"].is_number_unsigned());
   const auto wall = nlohmann::json::parse(read_file(dir() / "out.wall.json"));
   EXPECT_GT(wall["wall_seconds"].get<double>(), 0.0);
   const std::string series = read_file(dir() / "s.csv");
@@ -240,6 +292,159 @@ TEST_F(Cli, SameSeedSameResultsFileAtOneAndTwoThreads) {
   const std::string a = read_file(dir() / "one.json");
   EXPECT_FALSE(a.empty());
   EXPECT_EQ(a, read_file(dir() / "two.json"));
+}
+
+// --- hacfrl experiment ----------------------------------------------------------------------
+
+/// The lines of a CSV file, split into fields (no quoting needed for the ones tested).
+std::vector<std::vector<std::string>> read_csv(const std::filesystem::path& file) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(read_file(file));
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::size_t start = 0;
+    for (;;) {
+      const auto comma = line.find(',', start);
+      fields.push_back(line.substr(start, comma - start));
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+    rows.push_back(std::move(fields));
+  }
+  return rows;
+}
+
+/// The CSV columns of the density sweep: the point, then mean and 95% CI of every metric.
+std::vector<std::string> density_header() {
+  std::vector<std::string> h = {"variant", "robots",    "robots_per_zone", "robots_per_free_cell",
+                                "free_cells", "zone_size", "tasks",   "task_rate",
+                                "duration_s", "seeds"};
+  for (const char* m : {"success_rate", "completion_time", "tasks_completed", "deadlock_frequency",
+                        "deadlocks_detected", "resolved_by_yield", "resolved_by_edge", "livelocks",
+                        "vertex_conflicts", "edge_conflicts", "messages_total",
+                        "messages_per_robot_tick", "reservation_messages_per_robot_tick",
+                        "detection_messages_per_robot_tick", "robot_seconds_waiting",
+                        "longest_wait", "wall_ms_per_tick"}) {
+    h.push_back(std::string(m) + "_mean");
+    h.push_back(std::string(m) + "_ci95");
+  }
+  return h;
+}
+
+TEST_F(Cli, ExperimentHelpListsItsOptions) {
+  const Outcome o = hacfrl("experiment --help");
+  EXPECT_EQ(o.code, 0);
+  for (const char* part : {"--kind", "density", "lorr", "--out", "--seeds", "--threads", "--quick",
+                           "--config", "--set", "--points", "--duration", "--instance", "--steps",
+                           "Exit codes"})
+    EXPECT_NE(o.out.find(part), std::string::npos) << part << " in\n" << o.out;
+}
+
+TEST_F(Cli, QuickDensityExperimentWritesTheCsvAndATable) {
+  const Outcome o =
+      hacfrl("experiment --kind density --quick --seeds 2 --threads 1 --out sweep.csv", 280);
+  ASSERT_EQ(o.code, 0) << o.err;
+  const auto rows = read_csv(dir() / "sweep.csv");
+  ASSERT_FALSE(rows.empty());
+  EXPECT_EQ(rows[0], density_header());
+  // --quick: two densities (10 and 25 robots per zone), three variants each.
+  ASSERT_EQ(rows.size(), 1u + 3 * 2);
+  const std::vector<std::string> variants = {"hacfrl", "no-deadlock-handling", "phase1-only"};
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    SCOPED_TRACE(i);
+    ASSERT_EQ(rows[i].size(), rows[0].size());
+    EXPECT_EQ(rows[i][0], variants[(i - 1) % 3]);
+    EXPECT_EQ(rows[i][2], (i <= 3 ? "10" : "25"));
+    EXPECT_EQ(rows[i][9], "2");  // seeds
+    const double robots = std::stod(rows[i][1]);
+    const double per_free_cell = std::stod(rows[i][3]);
+    EXPECT_NEAR(per_free_cell, robots / std::stod(rows[i][4]), 1e-6);
+    // Every metric has a mean; with two seeds, a confidence interval too.
+    for (std::size_t c = 10; c < rows[i].size(); ++c)
+      EXPECT_FALSE(rows[i][c].empty()) << rows[0][c];
+    const double success = std::stod(rows[i][10]);
+    EXPECT_GE(success, 0.0);
+    EXPECT_LE(success, 1.0);
+  }
+  // The same densities for each variant.
+  EXPECT_EQ(rows[1][1], rows[3][1]);
+  EXPECT_LT(std::stod(rows[1][1]), std::stod(rows[4][1]));
+  for (const char* part : {"variant", "per free cell", "success %", "deadlock %", "ms/tick",
+                           "no-deadlock-handling", "phase1-only", "95% confidence interval",
+                           "CSV: sweep.csv"})
+    EXPECT_NE(o.out.find(part), std::string::npos) << part << " in\n" << o.out;
+  EXPECT_NE(o.err.find("[6/12]"), std::string::npos) << o.err;  // one progress line per run
+}
+
+TEST_F(Cli, DensityExperimentTakesTheBaseConfigAndPoints) {
+  write_file(dir() / "base.yaml", "reservation:\n  zone_size: 16\n");
+  const Outcome o = hacfrl(
+      "experiment --config base.yaml --set sim.seed=5 --points 4 --seeds 1 --duration 30 "
+      "--quiet",
+      120);
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_EQ(o.err, "");
+  const auto rows = read_csv(dir() / "experiment-density.csv");  // the default --out
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_EQ(rows[1][5], "16");  // zone_size from the file
+  EXPECT_EQ(rows[1][2], "4");
+  EXPECT_EQ(rows[1][9], "1");
+  EXPECT_TRUE(rows[1][11].empty());  // one seed: no confidence interval
+  EXPECT_NE(o.out.find("sim.seed 5"), std::string::npos) << o.out;
+}
+
+TEST_F(Cli, LorrExperimentOnASmallInstance) {
+  // A 4 x 6 map, three agents, six one-errand tasks (locations are row * 6 + col).
+  write_file(dir() / "m.map", "type octile\nheight 4\nwidth 6\nmap\n......\n.@@@@.\n......\n......\n");
+  write_file(dir() / "a.agents", "3\n0\n5\n18\n");
+  write_file(dir() / "t.tasks", "6\n13\n20\n3\n17\n22\n1\n");
+  write_file(dir() / "inst.json",
+             "{\"mapFile\": \"m.map\", \"agentFile\": \"a.agents\", \"teamSize\": 3,\n"
+             " \"taskFile\": \"t.tasks\", \"numTasksReveal\": 1,\n"
+             " \"taskAssignmentStrategy\": \"roundrobin\"}\n");
+  const Outcome o =
+      hacfrl("experiment --kind lorr --instance inst.json --steps 50 --threads 1 --out l.csv");
+  ASSERT_EQ(o.code, 0) << o.err;
+  const auto rows = read_csv(dir() / "l.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  const std::vector<std::string> keys = {"instance", "agents",    "robots_per_free_cell",
+                                         "free_cells", "steps", "allocator", "seeds"};
+  ASSERT_GT(rows[0].size(), keys.size());
+  EXPECT_TRUE(std::equal(keys.begin(), keys.end(), rows[0].begin()));
+  for (const char* col : {"errands_completed_mean", "wall_ms_per_step_mean",
+                          "vertex_conflicts_mean", "deadlocks_detected_mean"})
+    EXPECT_NE(std::find(rows[0].begin(), rows[0].end(), col), rows[0].end()) << col;
+  EXPECT_EQ(rows[1][1], "3");
+  EXPECT_EQ(rows[1][3], "20");
+  EXPECT_EQ(rows[1][4], "50");
+  EXPECT_EQ(rows[1][5], "roundrobin");
+  for (const char* part : {"errands completed", "wall ms per step", "3 agents",
+                           "best 2023 entry: 19,758 errands (not comparable: different rules)"})
+    EXPECT_NE(o.out.find(part), std::string::npos) << part << " in\n" << o.out;
+}
+
+TEST_F(Cli, ExperimentBadOptionsExitWithTwo) {
+  expect_bad_input("experiment --kind speed", "--kind speed: expected density or lorr");
+  expect_bad_input("experiment --kind lorr", "--kind lorr needs --instance FILE");
+  expect_bad_input("experiment --kind lorr --instance missing.json",
+                   "--instance missing.json: does not exist");
+  write_file(dir() / "bad.json", "{\"mapFile\": 3}\n");
+  expect_bad_input("experiment --kind lorr --instance bad.json", "bad.json");
+  expect_bad_input("experiment --instance x.json", "--instance is an option of --kind lorr");
+  expect_bad_input("experiment --kind lorr --instance x.json --points 10",
+                   "--points is an option of --kind density");
+  expect_bad_input("experiment --seeds 0", "--seeds");
+  expect_bad_input("experiment --seeds x", "--seeds");
+  expect_bad_input("experiment --points 0", "--points: robots per zone must be greater than 0");
+  expect_bad_input("experiment --points 100000", "robots do not fit on the 10480 free cells");
+  expect_bad_input("experiment --duration 0", "--duration: must be greater than 0");
+  expect_bad_input("experiment --out no_dir/x.csv", "directory no_dir does not exist");
+  expect_bad_input("experiment --set reservation.delta=1",
+                   "reservation.delta: must be at least 2, is 1");
+  expect_bad_input("experiment --set auction.lamda1=1", "did you mean \"lambda1\"");
+  expect_bad_input("experiment --config missing.yaml", "missing.yaml: does not exist");
+  expect_bad_input("experiment --no-such-option", "no-such-option");
 }
 
 }  // namespace

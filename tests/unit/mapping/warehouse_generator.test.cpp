@@ -19,17 +19,17 @@ bool beside_obstacle(const GridMap& map, CellIndex i) {
   return false;
 }
 
+// 1000 robots at about 10% of the free cells: a working density (a warehouse fleet runs at
+// 5-10%; the density sweep goes to 30%).
 TEST(WarehouseGenerator, DefaultFitsAThousandRobots) {
   const auto map = generate_warehouse(default_warehouse_params());
   ASSERT_TRUE(map.has_value()) << map.error().message();
-  EXPECT_EQ(map->rows(), 76);
-  EXPECT_EQ(map->cols(), 100);
+  EXPECT_EQ(map->rows(), 100);
+  EXPECT_EQ(map->cols(), 172);
   EXPECT_EQ(map->name(), "hac_warehouse");
   const std::size_t free_cells = map->passable_count();
-  EXPECT_GE(free_cells, 4000u);
-  EXPECT_LE(free_cells, 6000u);
-  EXPECT_EQ(free_cells, 4720u);       // 7600 cells - 144 blocks x 20 shelves
-  EXPECT_LE(1000u * 4u, free_cells);  // 1000 robots take at most 25% of the free cells
+  EXPECT_EQ(free_cells, 10480u);       // 17200 cells - 336 blocks x 20 shelves
+  EXPECT_LE(1000u * 10u, free_cells);  // 1000 robots take at most 10% of the free cells
   EXPECT_TRUE(is_connected(*map));
 }
 
@@ -41,7 +41,7 @@ TEST(WarehouseGenerator, PlacesExactlyTheStationsAskedFor) {
   EXPECT_EQ(c[Terrain::pick], static_cast<std::size_t>(p.pick_stations));
   EXPECT_EQ(c[Terrain::drop], static_cast<std::size_t>(p.drop_stations));
   EXPECT_EQ(c[Terrain::charger], static_cast<std::size_t>(p.chargers));
-  EXPECT_EQ(c[Terrain::obstacle], 2880u);
+  EXPECT_EQ(c[Terrain::obstacle], 6720u);
   for (CellIndex i : map->cells_of(Terrain::pick)) EXPECT_TRUE(beside_obstacle(*map, i)) << i;
   std::size_t left = 0, right = 0;
   for (CellIndex i : map->cells_of(Terrain::drop)) {
@@ -51,8 +51,8 @@ TEST(WarehouseGenerator, PlacesExactlyTheStationsAskedFor) {
     EXPECT_LT(cell.row, map->rows() - p.border_width);
     (cell.col == 0 ? left : right) += 1;
   }
-  EXPECT_EQ(left, 20u);
-  EXPECT_EQ(right, 20u);
+  EXPECT_EQ(left, 32u);
+  EXPECT_EQ(right, 32u);
   for (CellIndex i : map->cells_of(Terrain::charger)) EXPECT_EQ(map->cell(i).row, 0) << i;
 }
 
@@ -223,8 +223,8 @@ INSTANTIATE_TEST_SUITE_P(
                     p.shelf_block_cols = 10000;
                   },
                   "shelf_block_rows"},
-        BadParams{"too_many_chargers", [](WarehouseParams& p) { p.chargers = 95; }, "chargers"},
-        BadParams{"too_many_drops", [](WarehouseParams& p) { p.drop_stations = 141; },
+        BadParams{"too_many_chargers", [](WarehouseParams& p) { p.chargers = 167; }, "chargers"},
+        BadParams{"too_many_drops", [](WarehouseParams& p) { p.drop_stations = 189; },
                   "drop_stations"},
         BadParams{"too_many_picks", [](WarehouseParams& p) { p.pick_stations = 100000; },
                   "pick_stations"}),

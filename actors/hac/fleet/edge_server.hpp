@@ -1,0 +1,52 @@
+#pragma once
+/// \file
+/// The zone's edge server (SYSTEM.md, Phase 2 step 5): when a deadlock cycle is longer than
+/// delta, or a robot is stuck for K ticks, the victim's task comes here. The server asks
+/// the robots near the task for their Eq. 13 cost,
+///
+///     Cost = D_mk / V_m + omega1 * (1 - B_m) + omega2 * Q_m,
+///
+/// gives the task to the robot of least cost (ties to the lower id), takes it from the
+/// victim (Revoke) and tells the task actor (Assigned). One reallocation at a time; further
+/// reports wait in order.
+
+#include <deque>
+#include <vector>
+
+#include "hac/fleet/protocol.hpp"
+#include "hac/runtime/actor_system.hpp"
+
+namespace hac::fleet {
+
+class World;
+
+class EdgeServer {
+ public:
+  using Handles = hac::Handles<DeadlockReport, CostReply, AwardReply, CostDeadline>;
+
+  EdgeServer(World* world, std::uint32_t zone) : world_(world), zone_(zone) {}
+
+  void on(Context& ctx, const DeadlockReport& r);
+  void on(Context& ctx, const CostReply& c);
+  void on(Context& ctx, const CostDeadline& d);
+  void on(Context& ctx, const AwardReply& r);
+
+  std::uint64_t reallocated() const { return reallocated_; }
+
+ private:
+  void start(Context& ctx);
+  void offer_next(Context& ctx);
+  void finish(Context& ctx);
+
+  World* world_;
+  std::uint32_t zone_;
+  std::deque<DeadlockReport> pending_;
+  bool busy_ = false;
+  std::uint32_t round_ = 0;
+  DeadlockReport current_;
+  std::vector<CostReply> replies_;
+  std::size_t next_ = 0;
+  std::uint64_t reallocated_ = 0;
+};
+
+}  // namespace hac::fleet

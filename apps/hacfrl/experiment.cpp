@@ -1,0 +1,793 @@
+#include "experiment.hpp"
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <expected>
+#include <filesystem>
+#include <functional>
+#include <hac/fleet/config_io.hpp>
+#include <hac/fleet/results_io.hpp>
+#include <hac/fleet/simulation.hpp>
+#include <hac/mapping/lorr.hpp>
+#include <hac/mapping/movingai.hpp>
+#include <hac/mapping/warehouse_generator.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace hacfrl_app {
+namespace {
+
+using hac::fleet::FleetConfig;
+using hac::fleet::Results;
+using hac::fleet::RunOutput;
+using hac::fleet::WallStats;
+
+constexpr int exit_ok = 0;
+constexpr int exit_runtime = 1;
+constexpr int exit_input = 2;
+
+void complain(const std::string& message) {
+  std::fprintf(stderr, "hacfrl: experiment: %s\n", message.c_str());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Statistics.
+
+/// Two-sided 95% critical value of Student's t with `df` degrees of freedom: the table for
+/// df <= 30, above it the Cornish-Fisher expansion around the normal quantile (error < 1e-3).
+double t_critical_95(std::size_t df) {
+  static constexpr std::array<double, 30> table = {
+      12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+      2.201,  2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
+      2.080,  2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
+  if (df == 0) return std::nan("");
+  if (df <= table.size()) return table[df - 1];
+  const double z = 1.959964, n = static_cast<double>(df);
+  const double z3 = z * z * z, z5 = z3 * z * z;
+  return z + (z3 + z) / (4 * n) + (5 * z5 + 16 * z3 + 3 * z) / (96 * n * n);
+}
+
+/// Mean and the half-width of the 95% confidence interval of the mean (NaN for one value).
+struct Estimate {
+  double mean = 0;
+  double ci = std::nan("");
+};
+
+Estimate estimate(const std::vector<double>& v) {
+  Estimate e;
+  if (v.empty()) {
+    e.mean = std::nan("");
+    return e;
+  }
+  double sum = 0;
+  for (double x : v) sum += x;
+  e.mean = sum / static_cast<double>(v.size());
+  if (v.size() < 2) return e;
+  double ss = 0;
+  for (double x : v) ss += (x - e.mean) * (x - e.mean);
+  const double sd = std::sqrt(ss / static_cast<double>(v.size() - 1));
+  e.ci = t_critical_95(v.size() - 1) * sd / std::sqrt(static_cast<double>(v.size()));
+  return e;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Text.
+
+/// `v` with `decimals` digits after the point, locale-independent; "-" when not finite.
+std::string fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return "-";
+  std::array<char, 400> buf{};
+  const auto r =
+      std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed, decimals);
+  std::string s(buf.data(), r.ptr);
+  if (s.starts_with('-') && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
+  return s;
+}
+
+/// Three significant digits or more, with k / M for large values.
+std::string short_number(double v) {
+  if (!std::isfinite(v)) return "-";
+  const double a = std::fabs(v);
+  if (a >= 1e7) return fixed(v / 1e6, 1) + "M";
+  if (a >= 1e5) return fixed(v / 1e3, 0) + "k";
+  if (a >= 100) return fixed(v, 0);
+  if (a >= 10) return fixed(v, 1);
+  if (a >= 1) return fixed(v, 2);
+  if (a == 0) return "0";
+  if (a >= 1e-3) return fixed(v, 3 - static_cast<int>(std::floor(std::log10(a))) - 1);
+  return hac::fleet::format_number(v);
+}
+
+std::string with_ci(const Estimate& e, const std::function<std::string(double)>& f) {
+  if (!std::isfinite(e.ci)) return f(e.mean);
+  return f(e.mean) + " ± " + f(e.ci);
+}
+
+/// A CSV field: numbers as the result files write them, NaN as an empty field.
+std::string csv_number(double v) {
+  return std::isfinite(v) ? hac::fleet::format_number(v) : std::string();
+}
+
+std::string csv_text(std::string_view s) {
+  if (s.find_first_of(",\"\n") == std::string_view::npos) return std::string(s);
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '"') q += '"';
+    q += c;
+  }
+  return q + "\"";
+}
+
+/// UTF-8 aware display width (the table uses "±").
+std::size_t display_width(std::string_view s) {
+  std::size_t w = 0;
+  for (unsigned char c : s)
+    if ((c & 0xC0) != 0x80) ++w;
+  return w;
+}
+
+/// A column table: the first `left` columns left-aligned, the rest right-aligned.
+std::string format_table(const std::vector<std::vector<std::string>>& rows, std::size_t left) {
+  std::vector<std::size_t> width;
+  for (const auto& r : rows)
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      if (width.size() <= i) width.push_back(0);
+      width[i] = std::max(width[i], display_width(r[i]));
+    }
+  std::string out;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    std::string line;
+    for (std::size_t i = 0; i < rows[k].size(); ++i) {
+      const std::string& cell = rows[k][i];
+      const std::size_t pad = width[i] - display_width(cell);
+      if (i > 0) line += "  ";
+      if (i < left) {
+        line += cell;
+        line.append(pad, ' ');
+      } else {
+        line.append(pad, ' ');
+        line += cell;
+      }
+    }
+    line.erase(line.find_last_not_of(' ') + 1);
+    out += line + '\n';
+    if (k == 0) {  // a rule under the header
+      std::size_t total = 0;
+      for (std::size_t i = 0; i < width.size(); ++i) total += width[i] + (i ? 2 : 0);
+      out += std::string(total, '-') + '\n';
+    }
+  }
+  return out;
+}
+
+/// "5 seeds (sim.seed 1 to 5)", "1 seed (sim.seed 1)".
+std::string seeds_text(unsigned seeds, std::uint64_t first) {
+  if (seeds == 1) return "1 seed (sim.seed " + std::to_string(first) + ")";
+  return std::to_string(seeds) + " seeds (sim.seed " + std::to_string(first) + " to " +
+         std::to_string(first + seeds - 1) + ")";
+}
+
+std::string ci_note(unsigned seeds) {
+  if (seeds < 2) return "One seed per point: no confidence interval (give --seeds 2 or more).\n";
+  return "Means over " + std::to_string(seeds) +
+         " seeds; ± is the half-width of the 95% confidence interval of the mean (Student t, " +
+         std::to_string(seeds - 1) + (seeds == 2 ? " degree" : " degrees") + " of freedom).\n";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Metrics: what each run contributes to a point.
+
+struct Metric {
+  std::string_view name;  ///< CSV column stem: <name>_mean, <name>_ci95
+  std::function<double(const Results&, const WallStats&)> value;
+};
+
+double messages_per_robot_tick(const Results& r) {
+  const double robot_ticks = static_cast<double>(r.robots) * static_cast<double>(r.ticks);
+  return robot_ticks > 0 ? static_cast<double>(r.messages_total) / robot_ticks : 0;
+}
+
+double completed(const Results& r) {
+  return static_cast<double>(r.tasks_completed_on_time + r.tasks_completed_late);
+}
+
+template <class T>
+double d(T v) {
+  return static_cast<double>(v);
+}
+
+const std::vector<Metric>& density_metrics() {
+  static const std::vector<Metric> m = {
+      {"success_rate", [](const Results& r, const WallStats&) { return r.success_rate; }},
+      {"completion_time",
+       [](const Results& r, const WallStats&) { return r.completion_time.mean; }},
+      {"tasks_completed", [](const Results& r, const WallStats&) { return completed(r); }},
+      {"deadlock_frequency",
+       [](const Results& r, const WallStats&) { return r.deadlock_frequency; }},
+      {"deadlocks_detected",
+       [](const Results& r, const WallStats&) { return d(r.deadlocks_detected); }},
+      {"resolved_by_yield",
+       [](const Results& r, const WallStats&) { return d(r.resolved_by_yield); }},
+      {"resolved_by_edge",
+       [](const Results& r, const WallStats&) { return d(r.resolved_by_edge); }},
+      {"livelocks", [](const Results& r, const WallStats&) { return d(r.livelocks); }},
+      {"vertex_conflicts",
+       [](const Results& r, const WallStats&) { return d(r.vertex_conflicts); }},
+      {"edge_conflicts", [](const Results& r, const WallStats&) { return d(r.edge_conflicts); }},
+      {"messages_total", [](const Results& r, const WallStats&) { return d(r.messages_total); }},
+      {"messages_per_robot_tick",
+       [](const Results& r, const WallStats&) { return messages_per_robot_tick(r); }},
+      {"reservation_messages_per_robot_tick",
+       [](const Results& r, const WallStats&) { return r.reservation_messages_per_robot_tick; }},
+      {"detection_messages_per_robot_tick",
+       [](const Results& r, const WallStats&) { return r.detection_messages_per_robot_tick; }},
+      {"robot_seconds_waiting",
+       [](const Results& r, const WallStats&) { return r.robot_seconds_waiting; }},
+      {"longest_wait", [](const Results& r, const WallStats&) { return r.longest_wait; }},
+      {"wall_ms_per_tick", [](const Results&, const WallStats& w) { return w.ms_per_tick_mean; }},
+  };
+  return m;
+}
+
+const std::vector<Metric>& lorr_metrics() {
+  static const std::vector<Metric> m = {
+      {"errands_completed", [](const Results& r, const WallStats&) { return completed(r); }},
+      {"errands_per_step",
+       [](const Results& r, const WallStats&) {
+         return r.ticks ? completed(r) / static_cast<double>(r.ticks) : 0.0;
+       }},
+      {"wall_ms_per_step", [](const Results&, const WallStats& w) { return w.ms_per_tick_mean; }},
+      {"wall_ms_per_step_p95",
+       [](const Results&, const WallStats& w) { return w.ms_per_tick_p95; }},
+      {"vertex_conflicts",
+       [](const Results& r, const WallStats&) { return d(r.vertex_conflicts); }},
+      {"edge_conflicts", [](const Results& r, const WallStats&) { return d(r.edge_conflicts); }},
+      {"deadlocks_detected",
+       [](const Results& r, const WallStats&) { return d(r.deadlocks_detected); }},
+      {"resolved_by_yield",
+       [](const Results& r, const WallStats&) { return d(r.resolved_by_yield); }},
+      {"resolved_by_edge",
+       [](const Results& r, const WallStats&) { return d(r.resolved_by_edge); }},
+      {"livelocks", [](const Results& r, const WallStats&) { return d(r.livelocks); }},
+      {"messages_total", [](const Results& r, const WallStats&) { return d(r.messages_total); }},
+      {"messages_per_robot_tick",
+       [](const Results& r, const WallStats&) { return messages_per_robot_tick(r); }},
+      {"wall_seconds", [](const Results&, const WallStats& w) { return w.wall_seconds; }},
+  };
+  return m;
+}
+
+/// The samples of one point: one vector per metric, one value per seed.
+struct Point {
+  std::vector<std::pair<std::string, std::string>> keys;  ///< leading columns, name and value
+  std::vector<std::vector<double>> samples;
+  double per_free_cell = 0;
+  Estimate get(const std::vector<Metric>& metrics, std::string_view name) const {
+    for (std::size_t i = 0; i < metrics.size(); ++i)
+      if (metrics[i].name == name) return estimate(samples[i]);
+    return {};
+  }
+};
+
+std::string csv_of(const std::vector<Point>& points, const std::vector<std::string>& key_names,
+                   const std::vector<Metric>& metrics) {
+  std::string s;
+  for (std::size_t i = 0; i < key_names.size(); ++i) {  // appends only: GCC 12 -Wrestrict
+    if (i) s += ',';
+    s += key_names[i];
+  }
+  for (const Metric& m : metrics) {
+    s += ',';
+    s += m.name;
+    s += "_mean,";
+    s += m.name;
+    s += "_ci95";
+  }
+  s += '\n';
+  for (const Point& p : points) {
+    for (std::size_t i = 0; i < p.keys.size(); ++i) {
+      if (i) s += ',';
+      s += csv_text(p.keys[i].second);
+    }
+    for (const auto& v : p.samples) {
+      const Estimate e = estimate(v);
+      s += ',' + csv_number(e.mean) + ',' + csv_number(e.ci);
+    }
+    s += '\n';
+  }
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Configuration.
+
+bool was_given(const CLI::Option* o) {
+  return o != nullptr && o->count() > 0;
+}
+
+/// The defaults, the file, then --set; validated. Errors are printed; nullopt then.
+std::optional<FleetConfig> base_config(const ExperimentOptions& o) {
+  FleetConfig cfg;
+  if (!o.config_file.empty()) {
+    auto loaded = hac::fleet::load_config_yaml(o.config_file);
+    if (!loaded) {
+      complain("--config: " + loaded.error().message());
+      return std::nullopt;
+    }
+    cfg = std::move(*loaded);
+  }
+  for (const std::string& s : o.sets)
+    if (auto ok = hac::fleet::apply_config_override(cfg, s); !ok) {
+      const auto& e = ok.error();
+      complain("--set " + s + ": " + (e.field.empty() ? e.what : e.field + ": " + e.what));
+      return std::nullopt;
+    }
+  if (was_given(o.threads_opt)) cfg.sim.threads = o.threads;
+  // Each run's own files would overwrite each other; the experiment writes only its CSV.
+  cfg.output.clear();
+  cfg.trace.clear();
+  cfg.series.clear();
+  return cfg;
+}
+
+/// validate_config on a run's configuration; the message names what the experiment set.
+bool check_run_config(const FleetConfig& cfg, const std::string& what) {
+  if (auto ok = hac::fleet::validate_config(cfg); !ok) {
+    complain(what + ": " + ok.error().message());
+    return false;
+  }
+  return true;
+}
+
+struct MapInfo {
+  std::string name;
+  std::int32_t rows = 0, cols = 0;
+  std::uint64_t free_cells = 0;
+};
+
+std::expected<MapInfo, std::string> map_info(const FleetConfig& cfg) {
+  using Kind = hac::fleet::MapSource::Kind;
+  std::expected<hac::mapping::GridMap, hac::mapping::LoadError> map =
+      std::unexpected(hac::mapping::LoadError{});
+  switch (cfg.map.kind) {
+    case Kind::generated:
+      map = hac::mapping::generate_warehouse(cfg.map.warehouse);
+      break;
+    case Kind::movingai:
+      map = hac::mapping::load_movingai_map(cfg.map.path);
+      break;
+    case Kind::lorr: {
+      auto inst = hac::mapping::load_lorr_instance(cfg.map.path);
+      if (!inst) return std::unexpected(inst.error().message());
+      map = std::move(inst->map);
+      break;
+    }
+  }
+  if (!map) return std::unexpected(map.error().message());
+  return MapInfo{map->name(), map->rows(), map->cols(), map->passable_count()};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Running.
+
+struct Runner {
+  const ExperimentOptions& o;
+  std::size_t total = 0;
+  std::size_t done = 0;
+
+  /// One run; the error is printed and the exit code returned on failure.
+  std::expected<RunOutput, int> run(const FleetConfig& cfg, const std::string& label) {
+    ++done;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto out = hac::fleet::run_simulation(cfg);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!out) {
+      complain(label + ": " + out.error().message);
+      return std::unexpected(out.error().bad_input ? exit_input : exit_runtime);
+    }
+    if (!o.quiet) {
+      std::fprintf(stderr, "[%zu/%zu] %s: %s s wall, %llu ticks\n", done, total, label.c_str(),
+                   short_number(s).c_str(), static_cast<unsigned long long>(out->results.ticks));
+      std::fflush(stderr);
+    }
+    return std::move(*out);
+  }
+};
+
+bool write_csv(const std::string& file, const std::string& text) {
+  if (auto ok = hac::fleet::write_file_atomic(file, text); !ok) {
+    complain(ok.error());
+    return false;
+  }
+  return true;
+}
+
+void print(const std::string& text) {
+  std::fwrite(text.data(), 1, text.size(), stdout);
+  std::fflush(stdout);
+}
+
+// --- density ---------------------------------------------------------------------------------
+
+struct Variant {
+  std::string_view name;
+  bool reservation;
+  bool deadlock_handling;
+  std::string_view meaning;
+};
+
+constexpr std::array<Variant, 3> variants = {{
+    {"hacfrl", true, true, "Phase 2 on: reservation, deadlock detection and resolution"},
+    {"no-deadlock-handling", true, false, "reservation, no deadlock handling (may stall)"},
+    {"phase1-only", false, false, "no reservation: robots ignore each other (collides)"},
+}};
+
+int run_density(const ExperimentOptions& o, FleetConfig base, const std::string& out_file) {
+  std::vector<double> points = o.points;
+  if (!was_given(o.points_opt))
+    points = o.quick ? std::vector<double>{10, 25} : std::vector<double>{10, 25, 50, 100, 200, 300};
+  const double duration = was_given(o.duration_opt) ? o.duration : (o.quick ? 120.0 : 900.0);
+  const double per_robot =
+      was_given(o.tasks_per_robot_opt) ? o.tasks_per_robot : (o.quick ? 1.0 : 3.0);
+  const unsigned seeds = was_given(o.seeds_opt) ? o.seeds : (o.quick ? 2u : o.seeds);
+
+  const auto info = map_info(base);
+  if (!info) {
+    complain(info.error());
+    return exit_input;
+  }
+  const double zone = base.reservation.zone_size;
+  const double cells = static_cast<double>(info->rows) * static_cast<double>(info->cols);
+  const double free = static_cast<double>(info->free_cells);
+  const double zone_free = zone * zone * free / cells;  // free cells of a zone, on average
+
+  // Arrivals end tasks.deadline_max before the end, so that every task's deadline has passed
+  // when the run ends and the success rate counts no task that could still be on time; when
+  // the run is too short for that, arrivals take its first third.
+  const double arrivals = duration - base.tasks.deadline_max >= duration / 4
+                              ? duration - base.tasks.deadline_max
+                              : duration / 3;
+  struct Plan {
+    double per_zone;
+    std::size_t robots;
+    std::size_t tasks;
+    double rate;
+  };
+  std::vector<Plan> plans;
+  for (double p : points) {
+    const auto robots = static_cast<std::size_t>(std::llround(p * free / zone_free));
+    if (robots < 1 || robots > info->free_cells) {
+      complain("--points " + short_number(p) + ": " + std::to_string(robots) +
+               " robots do not fit on the " + std::to_string(info->free_cells) + " free cells of " +
+               info->name + " (a zone is " + fixed(zone, 0) + "^2 cells, " + fixed(zone_free, 1) +
+               " of them free on average)");
+      return exit_input;
+    }
+    const auto tasks = std::max<std::size_t>(
+        1, static_cast<std::size_t>(std::llround(per_robot * static_cast<double>(robots))));
+    plans.push_back({p, robots, tasks, static_cast<double>(tasks) / arrivals});
+  }
+
+  const std::vector<std::string> key_names = {
+      "variant",   "robots", "robots_per_zone", "robots_per_free_cell", "free_cells",
+      "zone_size", "tasks",  "task_rate",       "duration_s",           "seeds"};
+  const auto& metrics = density_metrics();
+  std::vector<Point> results;
+  Runner runner{o, plans.size() * variants.size() * seeds};
+
+  std::string head = "Density sweep on " + info->name + " (" + std::to_string(info->rows) + " x " +
+                     std::to_string(info->cols) + ", " + std::to_string(info->free_cells) +
+                     " free cells); a zone is " + fixed(zone, 0) + " x " + fixed(zone, 0) +
+                     " cells, " + fixed(zone_free, 1) + " free on average\n" +
+                     "Each run: " + fixed(duration, 0) + " s simulated, " +
+                     short_number(per_robot) + " tasks per robot arriving over the first " +
+                     fixed(arrivals, 0) + " s (deadlines " + short_number(base.tasks.deadline_min) +
+                     " to " + short_number(base.tasks.deadline_max) + " s); " +
+                     seeds_text(seeds, base.sim.seed) + " per point\n";
+  if (!o.quiet) std::fputs(head.c_str(), stderr);
+
+  for (const Plan& plan : plans) {
+    for (const Variant& v : variants) {
+      FleetConfig cfg = base;
+      cfg.robots = plan.robots;
+      cfg.tasks.count = plan.tasks;
+      cfg.tasks.rate = plan.rate;
+      cfg.sim.duration = duration;
+      cfg.reservation.enabled = v.reservation;
+      cfg.reservation.deadlock_handling = v.deadlock_handling;
+      const std::string what = std::string(v.name) + ", " + std::to_string(plan.robots) + " robots";
+      if (!check_run_config(cfg, what)) return exit_input;
+      Point point;
+      point.samples.resize(metrics.size());
+      for (unsigned s = 0; s < seeds; ++s) {
+        cfg.sim.seed = base.sim.seed + s;
+        auto out = runner.run(cfg, what + " (" + short_number(plan.per_zone) + " per zone), seed " +
+                                       std::to_string(cfg.sim.seed));
+        if (!out) return out.error();
+        for (std::size_t m = 0; m < metrics.size(); ++m)
+          point.samples[m].push_back(metrics[m].value(out->results, out->wall));
+      }
+      point.keys = {{"variant", std::string(v.name)},
+                    {"robots", std::to_string(plan.robots)},
+                    {"robots_per_zone", csv_number(plan.per_zone)},
+                    {"robots_per_free_cell", csv_number(static_cast<double>(plan.robots) / free)},
+                    {"free_cells", std::to_string(info->free_cells)},
+                    {"zone_size", std::to_string(base.reservation.zone_size)},
+                    {"tasks", std::to_string(plan.tasks)},
+                    {"task_rate", csv_number(plan.rate)},
+                    {"duration_s", csv_number(duration)},
+                    {"seeds", std::to_string(seeds)}};
+      point.per_free_cell = static_cast<double>(plan.robots) / free;
+      results.push_back(std::move(point));
+      // Rewritten after every point: a long sweep that is interrupted keeps what it measured.
+      if (!write_csv(out_file, csv_of(results, key_names, metrics))) return exit_runtime;
+    }
+  }
+
+  std::vector<std::vector<std::string>> rows = {
+      {"variant", "robots", "per zone", "per free cell", "success %", "completion s", "deadlock %",
+       "deadlocks", "by yield", "by edge", "livelocks", "vertex", "edge", "messages",
+       "msg/robot/tick", "ms/tick"}};
+  for (const Point& p : results) {
+    auto e = [&](std::string_view name) { return p.get(metrics, name); };
+    rows.push_back(
+        {p.keys[0].second, p.keys[1].second, p.keys[2].second, fixed(p.per_free_cell, 3),
+         with_ci(e("success_rate"), [](double v) { return fixed(100 * v, 1); }),
+         with_ci(e("completion_time"), [](double v) { return fixed(v, 1); }),
+         fixed(e("deadlock_frequency").mean, 2), short_number(e("deadlocks_detected").mean),
+         short_number(e("resolved_by_yield").mean), short_number(e("resolved_by_edge").mean),
+         short_number(e("livelocks").mean), short_number(e("vertex_conflicts").mean),
+         short_number(e("edge_conflicts").mean), short_number(e("messages_total").mean),
+         short_number(e("messages_per_robot_tick").mean), fixed(e("wall_ms_per_tick").mean, 2)});
+  }
+  std::string text = head + "\n" + format_table(rows, 1) + "\n";
+  text += ci_note(seeds);
+  text +=
+      "Conflicts from the independent validator (vertex, edge); deadlocks: cycles detected, "
+      "resolved by yield / by the edge server.\n";
+  for (const Variant& v : variants)
+    text += "  " + std::string(v.name) + ": " + std::string(v.meaning) + "\n";
+  text += "CSV: " + out_file + "\n";
+  print(text);
+  return exit_ok;
+}
+
+// --- lorr ------------------------------------------------------------------------------------
+
+int run_lorr(const ExperimentOptions& o, FleetConfig base, const std::string& out_file) {
+  if (o.instance.empty()) {
+    complain(
+        "--kind lorr needs --instance FILE: a League of Robot Runners 2023 instance .json "
+        "(e.g. TR23-warehouse_large.json)");
+    return exit_input;
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(o.instance, ec)) {
+    complain("--instance " + o.instance + ": " +
+             (std::filesystem::exists(o.instance, ec) ? "is not a file" : "does not exist"));
+    return exit_input;
+  }
+  const auto inst = hac::mapping::load_lorr_instance(o.instance);
+  if (!inst) {
+    complain("--instance: " + inst.error().message());
+    return exit_input;
+  }
+  const std::uint64_t steps = was_given(o.steps_opt) ? o.steps : (o.quick ? 200 : 5000);
+  const unsigned seeds = was_given(o.seeds_opt) ? o.seeds : 1u;
+  const auto team = static_cast<std::size_t>(inst->team_size);
+  const std::size_t agents = o.quick ? std::min<std::size_t>(team, 100) : team;
+  if (agents < 1 || inst->tasks.empty()) {
+    complain("--instance " + o.instance + ": no agents or no tasks");
+    return exit_input;
+  }
+
+  FleetConfig cfg = base;
+  cfg.map.kind = hac::fleet::MapSource::Kind::lorr;
+  cfg.map.path = o.instance;
+  cfg.tasks.file.clear();
+  cfg.allocator = hac::fleet::AllocatorKind::roundrobin;
+  cfg.robots = agents;
+  hac::fleet::RobotClass unit;  // unit speed, a battery and a payload that never limit
+  unit.name = "lorr";
+  unit.speed = 1;
+  unit.payload_capacity = 1e9;
+  unit.battery_capacity = 1e12;
+  unit.share = 1;
+  cfg.classes = {unit};
+  cfg.tasks.count = o.quick ? std::min(inst->tasks.size(), agents * 10) : inst->tasks.size();
+  cfg.tasks.rate = 1e6;  // every errand is there from the start; round robin reveals them
+  cfg.tasks.handling_time = 0;
+  cfg.tasks.deadline_min = cfg.tasks.deadline_max = 1e9;  // no deadline that matters
+  cfg.sim.duration = static_cast<double>(steps);          // one tick per second at speed 1
+  if (!check_run_config(cfg, "lorr")) return exit_input;
+
+  const double free = static_cast<double>(inst->map.passable_count());
+  std::string head =
+      "League of Robot Runners 2023 lifelong run: " + o.instance + " (" +
+      std::to_string(inst->map.rows()) + " x " + std::to_string(inst->map.cols()) + ", " +
+      std::to_string(inst->map.passable_count()) + " free cells)\n" + std::to_string(agents) +
+      " agents (" + fixed(static_cast<double>(agents) / free, 4) + " per free cell), " +
+      std::to_string(steps) + " steps, unit speed, round-robin errands (" +
+      std::to_string(cfg.tasks.count) + "), " + seeds_text(seeds, base.sim.seed) + "\n";
+  if (!o.quiet) std::fputs(head.c_str(), stderr);
+
+  const auto& metrics = lorr_metrics();
+  Runner runner{o, seeds};
+  Point point;
+  point.samples.resize(metrics.size());
+  for (unsigned s = 0; s < seeds; ++s) {
+    cfg.sim.seed = base.sim.seed + s;
+    auto out = runner.run(
+        cfg, "lorr, " + std::to_string(agents) + " agents, seed " + std::to_string(cfg.sim.seed));
+    if (!out) return out.error();
+    for (std::size_t m = 0; m < metrics.size(); ++m)
+      point.samples[m].push_back(metrics[m].value(out->results, out->wall));
+  }
+  point.keys = {{"instance", o.instance},
+                {"agents", std::to_string(agents)},
+                {"robots_per_free_cell", csv_number(static_cast<double>(agents) / free)},
+                {"free_cells", std::to_string(inst->map.passable_count())},
+                {"steps", std::to_string(steps)},
+                {"allocator", "roundrobin"},
+                {"seeds", std::to_string(seeds)}};
+  const std::vector<std::string> key_names = {
+      "instance", "agents", "robots_per_free_cell", "free_cells", "steps", "allocator", "seeds"};
+  if (!write_csv(out_file, csv_of({point}, key_names, metrics))) return exit_runtime;
+
+  auto e = [&](std::string_view name) { return point.get(metrics, name); };
+  std::vector<std::vector<std::string>> rows;
+  if (seeds > 1)
+    rows.push_back({"", "mean", "± (95% CI)"});
+  else
+    rows.push_back({"", "value"});
+  auto row = [&](std::string label, std::string_view name, int decimals) {
+    const Estimate x = e(name);
+    rows.push_back({std::move(label), fixed(x.mean, decimals)});
+    if (seeds > 1) rows.back().push_back(fixed(x.ci, decimals));
+  };
+  const int count_decimals = seeds > 1 ? 1 : 0;  // counts are whole numbers for one seed
+  row("errands completed", "errands_completed", count_decimals);
+  row("errands per step", "errands_per_step", 3);
+  row("wall ms per step", "wall_ms_per_step", 2);
+  row("wall ms per step, p95", "wall_ms_per_step_p95", 2);
+  row("vertex conflicts", "vertex_conflicts", count_decimals);
+  row("edge conflicts", "edge_conflicts", count_decimals);
+  row("deadlocks detected", "deadlocks_detected", count_decimals);
+  row("  resolved by yield", "resolved_by_yield", count_decimals);
+  row("  resolved by edge", "resolved_by_edge", count_decimals);
+  row("livelocks", "livelocks", count_decimals);
+  row("messages per robot per tick", "messages_per_robot_tick", 3);
+  row("wall seconds", "wall_seconds", 1);
+  std::string text = head + "\n" + format_table(rows, 1) + "\n";
+  if (seeds > 1) text += ci_note(seeds);
+  text += "For reference: best 2023 entry: 19,758 errands (not comparable: different rules).\n";
+  text += "CSV: " + out_file + "\n";
+  print(text);
+  return exit_ok;
+}
+
+}  // namespace
+
+void add_experiment_options(CLI::App& sub, ExperimentOptions& o) {
+  sub.add_option("--kind", o.kind,
+                 "density (robots per zone sweep, three variants) | lorr (League of Robot "
+                 "Runners 2023 lifelong throughput)")
+      ->type_name("KIND")
+      ->capture_default_str();
+  sub.add_option("--out", o.out, "CSV file to write. Default: experiment-<kind>.csv")
+      ->type_name("FILE.csv");
+  o.seeds_opt = sub.add_option("--seeds", o.seeds,
+                               "runs per point (seeds sim.seed, sim.seed + 1, ...); each point "
+                               "reports the mean and the 95% confidence interval. Default: 5 "
+                               "for density (2 with --quick), 1 for lorr")
+                    ->type_name("N")
+                    ->check(CLI::Range(1u, 1000u));
+  o.threads_opt = sub.add_option("--threads", o.threads,
+                                 "worker threads of each run (sim.threads); 0 = one per "
+                                 "hardware thread")
+                      ->type_name("N")
+                      ->check(CLI::Range(0u, 1024u));
+  sub.add_flag("--quick", o.quick,
+               "small sizes for smoke tests: density 10 and 25 robots per zone, 120 s, 1 task "
+               "per robot, 2 seeds; lorr 100 agents, 200 steps");
+  sub.add_flag("--quiet", o.quiet, "no progress lines on stderr");
+  sub.add_option("--config", o.config_file,
+                 "YAML configuration (docs/config.md): the base every run starts from")
+      ->type_name("FILE");
+  sub.add_option("--set", o.sets,
+                 "a configuration key of the base, dotted path and YAML value "
+                 "(reservation.window=8); repeatable")
+      ->type_name("KEY=VALUE")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  o.points_opt = sub.add_option("--points", o.points,
+                                "density: robots per zone, comma-separated. Default: "
+                                "10,25,50,100,200,300")
+                     ->type_name("LIST")
+                     ->delimiter(',');
+  o.duration_opt = sub.add_option("--duration", o.duration,
+                                  "density: seconds of simulated time per run. Default: 900 "
+                                  "(120 with --quick)")
+                       ->type_name("S");
+  o.tasks_per_robot_opt = sub.add_option("--tasks-per-robot", o.tasks_per_robot,
+                                         "density: tasks per robot, arriving until tasks."
+                                         "deadline_max before the end (or over the first third "
+                                         "of a shorter run). Default: 3 (1 with --quick)")
+                              ->type_name("X");
+  o.instance_opt =
+      sub.add_option("--instance", o.instance,
+                     "lorr: the League of Robot Runners 2023 instance .json (required)")
+          ->type_name("FILE");
+  o.steps_opt = sub.add_option("--steps", o.steps,
+                               "lorr: ticks (steps of unit speed) to run. Default: 5000 (200 "
+                               "with --quick)")
+                    ->type_name("N");
+}
+
+int run_experiment(const ExperimentOptions& o) {
+  const bool density = o.kind == "density";
+  if (!density && o.kind != "lorr") {
+    complain("--kind " + (o.kind.empty() ? std::string("\"\"") : o.kind) +
+             ": expected density or lorr");
+    return exit_input;
+  }
+  // Options of the other kind are errors rather than silently ignored.
+  const std::vector<std::pair<const CLI::Option*, const char*>> density_only = {
+      {o.points_opt, "--points"},
+      {o.duration_opt, "--duration"},
+      {o.tasks_per_robot_opt, "--tasks-per-robot"}};
+  const std::vector<std::pair<const CLI::Option*, const char*>> lorr_only = {
+      {o.instance_opt, "--instance"}, {o.steps_opt, "--steps"}};
+  for (const auto& [opt, name] : density ? lorr_only : density_only)
+    if (was_given(opt)) {
+      complain(std::string(name) + " is an option of --kind " + (density ? "lorr" : "density"));
+      return exit_input;
+    }
+  if (density) {
+    for (double p : o.points)
+      if (!std::isfinite(p) || p <= 0) {
+        complain("--points: robots per zone must be greater than 0, got " + short_number(p));
+        return exit_input;
+      }
+    if (was_given(o.points_opt) && o.points.empty()) {
+      complain("--points: give at least one value");
+      return exit_input;
+    }
+    if (!std::isfinite(o.duration) || o.duration <= 0) {
+      complain("--duration: must be greater than 0");
+      return exit_input;
+    }
+    if (!std::isfinite(o.tasks_per_robot) || o.tasks_per_robot <= 0) {
+      complain("--tasks-per-robot: must be greater than 0");
+      return exit_input;
+    }
+  } else if (o.steps < 1) {
+    complain("--steps: must be at least 1");
+    return exit_input;
+  }
+
+  std::optional<FleetConfig> base = base_config(o);
+  if (!base) return exit_input;
+  if (auto ok = hac::fleet::validate_config(*base); !ok && density) {
+    complain("the base configuration: " + ok.error().message());
+    return exit_input;
+  }
+  const std::string out_file = o.out.empty() ? "experiment-" + o.kind + ".csv" : o.out;
+  if (auto ok = hac::fleet::check_writable(out_file); !ok) {
+    complain("--out: " + ok.error());
+    return exit_input;
+  }
+  return density ? run_density(o, std::move(*base), out_file)
+                 : run_lorr(o, std::move(*base), out_file);
+}
+
+}  // namespace hacfrl_app
