@@ -98,6 +98,7 @@ reservation:                     # Phase 2: cell reservation and deadlocks
   stuck_ticks: 40                # K: ticks without progress before a livelock report
   zone_size: 32                  # side of a zone, cells; one edge server per zone
   make_way_delay: 2              # ticks waiting on an idle holder before asking it to move
+  reroute: true                  # a blocked robot first plans again around the robots it senses
 allocator: hacfrl                # hacfrl (auction) | greedy (nearest idle) | optimal (LEMON) | roundrobin (LoRR 2023)
 sim:                             # simulation
   seed: 1                        # random seed

@@ -85,6 +85,7 @@ struct ReservationParams {
   std::uint32_t stuck_ticks = 40;   ///< K: ticks without progress before a livelock report
   std::uint32_t zone_size = 32;     ///< side of a zone (cells); one edge server per zone
   std::uint32_t make_way_delay = 2; ///< ticks waiting on an idle holder before asking it to move
+  bool reroute = true;              ///< a blocked robot first plans again around the robots it senses
 };
 
 /// Which allocator assigns tasks (all use the same cost terms).

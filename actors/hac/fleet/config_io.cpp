@@ -297,6 +297,7 @@ void fields(V& v, R& r) {
          at_least_four);
   v.leaf("make_way_delay", r.make_way_delay,
          "ticks waiting on an idle holder before asking it to move", at_least_one);
+  v.leaf("reroute", r.reroute, "a blocked robot first plans again around the robots it senses");
 }
 
 template <class V, Is<SimParams> S>

@@ -181,6 +181,9 @@ struct CycleMember {
   CellIndex cell = 0;   ///< where the member is
   CellIndex wants = 0;  ///< the cell it waits for (held by the next member)
   std::uint32_t free_neighbours = 0;  ///< sensed empty neighbour cells: can it step aside?
+  static constexpr std::size_t max_route = 16;
+  CellIndex route[max_route]{};       ///< its next path cells after `wants` (0 = none)
+  std::uint32_t route_length = 0;
 };
 inline constexpr std::size_t max_probe_path = 32;
 
@@ -201,6 +204,10 @@ struct Yield {
   std::uint32_t length = 0;
   CellIndex avoid[max_probe_path]{};  ///< cells of the cycle's members (unused entries zero)
   CellIndex wanted[max_probe_path]{}; ///< the cells they wait for
+  RobotId members[max_probe_path]{};  ///< the members: wait in the refuge until they pass
+  static constexpr std::size_t max_route = 128;  ///< enough for the routes of short cycles
+  std::uint32_t route_count = 0;
+  CellIndex route[max_route]{};       ///< the members' next path cells: keep off them
 };
 
 /// A waiting robot -> the robot holding the cell it needs: please step aside. Priority
@@ -211,7 +218,7 @@ struct MakeWay {
   RobotId from = no_robot;
   float priority = 0;  ///< the (inherited) effective priority of the request
   CellIndex from_cell = 0;
-  CellIndex avoid[4]{};  ///< the next cells of the requester's path (unused entries zero)
+  CellIndex avoid[8]{};  ///< the next cells of the requester's path (unused entries zero)
   std::uint32_t avoid_count = 0;
 };
 

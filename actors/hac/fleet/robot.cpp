@@ -450,6 +450,12 @@ std::uint64_t Robot::send_stamp() { return ++lamport_; }  // Lamport: increment 
 
 void Robot::receive_stamp(std::uint64_t l) { lamport_ = std::max(lamport_, l) + 1; }  // on receive
 
+CycleMember Robot::member() const {
+  CycleMember m{id_, block_epoch_, priority(), driver_->position(), path_[path_pos_ + 1], free_neighbours()};
+  for (std::size_t i = path_pos_ + 2; i < path_.size() && m.route_length < CycleMember::max_route; ++i) m.route[m.route_length++] = path_[i];
+  return m;
+}
+
 std::uint32_t Robot::free_neighbours() const {
   const mapping::GridMap& m = class_->aerial ? env_.world->air_map() : env_.world->map();
   std::array<CellIndex, 4> nb{};
@@ -561,7 +567,7 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
   const ReservationParams& p = *env_.reservation;
   if (!p.deadlock_handling) return;  // the comparison run: wait forever if need be
   const std::uint64_t waited = blocked_ ? tick - blocked_since_ : 0;
-  if (blocked_ && blocker_ != no_robot && !rerouted_ && waited >= 2 && mode_ != Mode::making_way) {
+  if (p.reroute && blocked_ && blocker_ != no_robot && !rerouted_ && waited >= 2 && mode_ != Mode::making_way) {
     // Congestion: plan again around the robots we sense before anything else; in two-lane
     // aisles this takes the other lane instead of queueing or forming a cycle.
     rerouted_ = true;
@@ -588,15 +594,14 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
       m.from = id_;
       m.priority = effective_priority(tick);
       m.from_cell = driver_->position();
-      for (std::size_t i = path_pos_ + 1; i < path_.size() && m.avoid_count < 4; ++i) m.avoid[m.avoid_count++] = path_[i];
+      for (std::size_t i = path_pos_ + 1; i < path_.size() && m.avoid_count < 8; ++i) m.avoid[m.avoid_count++] = path_[i];
       ctx.send(env_.world->robot_ref(blocker_), m);
       asked_way_ = true;
     }
     if (waited >= p.probe_delay && (!probed_ || waited % (2 * p.probe_delay) == 0)) {
       Probe probe;
       probe.length = 1;
-      probe.path[0] = CycleMember{id_, block_epoch_, priority(), driver_->position(), path_[path_pos_ + 1],
-                                  free_neighbours()};
+      probe.path[0] = member();
       ctx.send(env_.world->robot_ref(blocker_), probe);
       env_.world->count_probe();
       probed_ = true;
@@ -677,6 +682,9 @@ void Robot::on(Context& ctx, const Probe& p) {
     for (std::uint32_t i = 0; i < n; ++i) {
       y.avoid[i] = p.path[i].cell;
       y.wanted[i] = p.path[i].wants;
+      y.members[i] = p.path[i].robot;
+      for (std::uint32_t k = 0; k < p.path[i].route_length && y.route_count < Yield::max_route; ++k)
+        y.route[y.route_count++] = p.path[i].route[k];
     }
     ctx.send(env_.world->robot_ref(victim->robot), y);
     return;
@@ -698,8 +706,7 @@ void Robot::on(Context& ctx, const Probe& p) {
     if (p.path[i].robot == id_) return;  // a cycle not through the initiator: ours will find it
   Probe q = p;
   if (q.length < max_probe_path)
-    q.path[q.length] = CycleMember{id_, block_epoch_, priority(), driver_->position(), path_[path_pos_ + 1],
-                                   free_neighbours()};
+    q.path[q.length] = member();
   ++q.length;
   ctx.send(env_.world->robot_ref(blocker_), q);
   env_.world->count_probe();
@@ -718,6 +725,13 @@ void Robot::on(Context& ctx, const Yield& y) {
     if (y.wanted[i] == driver_->position()) my_cell_wanted = true;
     if (y.wanted[i] != driver_->position()) cycle_cells.push_back(y.wanted[i]);
   }
+  for (std::uint32_t k = 0; k < std::min<std::uint32_t>(y.route_count, Yield::max_route); ++k)
+    if (y.route[k] != driver_->position()) cycle_cells.push_back(y.route[k]);
+  yielded_to_.clear();
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (y.members[i] != id_) yielded_to_.push_back(y.members[i]);
+  yielded_seen_.assign(yielded_to_.size(), mapping::invalid_cell);
+  extra_waits_ = 0;
   if (!current_ || mode_ == Mode::making_way || mode_ == Mode::idle) {
     // Nothing to resume: step out of the cycle at once rather than wait in it.
     if (mode_ != Mode::making_way) resume_ = mode_;
@@ -759,6 +773,18 @@ void Robot::on(Context& ctx, const BackoffOver& b) {
   if (mode_ == Mode::to_pickup || mode_ == Mode::to_drop || mode_ == Mode::to_charger || mode_ == Mode::making_way) {
     const std::vector<CellIndex> avoid = avoid_;
     start_leg(ctx, leg_target_, mode_);
+    // Someone we yielded to is one step from our way out: it has not passed yet. Stay in
+    // the refuge a little longer (bounded: it may have stopped there for good).
+    if (path_.size() > 1 && extra_waits_ < max_extra_waits && yielded_to_near(path_[1])) {
+      ++extra_waits_;
+      path_.resize(path_pos_ + 1);
+      release_claims(ctx, false);
+      unblock(ctx);
+      backing_off_ = true;
+      ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(env_.world->tick_seconds() * 1e9)),
+                   BackoffOver{++backoff_epoch_});
+      return;
+    }
     // No way round: the first step would go back into the cycle. Step aside instead.
     if (path_.size() > 1 && std::find(avoid.begin(), avoid.end(), path_[1]) != avoid.end()) {
       if (mode_ != Mode::making_way) {
@@ -772,36 +798,72 @@ void Robot::on(Context& ctx, const BackoffOver& b) {
   }
 }
 
+bool Robot::yielded_to_near(CellIndex exit) {
+  const mapping::GridMap& m = env_.world->map();
+  const mapping::Cell e = m.cell(exit);
+  bool near = false;
+  for (std::size_t i = 0; i < yielded_to_.size(); ++i) {
+    const CellIndex now = env_.world->position(yielded_to_[i]);
+    const mapping::Cell at = m.cell(now);
+    // One that has not moved since the last look has stopped (at its goal, or waiting on
+    // something else): it is not passing through, so do not wait for it.
+    if (now != yielded_seen_[i] && std::abs(at.row - e.row) + std::abs(at.col - e.col) <= 1) near = true;
+    yielded_seen_[i] = now;
+  }
+  return near;
+}
+
 bool Robot::step_aside(Context& ctx, std::span<const CellIndex> avoid, CellIndex also_avoid, bool shuffle) {
+  // A refuge: the nearest cell, within a few steps, that nobody stands in (local sensing)
+  // and that is off the cells to avoid (the others' routes); plain floor before stations.
+  // The way there may run along the avoided cells (ahead of whoever wants them) but never
+  // through an occupied cell or `also_avoid` (the requester's cell).
   const mapping::GridMap& m = class_->aerial ? env_.world->air_map() : env_.world->map();
-  std::array<CellIndex, 4> nb{};
-  const std::size_t n = m.neighbours(driver_->position(), nb);
-  // Prefer a cell nobody stands in (local sensing), then plain floor over stations. A stuck
-  // robot draws the order (its seeded generator: deterministic), so that two robots facing
-  // the same knot do not keep making the same choice.
-  if (shuffle && n > 1) {
-    SplitMix64 rng = ctx.rng();
-    for (std::size_t i = n; i > 1; --i) std::swap(nb[i - 1], nb[rng.below(i)]);
-  }
-  CellIndex best = mapping::invalid_cell;
+  const CellIndex start = driver_->position();
+  auto avoided = [&](CellIndex c) { return c == also_avoid || std::find(avoid.begin(), avoid.end(), c) != avoid.end(); };
+  constexpr std::size_t max_nodes = 64;
+  constexpr std::uint32_t max_depth = 12;
+  thread_local std::vector<std::pair<CellIndex, std::uint32_t>> nodes;  // (cell, parent index)
+  nodes.clear();
+  nodes.emplace_back(start, 0);
+  std::size_t best = 0;
   int best_score = -1;
-  for (std::size_t i = 0; i < n; ++i) {
-    const CellIndex c = nb[i];
-    if (c == also_avoid || std::find(avoid.begin(), avoid.end(), c) != avoid.end()) continue;
-    if (env_.world->occupied(c, class_->aerial)) continue;
-    const int score = m.terrain(c) == mapping::Terrain::free ? 1 : 0;
-    if (score > best_score) {
-      best = c;
-      best_score = score;
+  std::vector<std::uint32_t> depth{0};
+  for (std::size_t head = 0; head < nodes.size() && nodes.size() < max_nodes; ++head) {
+    if (depth[head] >= max_depth) continue;
+    std::array<CellIndex, 4> nb{};
+    std::size_t n = m.neighbours(nodes[head].first, nb);
+    if (shuffle && n > 1) {
+      SplitMix64 rng = ctx.rng();
+      for (std::size_t i = n; i > 1; --i) std::swap(nb[i - 1], nb[rng.below(i)]);
     }
+    for (std::size_t i = 0; i < n; ++i) {
+      const CellIndex c = nb[i];
+      if (c == also_avoid || env_.world->occupied(c, class_->aerial)) continue;
+      if (std::any_of(nodes.begin(), nodes.end(), [&](const auto& x) { return x.first == c; })) continue;
+      nodes.emplace_back(c, static_cast<std::uint32_t>(head));
+      depth.push_back(depth[head] + 1);
+      if (!avoided(c)) {
+        const int score = m.terrain(c) == mapping::Terrain::free ? 1 : 0;
+        if (score > best_score) {
+          best = nodes.size() - 1;
+          best_score = score;
+        }
+      }
+    }
+    if (best_score == 1) break;  // nearest plain refuge found
   }
-  if (best == mapping::invalid_cell) return false;
+  if (best_score < 0) return false;
+  planning::GridPath way;
+  for (std::size_t k = best; k != 0; k = nodes[k].second) way.push_back(nodes[k].first);
+  way.push_back(start);
+  std::reverse(way.begin(), way.end());
   env_.world->count_make_way();
   release_claims(ctx, false);
   unblock(ctx);
   mode_ = Mode::making_way;
-  leg_target_ = best;
-  path_ = {driver_->position(), best};
+  leg_target_ = way.back();
+  path_ = std::move(way);
   path_pos_ = 0;
   last_progress_ = now_tick(ctx);
   env_.world->robot_record(id_).activity = RobotActivity::moving;
@@ -811,15 +873,27 @@ bool Robot::step_aside(Context& ctx, std::span<const CellIndex> avoid, CellIndex
 }
 
 void Robot::on(Context& ctx, const MakeWay& m) {
-  if (backing_off_ || mode_ == Mode::dead || m.from == id_) return;
+  if (mode_ == Mode::dead || m.from == id_) return;
+  // Backing off after a yield, in the way of a robot we yielded to: the refuge was on its
+  // route after all; move on out of it (and back off again there).
+  const bool refuge_in_the_way =
+      backing_off_ && std::find(yielded_to_.begin(), yielded_to_.end(), m.from) != yielded_to_.end();
+  if (backing_off_ && !refuge_in_the_way) return;
+  if (refuge_in_the_way) {
+    backing_off_ = false;
+    ++backoff_epoch_;  // cancels the pending BackoffOver
+    backoff_after_aside_ = env_.world->tick_seconds();
+  }
   const std::uint64_t tick = now_tick(ctx);
   const bool idle = mode_ == Mode::idle && !current_ && queue_.empty();
   const bool moving = mode_ == Mode::to_pickup || mode_ == Mode::to_drop || mode_ == Mode::to_charger;
   // A busy robot that is on its way leaves by itself; one that waits, and ranks below the
   // request, gives way (priority inheritance); handling and charging robots stay.
-  if (!idle && !(moving && blocked_ && m.priority > effective_priority(tick)) && mode_ != Mode::making_way) return;
+  if (!idle && !refuge_in_the_way && !(moving && blocked_ && m.priority > effective_priority(tick)) &&
+      mode_ != Mode::making_way)
+    return;
   if (mode_ == Mode::making_way && !blocked_) return;  // already stepping aside
-  std::vector<CellIndex> avoid(m.avoid, m.avoid + std::min<std::uint32_t>(m.avoid_count, 4));
+  std::vector<CellIndex> avoid(m.avoid, m.avoid + std::min<std::uint32_t>(m.avoid_count, 8));
   if (moving) {
     resume_ = mode_;
     resume_target_ = leg_target_;
@@ -848,6 +922,12 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   if (moving) {  // not moved after all: carry on waiting
     mode_ = resume_;
     leg_target_ = resume_target_;
+  }
+  if (refuge_in_the_way) {  // and carry on backing off
+    backoff_after_aside_ = 0;
+    backing_off_ = true;
+    ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(env_.world->tick_seconds() * 1e9)),
+                 BackoffOver{++backoff_epoch_});
   }
 }
 

@@ -120,6 +120,7 @@ class Robot {
   std::vector<Claim>::iterator find_claim(CellIndex c);
   bool is_next(CellIndex c) const;
   std::uint32_t free_neighbours() const;
+  CycleMember member() const;
   ActorRef cell_ref(CellIndex c) const;
   std::uint64_t send_stamp();
   void receive_stamp(std::uint64_t l);
@@ -129,6 +130,10 @@ class Robot {
   void unblock(Context& ctx);
   void while_blocked(Context& ctx, std::uint64_t tick);
   bool step_aside(Context& ctx, std::span<const CellIndex> avoid, CellIndex also_avoid, bool shuffle = false);
+  /// True if a robot of the cycle we yielded to, still on the move, is within one cell of
+  /// `exit`. Updates where they were last seen.
+  bool yielded_to_near(CellIndex exit);
+  static constexpr std::uint32_t max_extra_waits = 8;
   void drop_job(Context& ctx, TaskId t);
   void record_wait_end(Context& ctx);
 
@@ -167,6 +172,9 @@ class Robot {
   double backoff_after_aside_ = 0;   ///< s to back off once a deadlock step-aside is done
   std::uint32_t backoff_epoch_ = 0;
   std::vector<CellIndex> avoid_;     ///< cells to plan around next (after a Yield)
+  std::vector<RobotId> yielded_to_;  ///< the cycle we left: let them pass before going back
+  std::vector<CellIndex> yielded_seen_;  ///< where they were at the last look
+  std::uint32_t extra_waits_ = 0;    ///< ticks waited beyond the backoff for them to pass
   std::uint32_t edge_round_ = 0;
   std::uint64_t next_energy_check_ = 0;  ///< tick of the next "can I still afford it" check
   bool charge_then_drop_ = false;        ///< charging with a load on board

@@ -246,7 +246,9 @@ std::uint32_t World::distance(CellIndex from, CellIndex to, bool aerial) const {
   return cache().fields.field(m, to)[from];
 }
 
-std::uint32_t World::charger_distance(CellIndex cell, bool aerial) const { return charger_dist_[aerial ? 1 : 0][cell]; }
+std::uint32_t World::charger_distance(CellIndex cell, bool aerial) const {
+  return chargers_.empty() ? 0 : charger_dist_[aerial ? 1 : 0][cell];
+}
 CellIndex World::nearest_charger(CellIndex cell, bool aerial) const { return charger_of_[aerial ? 1 : 0][cell]; }
 
 CellIndex World::free_charger(CellIndex cell, bool aerial, CellIndex except, std::size_t candidates) const {

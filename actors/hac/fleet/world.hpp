@@ -132,7 +132,8 @@ class World {
   /// Shortest 4-connected path length from `from` to `to` for a ground (or aerial) robot;
   /// UINT32_MAX if unreachable. Exact (BFS fields cached per thread).
   std::uint32_t distance(CellIndex from, CellIndex to, bool aerial) const;
-  /// Distance to the nearest charger from `cell`, and that charger.
+  /// Distance to the nearest charger from `cell` (0 on a map without any: robots there never
+  /// charge, and planning for it would only refuse every task), and that charger.
   std::uint32_t charger_distance(CellIndex cell, bool aerial) const;
   CellIndex nearest_charger(CellIndex cell, bool aerial) const;
   /// The nearest charger (of the `candidates` closest by Manhattan distance) that no robot

@@ -1,0 +1,128 @@
+// Phase 2 scenarios with real robot and cell actors: deadlocks are detected across robots
+// that do not see each other, every real cycle is found, a chain is not reported, and the
+// resolution lets everyone through; the validator sees no conflict at any tick.
+#include <gtest/gtest.h>
+
+#include "harness.hpp"
+
+namespace hac::fleet {
+namespace {
+
+using testing::Harness;
+
+// Two robots meet head on in a corridor: a 2-cycle (each waits for the other's cell). The
+// lower-priority one yields: it steps back into the side pocket; both deliver.
+TEST(Deadlock, HeadOnTwoCycleIsDetectedAndResolved) {
+  Harness h({"........",
+             "@.@@@@@@"},
+            {{0, 0}, {0, 7}});
+  h.award(0, {0, 7}, {0, 7}, 0.9f);
+  h.award(1, {0, 0}, {0, 0}, 0.2f);
+  ASSERT_TRUE(h.run_until_delivered(2, 400));
+  EXPECT_GE(h.world->deadlocks(), 1u);
+  EXPECT_GE(h.world->resolved_by_yield(), 1u);
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+  EXPECT_EQ(h.at(0), h.map->index({0, 7}));
+  EXPECT_EQ(h.at(1), h.map->index({0, 0}));
+}
+
+// Four robots on a 2x2 square, each wanting the next corner clockwise: a 4-cycle that no
+// single robot sees. Rerouting (a robot would walk round the square) and priority
+// inheritance (the strongest would push the weakest out before any probe returns) are
+// off, so only the probe can find it: one member steps out, the others turn, all deliver.
+TEST(Deadlock, RotationFourCycleIsDetectedAndResolved) {
+  Harness h({"....",
+             "....",
+             "....",
+             "...."},
+            {{1, 1}, {1, 2}, {2, 2}, {2, 1}}, Harness::unit_class(), 1, 1, [](FleetConfig& c) {
+              c.reservation.reroute = false;
+              c.reservation.make_way_delay = 1000;
+            });
+  h.award(0, {1, 2}, {1, 2}, 0.5f);
+  h.award(1, {2, 2}, {2, 2}, 0.6f);
+  h.award(2, {2, 1}, {2, 1}, 0.7f);
+  h.award(3, {1, 1}, {1, 1}, 0.8f);
+  ASSERT_TRUE(h.run_until_delivered(4, 400));
+  EXPECT_EQ(h.world->deadlocks(), 1u);  // one cycle, counted once though several confirm it
+  EXPECT_EQ(h.world->resolved_by_yield(), 1u);
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+}
+
+// The same square with everything on: priority inheritance breaks the cycle first (the
+// strongest asks the weakest to make way), so no deadlock needs resolving; all deliver.
+TEST(Deadlock, RotationFourCycleWithPriorityInheritanceNeverDeadlocks) {
+  Harness h({"....",
+             "....",
+             "....",
+             "...."},
+            {{1, 1}, {1, 2}, {2, 2}, {2, 1}}, Harness::unit_class(), 1, 1,
+            [](FleetConfig& c) { c.reservation.reroute = false; });
+  h.award(0, {1, 2}, {1, 2}, 0.5f);
+  h.award(1, {2, 2}, {2, 2}, 0.6f);
+  h.award(2, {2, 1}, {2, 1}, 0.7f);
+  h.award(3, {1, 1}, {1, 1}, 0.8f);
+  ASSERT_TRUE(h.run_until_delivered(4, 100));
+  EXPECT_GE(h.world->make_ways(), 1u);
+  EXPECT_EQ(h.world->deadlocks(), 0u);
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+}
+
+// Twenty robots fill a one-wide ring and each wants the next cell clockwise: a 20-cycle
+// spanning robots that only know their neighbour. Detected (the probe carries 20 members);
+// nobody can step aside, and no robot ever moves into a held cell.
+TEST(Deadlock, TwentyCycleOnAFullRingIsDetected) {
+  const std::vector<std::string> rows{"......",
+                                      ".@@@@.",
+                                      ".@@@@.",
+                                      ".@@@@.",
+                                      ".@@@@.",
+                                      "......"};
+  std::vector<mapping::Cell> ring;
+  for (int c = 0; c < 6; ++c) ring.push_back({0, c});
+  for (int r = 1; r < 6; ++r) ring.push_back({r, 5});
+  for (int c = 4; c >= 0; --c) ring.push_back({5, c});
+  for (int r = 4; r >= 1; --r) ring.push_back({r, 0});
+  ASSERT_EQ(ring.size(), 20u);
+  Harness h(rows, ring);
+  for (RobotId r = 0; r < 20; ++r) h.award(r, ring[(r + 1) % 20], ring[(r + 1) % 20], 0.1f + 0.04f * static_cast<float>(r));
+  h.run_ticks(30);
+  EXPECT_GE(h.world->deadlocks(), 1u);
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+}
+
+// A chain is not a cycle: robots queue behind an idle robot in a corridor. It is asked to
+// step aside (into the pocket) and does; no deadlock is ever reported.
+TEST(Deadlock, ChainBehindAnIdleRobotIsNotADeadlock) {
+  Harness h({"........",
+             "@@@@@.@@"},
+            {{0, 0}, {0, 1}, {0, 2}, {0, 5}});
+  h.award(0, {0, 7}, {0, 7}, 0.5f);
+  h.award(1, {0, 6}, {0, 6}, 0.5f);
+  h.award(2, {0, 7}, {0, 7}, 0.5f);  // robot 3 is idle on the way
+  ASSERT_TRUE(h.run_until_delivered(3, 400));
+  EXPECT_EQ(h.world->deadlocks(), 0u);
+  EXPECT_GE(h.world->make_ways(), 1u);
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+}
+
+// The same head-on scenario at 1 and 2 workers: identical outcome (virtual time).
+TEST(Deadlock, ResolutionIsDeterministicAcrossWorkerCounts) {
+  auto run = [](unsigned workers) {
+    Harness h({"........",
+               "@.@@@@@@"},
+              {{0, 0}, {0, 7}}, Harness::unit_class(), workers);
+    h.award(0, {0, 7}, {0, 7}, 0.9f);
+    h.award(1, {0, 0}, {0, 0}, 0.2f);
+    h.run_until_delivered(2, 400);
+    return std::make_tuple(h.tick, h.sys->trace_hash(), h.world->deadlocks());
+  };
+  EXPECT_EQ(run(1), run(2));
+}
+
+}  // namespace
+}  // namespace hac::fleet

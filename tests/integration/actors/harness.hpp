@@ -1,0 +1,122 @@
+#pragma once
+// A small fleet on a hand-drawn map, driven tick by tick exactly as run_simulation drives a
+// run (virtual time, the World committing and validating every tick), with robots placed
+// and tasks awarded by the test: for scenario tests of Phase 2.
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hac/fleet/cell.hpp"
+#include "hac/fleet/edge_server.hpp"
+#include "hac/fleet/robot.hpp"
+#include "hac/fleet/world.hpp"
+#include "hac/runtime/actor_system.hpp"
+
+namespace hac::fleet::testing {
+
+/// Receives what robots send to a task (Delivered, AwardReply), so tests can count.
+struct TaskSink {
+  using Handles = hac::Handles<Delivered, AwardReply, GiveBack>;
+  std::vector<Delivered>* delivered;
+  void on(const Delivered& d) { delivered->push_back(d); }
+  void on(const AwardReply&) {}
+  void on(const GiveBack&) {}
+};
+
+class Harness {
+ public:
+  /// `rows`: '.' free, '@' obstacle. One robot of class `cls` per start cell.
+  Harness(const std::vector<std::string>& rows, const std::vector<mapping::Cell>& starts,
+          RobotClass cls = unit_class(), unsigned workers = 1, std::uint64_t seed = 1,
+          const std::function<void(FleetConfig&)>& tweak = {}) {
+    auto m = std::make_shared<mapping::GridMap>(static_cast<std::int32_t>(rows.size()),
+                                                static_cast<std::int32_t>(rows[0].size()), "test");
+    for (std::size_t r = 0; r < rows.size(); ++r)
+      for (std::size_t c = 0; c < rows[r].size(); ++c)
+        if (rows[r][c] == '@')
+          m->set_terrain(m->index({static_cast<std::int32_t>(r), static_cast<std::int32_t>(c)}),
+                         mapping::Terrain::obstacle);
+    map = m;
+    cfg.robots = starts.size();
+    cfg.classes = {cls};
+    cfg.tasks.handling_time = 0;
+    cfg.reservation.zone_size = 8;
+    if (tweak) tweak(cfg);
+    std::vector<CellIndex> start_cells;
+    for (const auto& s : starts) start_cells.push_back(map->index(s));
+    world = std::make_unique<World>(map, cfg, std::vector<std::uint32_t>(starts.size(), 0), start_cells);
+    sys = std::make_unique<ActorSystem>(SystemConfig{.mode = ClockMode::virtual_, .workers = workers, .seed = seed,
+                                                     .count_by_type = true});
+    std::vector<RobotId> at(map->size(), no_robot);
+    for (RobotId r = 0; r < starts.size(); ++r) at[start_cells[r]] = r;
+    for (std::size_t i = 0; i < map->size(); ++i) {
+      const auto c = static_cast<CellIndex>(i);
+      if (map->passable(c)) world->set_cell_ref(c, false, sys->spawn<Cell>(c, at[c]));
+    }
+    for (std::uint32_t z = 0; z < world->zone_count(); ++z)
+      world->set_edge_ref(z, sys->spawn<EdgeServer>(world.get(), z));
+    sink = sys->spawn<TaskSink>(&delivered);
+    env = RobotEnv{world.get(), &cfg.auction, &cfg.reservation, &cfg.sim, &cfg.tasks, &zero, ActorRef{}};
+    for (RobotId r = 0; r < starts.size(); ++r) {
+      robots.push_back(sys->spawn<Robot>(env, r, std::make_unique<SimDriver>(*world, r, start_cells[r])));
+      world->set_robot_ref(r, robots.back());
+    }
+  }
+
+  static RobotClass unit_class() {
+    RobotClass c;
+    c.name = "unit";
+    c.speed = 1;
+    c.payload_capacity = 100;
+    c.battery_capacity = 1e9;
+    return c;
+  }
+
+  /// Gives robot `r` a task from `pickup` to `drop` at priority `p`.
+  void award(RobotId r, mapping::Cell pickup, mapping::Cell drop, float p = 0.5f) {
+    TaskInfo t;
+    t.id = next_task_++;
+    world->add_task_record(t.id);
+    t.pickup = map->index(pickup);
+    t.drop = map->index(drop);
+    t.payload = 1;
+    t.priority = p;
+    t.deadline = 1e9;
+    sys->send(robots[r], Award{t, sink, 1.0});
+  }
+
+  /// Runs `n` ticks; returns the number of ticks run.
+  void run_ticks(std::uint64_t n) {
+    for (std::uint64_t i = 0; i < n; ++i) {
+      ++tick;
+      sys->run(Time{static_cast<std::int64_t>(std::llround(static_cast<double>(tick) * world->tick_seconds() * 1e9))});
+      world->commit_tick(tick);
+    }
+  }
+  /// Runs until `count` deliveries (or `limit` ticks); true if reached.
+  bool run_until_delivered(std::size_t count, std::uint64_t limit) {
+    for (std::uint64_t i = 0; i < limit && delivered.size() < count; ++i) run_ticks(1);
+    return delivered.size() >= count;
+  }
+
+  mapping::CellIndex at(RobotId r) const { return world->position(r); }
+  Robot& robot(RobotId r) { return *sys->unsafe_state<Robot>(robots[r]); }
+
+  std::shared_ptr<mapping::GridMap> map;
+  FleetConfig cfg;
+  std::unique_ptr<World> world;
+  ZeroAdjustment zero;
+  RobotEnv env;
+  std::unique_ptr<ActorSystem> sys;
+  std::vector<ActorRef> robots;
+  ActorRef sink;
+  std::vector<Delivered> delivered;
+  std::uint64_t tick = 0;
+
+ private:
+  TaskId next_task_ = 0;
+};
+
+}  // namespace hac::fleet::testing
