@@ -171,8 +171,10 @@ struct Waiting {
 // wait-for edge. A probe that comes back to its initiator shows a cycle. Each member records
 // its blocking epoch; a Verify pass along the cycle confirms that every member was still
 // blocked in the same epoch, so no false deadlock is ever reported (all edges existed at
-// once). The highest-priority member resolves: a short cycle by asking the lowest-priority
-// member to Yield, a cycle longer than delta through the zone's edge server.
+// once). Any member whose verified probe returns resolves (several may, concurrently): it
+// asks the victim, the lowest-priority member that can step aside, to Yield; the victim acts
+// on the first Yield of its blocking epoch only. A cycle longer than delta also goes to the
+// zone's edge server, which reallocates the victim's task (Eq. 13).
 
 struct CycleMember {
   RobotId robot = no_robot;
@@ -229,13 +231,6 @@ struct DeadlockReport {
   TaskInfo task;
   ActorRef task_actor;
   std::uint32_t length = 0;
-};
-
-/// A robot -> the edge server of its zone: no progress for K ticks.
-struct StuckReport {
-  static constexpr std::string_view hac_type_name = "fleet.StuckReport";
-  RobotId robot = no_robot;
-  std::uint32_t ticks = 0;
 };
 
 /// Edge server -> robots near a task: your Eq. 13 cost for it?

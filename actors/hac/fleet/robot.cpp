@@ -567,7 +567,11 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
   const ReservationParams& p = *env_.reservation;
   if (!p.deadlock_handling) return;  // the comparison run: wait forever if need be
   const std::uint64_t waited = blocked_ ? tick - blocked_since_ : 0;
-  if (p.reroute && blocked_ && blocker_ != no_robot && !rerouted_ && waited >= 2 && mode_ != Mode::making_way) {
+  // Two robots meeting head-on would both change lanes on the same tick and meet again (a
+  // corridor dance, forever): the one of lower id waits two ticks longer before it re-plans.
+  const std::uint64_t reroute_after = id_ < blocker_ ? 4 : 2;
+  if (p.reroute && blocked_ && blocker_ != no_robot && !rerouted_ && waited >= reroute_after &&
+      mode_ != Mode::making_way) {
     // Congestion: plan again around the robots we sense before anything else; in two-lane
     // aisles this takes the other lane instead of queueing or forming a cycle.
     rerouted_ = true;
@@ -683,6 +687,7 @@ void Robot::on(Context& ctx, const Probe& p) {
       y.avoid[i] = p.path[i].cell;
       y.wanted[i] = p.path[i].wants;
       y.members[i] = p.path[i].robot;
+      if (&p.path[i] == victim) continue;  // its own way ahead is what it plans again
       for (std::uint32_t k = 0; k < p.path[i].route_length && y.route_count < Yield::max_route; ++k)
         y.route[y.route_count++] = p.path[i].route[k];
     }
@@ -728,9 +733,12 @@ void Robot::on(Context& ctx, const Yield& y) {
   for (std::uint32_t k = 0; k < std::min<std::uint32_t>(y.route_count, Yield::max_route); ++k)
     if (y.route[k] != driver_->position()) cycle_cells.push_back(y.route[k]);
   yielded_to_.clear();
+  yielded_seen_.clear();
   for (std::uint32_t i = 0; i < n; ++i)
-    if (y.members[i] != id_) yielded_to_.push_back(y.members[i]);
-  yielded_seen_.assign(yielded_to_.size(), mapping::invalid_cell);
+    if (y.members[i] != id_) {
+      yielded_to_.push_back(y.members[i]);
+      yielded_seen_.push_back(y.avoid[i]);  // where it stood in the cycle
+    }
   extra_waits_ = 0;
   if (!current_ || mode_ == Mode::making_way || mode_ == Mode::idle) {
     // Nothing to resume: step out of the cycle at once rather than wait in it.
@@ -777,6 +785,7 @@ void Robot::on(Context& ctx, const BackoffOver& b) {
     // the refuge a little longer (bounded: it may have stopped there for good).
     if (path_.size() > 1 && extra_waits_ < max_extra_waits && yielded_to_near(path_[1])) {
       ++extra_waits_;
+      avoid_ = avoid;
       path_.resize(path_pos_ + 1);
       release_claims(ctx, false);
       unblock(ctx);

@@ -71,6 +71,34 @@ TEST(Deadlock, RotationFourCycleWithPriorityInheritanceNeverDeadlocks) {
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }
 
+// A 3-cycle. On a 4-connected grid, robots waiting for the cell next to them can only form
+// even cycles (the grid is bipartite); odd ones need cells reserved further ahead. So the
+// test builds the wait-for graph directly: each robot's next cell starts held by the next
+// robot (a reservation that robot made earlier and keeps). A waits for B, B for C, C for A.
+// The probe goes round three robots that never sense each other; the weakest (A) yields.
+TEST(Deadlock, ThreeCycleOfReservationsIsDetectedAndTheWeakestYields) {
+  Harness h({".......",
+             ".......",
+             "......."},
+            {{0, 0}, {2, 0}, {2, 6}}, Harness::unit_class(), 1, 1,
+            [](FleetConfig& c) {
+              c.reservation.reroute = false;
+              c.reservation.make_way_delay = 1000;
+            },
+            {{{0, 1}, 1}, {{2, 1}, 2}, {{2, 5}, 0}});
+  h.award(0, {0, 6}, {0, 6}, 0.2f);  // A: east along row 0; (0,1) is "B's"
+  h.award(1, {2, 3}, {2, 3}, 0.6f);  // B: east along row 2; (2,1) is "C's"
+  h.award(2, {2, 3}, {2, 3}, 0.8f);  // C: west along row 2; (2,5) is "A's"
+  h.run_ticks(20);
+
+  EXPECT_EQ(h.world->deadlocks(), 1u);
+  EXPECT_EQ(h.world->resolved_by_yield(), 1u);
+  EXPECT_NE(h.at(0), h.map->index({0, 0}));  // the victim left its place, round the cycle
+  EXPECT_EQ(h.at(1), h.map->index({2, 0}));  // the others still wait on the phantom holds
+  EXPECT_EQ(h.at(2), h.map->index({2, 6}));
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+}
+
 // Twenty robots fill a one-wide ring and each wants the next cell clockwise: a 20-cycle
 // spanning robots that only know their neighbour. Detected (the probe carries 20 members);
 // nobody can step aside, and no robot ever moves into a held cell.

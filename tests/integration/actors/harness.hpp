@@ -27,10 +27,13 @@ struct TaskSink {
 
 class Harness {
  public:
-  /// `rows`: '.' free, '@' obstacle. One robot of class `cls` per start cell.
+  /// `rows`: '.' free, '@' obstacle. One robot of class `cls` per start cell. `tweak` edits
+  /// the configuration before anything is built; `phantom_holds` (cell, robot) are cells
+  /// that start held by a robot that does not stand there.
   Harness(const std::vector<std::string>& rows, const std::vector<mapping::Cell>& starts,
           RobotClass cls = unit_class(), unsigned workers = 1, std::uint64_t seed = 1,
-          const std::function<void(FleetConfig&)>& tweak = {}) {
+          const std::function<void(FleetConfig&)>& tweak = {},
+          const std::vector<std::pair<mapping::Cell, RobotId>>& phantom_holds = {}) {
     auto m = std::make_shared<mapping::GridMap>(static_cast<std::int32_t>(rows.size()),
                                                 static_cast<std::int32_t>(rows[0].size()), "test");
     for (std::size_t r = 0; r < rows.size(); ++r)
@@ -51,6 +54,9 @@ class Harness {
                                                      .count_by_type = true});
     std::vector<RobotId> at(map->size(), no_robot);
     for (RobotId r = 0; r < starts.size(); ++r) at[start_cells[r]] = r;
+    // A cell that believes a robot holds it, though the robot does not know (it never
+    // releases it): builds wait-for graphs that bodies alone cannot, on a bipartite grid.
+    for (const auto& [cell, r] : phantom_holds) at[map->index(cell)] = r;
     for (std::size_t i = 0; i < map->size(); ++i) {
       const auto c = static_cast<CellIndex>(i);
       if (map->passable(c)) world->set_cell_ref(c, false, sys->spawn<Cell>(c, at[c]));

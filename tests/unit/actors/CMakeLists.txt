@@ -19,3 +19,10 @@ hac_add_gtest(fleet_simulation_tests
   LIBS hac::fleet
   LABELS "unit;actors"
   TIMEOUT 300)
+# Phase 2 (cell reservation): the cell actor and the zone's edge server, message by message.
+hac_add_gtest(fleet_phase2_tests
+  SOURCES
+    cell_test.cpp
+    edge_server_test.cpp
+  LIBS hac::fleet hac::runtime_testing
+  LABELS "unit;actors")

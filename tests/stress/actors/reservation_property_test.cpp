@@ -1,0 +1,310 @@
+// Property tests of Phase 2 (cell reservation, SYSTEM.md Algorithm 3) on whole runs, with
+// rapidcheck: for random small warehouses (the generator) and random connected obstacle
+// grids, random fleets (2 to 40 robots, low to moderate density), random reservation
+// settings and seeds,
+//   - no two bodies ever share a cell and no two ever swap cells (the World's independent
+//     validator, and for ground-only fleets a second check of our own on the trace),
+//   - every task is accounted for: created = on time + late + expired + pending,
+//   - the same seed and configuration give the same results at 1 and 2 worker threads.
+// Each case is a small run (a few tasks) of well under a second. The number of cases per
+// property is rapidcheck's (100 by default; RC_PARAMS="max_success=N" changes it, and a
+// failure prints the RC_PARAMS that reproduces it).
+#include <gtest/gtest.h>
+#include <rapidcheck.h>
+#include <rapidcheck/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cstdlib>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "hac/fleet/protocol.hpp"
+#include "hac/fleet/results_io.hpp"
+#include "hac/fleet/simulation.hpp"
+#include "hac/mapping/movingai.hpp"
+#include "hac/mapping/warehouse_generator.hpp"
+#include "hac/runtime/actor_system.hpp"
+
+namespace hac::fleet {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// A scratch file name unique in this process and among concurrent test processes.
+fs::path scratch(const std::string& stem, const std::string& ext) {
+  static std::atomic<unsigned> counter{0};
+  const fs::path dir = fs::temp_directory_path() / "hacfrl_reservation_props";
+  fs::create_directories(dir);
+  return dir / (stem + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ext);
+}
+
+/// Removes a scratch file when it goes out of scope (failures included).
+struct Cleanup {
+  fs::path path;
+  ~Cleanup() {
+    std::error_code ec;
+    if (!path.empty()) fs::remove(path, ec);
+  }
+};
+
+/// A value drawn uniformly from [lo, hi). (rapidcheck's inRange scales its range with the
+/// case's size, so early cases would all be near `lo`: the tiniest maps and fleets.)
+template <class T>
+T draw(T lo, T hi) {
+  return *rc::gen::resize(rc::kNominalSize, rc::gen::inRange<T>(lo, hi));
+}
+/// One of `values`, uniformly.
+template <class T>
+T draw_of(std::vector<T> values) {
+  return *rc::gen::resize(rc::kNominalSize, rc::gen::elementOf(values));
+}
+
+/// Ground classes only (no drones): every body is in one layer, which the trace check needs.
+std::vector<RobotClass> ground_classes() {
+  std::vector<RobotClass> all = default_robot_classes();
+  std::erase_if(all, [](const RobotClass& c) { return c.aerial; });
+  return all;
+}
+
+/// A random warehouse from the generator: `min_blocks` to `max_blocks` shelf blocks a side,
+/// narrow aisles.
+mapping::WarehouseParams random_warehouse(int min_blocks = 1, int max_blocks = 3) {
+  mapping::WarehouseParams p;
+  p.shelf_block_rows = draw<std::int32_t>(min_blocks, max_blocks + 1);
+  p.shelf_block_cols = draw<std::int32_t>(min_blocks, max_blocks + 1);
+  p.shelf_block_height = draw<std::int32_t>(1, 3);
+  p.shelf_block_width = draw<std::int32_t>(2, 7);
+  p.aisle_width = draw<std::int32_t>(1, 3);
+  p.border_width = draw<std::int32_t>(1, 3);
+  const std::int32_t rows = 2 * p.border_width + p.shelf_block_rows * p.shelf_block_height +
+                            (p.shelf_block_rows - 1) * p.aisle_width;
+  const std::int32_t cols = 2 * p.border_width + p.shelf_block_cols * p.shelf_block_width +
+                            (p.shelf_block_cols - 1) * p.aisle_width;
+  p.chargers = draw<std::int32_t>(1, std::min(4, cols - 2 * p.border_width) + 1);
+  p.drop_stations = draw<std::int32_t>(1, std::min(4, 2 * (rows - 2 * p.border_width)) + 1);
+  p.pick_stations = draw<std::int32_t>(1, 7);
+  p.name = "rc_warehouse";
+  // Chargers and drops may take shelf-face cells: fewer picks until they fit (a block has
+  // at least two free face cells below it, whatever the stations).
+  while (p.pick_stations > 1 && !mapping::generate_warehouse(p)) --p.pick_stations;
+  return p;
+}
+
+/// A random grid of obstacles, reduced to its largest connected free region (so every robot
+/// can reach every task), with chargers, pick and drop stations on free cells. Written to a
+/// MovingAI file (the run loads it from there). Returns the map, or nothing if too small.
+std::optional<mapping::GridMap> random_grid() {
+  const std::int32_t rows = draw<std::int32_t>(5, 15);
+  const std::int32_t cols = draw<std::int32_t>(5, 17);
+  const int obstacle_percent = draw<std::int32_t>(0, 35);
+  const auto seed = *rc::gen::arbitrary<std::uint64_t>();
+  SplitMix64 rng(seed);
+  mapping::GridMap m(rows, cols, "rc_grid");
+  for (std::size_t i = 0; i < m.size(); ++i)
+    if (rng.below(100) < static_cast<std::uint64_t>(obstacle_percent))
+      m.set_terrain(static_cast<CellIndex>(i), mapping::Terrain::obstacle);
+  // Largest connected region of free cells; the rest becomes obstacles.
+  std::vector<int> label(m.size(), -1);
+  std::vector<std::size_t> sizes;
+  for (std::size_t s = 0; s < m.size(); ++s) {
+    if (!m.passable(static_cast<CellIndex>(s)) || label[s] >= 0) continue;
+    const int id = static_cast<int>(sizes.size());
+    sizes.push_back(0);
+    std::deque<CellIndex> q{static_cast<CellIndex>(s)};
+    label[s] = id;
+    std::array<CellIndex, 4> nb{};
+    while (!q.empty()) {
+      const CellIndex c = q.front();
+      q.pop_front();
+      ++sizes[static_cast<std::size_t>(id)];
+      const std::size_t n = m.neighbours(c, nb);
+      for (std::size_t k = 0; k < n; ++k)
+        if (label[nb[k]] < 0) {
+          label[nb[k]] = id;
+          q.push_back(nb[k]);
+        }
+    }
+  }
+  if (sizes.empty()) return std::nullopt;
+  const int keep = static_cast<int>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
+  std::vector<CellIndex> free;
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    if (label[i] != keep) {
+      m.set_terrain(static_cast<CellIndex>(i), mapping::Terrain::obstacle);
+    } else {
+      free.push_back(static_cast<CellIndex>(i));
+    }
+  }
+  if (free.size() < 12) return std::nullopt;
+  for (std::size_t i = free.size(); i > 1; --i) std::swap(free[i - 1], free[rng.below(i)]);
+  std::size_t k = 0;
+  for (int i = 0, n = static_cast<int>(1 + rng.below(2)); i < n; ++i) m.set_terrain(free[k++], mapping::Terrain::charger);
+  for (int i = 0, n = static_cast<int>(1 + rng.below(3)); i < n; ++i) m.set_terrain(free[k++], mapping::Terrain::pick);
+  for (int i = 0, n = static_cast<int>(1 + rng.below(3)); i < n; ++i) m.set_terrain(free[k++], mapping::Terrain::drop);
+  return m;
+}
+
+/// The fleet and Phase 2 settings of a case, on a map of `free_cells` passable cells: from
+/// 2 robots up to `max_robots`, at most 30% of the free cells (low to moderate density).
+FleetConfig random_fleet(std::size_t free_cells, bool ground_only, std::size_t max_robots = 40) {
+  FleetConfig cfg;
+  const std::size_t most = std::clamp<std::size_t>(free_cells * 3 / 10, 2, max_robots);
+  cfg.robots = draw<std::size_t>(2, most + 1);
+  if (ground_only) cfg.classes = ground_classes();
+  cfg.tasks.count = draw<std::size_t>(3, 31);
+  cfg.tasks.rate = draw_of<double>({1.0, 2.0, 5.0, 20.0});
+  cfg.reservation.enabled = true;
+  cfg.reservation.window = draw<std::uint32_t>(0, 4);  // 0: the whole path
+  cfg.reservation.delta = draw<std::uint32_t>(2, 7);
+  cfg.reservation.zone_size = draw_of<std::uint32_t>({4, 8, 32});
+  cfg.sim.seed = draw<std::uint64_t>(1, 1'000'000);
+  cfg.sim.threads = 1;
+  // A hard horizon (15 min of virtual time; deadlines are 2 to 10 min): a run whose robots
+  // keep getting in each other's way ends there, its open tasks pending.
+  cfg.sim.max_duration = 900;
+  cfg.output.clear();
+  return cfg;
+}
+
+/// Our own validator, from the trace's positions alone: every tick, no two robots in one
+/// cell, no two swapping cells, every move to a passable 4-neighbour. Ground fleets only.
+void check_trace(const std::string& path, const mapping::GridMap& map, std::size_t robots) {
+  std::ifstream in(path);
+  RC_ASSERT(in.good());
+  std::string line;
+  std::vector<CellIndex> prev;
+  std::uint64_t ticks = 0;
+  while (std::getline(in, line)) {
+    if (line.rfind("{\"tick\":", 0) != 0) continue;
+    const std::size_t open = line.find('[');
+    const std::size_t close = line.find(']');
+    RC_ASSERT(open != std::string::npos && close != std::string::npos);
+    std::vector<CellIndex> pos;
+    std::stringstream ss(line.substr(open + 1, close - open - 1));
+    for (std::string item; std::getline(ss, item, ',');) pos.push_back(static_cast<CellIndex>(std::stoul(item)));
+    RC_ASSERT(pos.size() == robots);
+    std::vector<CellIndex> sorted = pos;
+    std::sort(sorted.begin(), sorted.end());
+    RC_ASSERT(std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end());  // vertex
+    for (std::size_t r = 0; r < pos.size(); ++r) RC_ASSERT(map.passable(pos[r]));
+    if (!prev.empty()) {
+      for (std::size_t r = 0; r < pos.size(); ++r) {
+        if (pos[r] == prev[r]) continue;
+        const mapping::Cell a = map.cell(prev[r]), b = map.cell(pos[r]);
+        RC_ASSERT(std::abs(a.row - b.row) + std::abs(a.col - b.col) == 1);  // one step
+        for (std::size_t o = r + 1; o < pos.size(); ++o)
+          RC_ASSERT(!(prev[o] == pos[r] && pos[o] == prev[r]));  // edge (swap)
+      }
+    }
+    prev = std::move(pos);
+    ++ticks;
+  }
+  RC_ASSERT(ticks > 0u);
+}
+
+/// Runs `cfg` and checks the safety and conservation properties; `map` is the run's map
+/// (for the trace check of ground fleets).
+Results run_and_check(FleetConfig cfg, const mapping::GridMap& map, bool ground_only) {
+  Cleanup trace;
+  if (ground_only) {
+    trace.path = scratch("trace", ".jsonl");
+    cfg.trace = trace.path.string();
+  }
+  RC_LOG() << "map " << map.rows() << "x" << map.cols() << " free " << map.passable_count() << ", robots "
+           << cfg.robots << ", tasks " << cfg.tasks.count << " at " << cfg.tasks.rate << "/s, W "
+           << cfg.reservation.window << ", delta " << cfg.reservation.delta << ", zone "
+           << cfg.reservation.zone_size << ", seed " << cfg.sim.seed << (ground_only ? ", ground" : ", mixed")
+           << "\n";
+  auto out = run_simulation(cfg);
+  RC_ASSERT(out.has_value());
+  const Results& r = out->results;
+  RC_LOG() << conservation_equation(r) << "; deadlocks " << r.deadlocks_detected << ", livelocks " << r.livelocks
+           << ", ticks " << r.ticks << "\n";
+  if (std::getenv("RC_DEBUG_RUNS"))
+    std::fprintf(stderr, "wall %.3f robots %zu free %zu tasks %zu: %s ticks %lu deadlocks %lu livelocks %lu moved %lu | %s %dx%d blk %dx%d a%d b%d c%d d%d p%d W%u delta%u zone%u seed%lu rate%g %s\n",
+                 out->wall.wall_seconds, cfg.robots, map.passable_count(), cfg.tasks.count, conservation_equation(r).c_str(),
+                 static_cast<unsigned long>(r.ticks), static_cast<unsigned long>(r.deadlocks_detected),
+                 static_cast<unsigned long>(r.livelocks), static_cast<unsigned long>(r.distance_cells),
+                 cfg.map.kind == MapSource::Kind::generated ? "wh" : "grid", cfg.map.warehouse.shelf_block_rows,
+                 cfg.map.warehouse.shelf_block_cols, cfg.map.warehouse.shelf_block_height, cfg.map.warehouse.shelf_block_width,
+                 cfg.map.warehouse.aisle_width, cfg.map.warehouse.border_width, cfg.map.warehouse.chargers,
+                 cfg.map.warehouse.drop_stations, cfg.map.warehouse.pick_stations, cfg.reservation.window,
+                 cfg.reservation.delta, cfg.reservation.zone_size, static_cast<unsigned long>(cfg.sim.seed),
+                 cfg.tasks.rate, cfg.classes.size() == 3 ? "ground" : "mixed");
+  RC_ASSERT(r.vertex_conflicts == 0u);
+  RC_ASSERT(r.edge_conflicts == 0u);
+  for (const TickSample& s : out->series) RC_ASSERT(s.vertex_conflicts == 0u && s.edge_conflicts == 0u);
+  RC_ASSERT(r.tasks_created <= cfg.tasks.count);
+  RC_ASSERT(r.tasks_created == r.tasks_completed_on_time + r.tasks_completed_late + r.tasks_expired + r.tasks_pending);
+  RC_ASSERT(conservation_holds(r));
+  RC_ASSERT(r.reservation);
+  RC_ASSERT(r.reservations > 0u);  // Phase 2 really ran
+  if (ground_only) check_trace(cfg.trace, map, cfg.robots);
+  return r;
+}
+
+/// Generated warehouses: no conflicts, every task accounted for.
+RC_GTEST_PROP(ReservationProperty, WarehouseRunsAreConflictFreeAndConserveTasks, ()) {
+  const mapping::WarehouseParams wp = random_warehouse();
+  auto map = mapping::generate_warehouse(wp);
+  RC_ASSERT(map.has_value());
+  const bool ground_only = *rc::gen::arbitrary<bool>();
+  FleetConfig cfg = random_fleet(map->passable_count(), ground_only);
+  cfg.map.kind = MapSource::Kind::generated;
+  cfg.map.warehouse = wp;
+  run_and_check(cfg, *map, ground_only);
+}
+
+/// Random connected obstacle grids (dead ends, single-cell corridors): the same properties.
+RC_GTEST_PROP(ReservationProperty, RandomGridRunsAreConflictFreeAndConserveTasks, ()) {
+  const std::optional<mapping::GridMap> map = random_grid();
+  RC_PRE(map.has_value());
+  Cleanup file{scratch("grid", ".map")};
+  RC_ASSERT(mapping::save_movingai_map(*map, file.path).has_value());
+  const bool ground_only = *rc::gen::arbitrary<bool>();
+  FleetConfig cfg = random_fleet(map->passable_count(), ground_only);
+  cfg.map.kind = MapSource::Kind::movingai;
+  cfg.map.path = file.path.string();
+  run_and_check(cfg, *map, ground_only);
+}
+
+/// Determinism: the same seed and configuration give the same results (the whole results
+/// file, and the delivery-trace hash) at 1 and 2 worker threads. Larger warehouses and
+/// fleets here (up to 100 robots, busy at once), so that many actors are due at once and
+/// epochs really run on both threads (the runtime runs epochs of < 64 due actors on one).
+RC_GTEST_PROP(ReservationProperty, SameSeedSameResultsAtOneAndTwoThreads, ()) {
+  const mapping::WarehouseParams wp = random_warehouse(2, 4);
+  auto map = mapping::generate_warehouse(wp);
+  RC_ASSERT(map.has_value());
+  FleetConfig cfg = random_fleet(map->passable_count(), /*ground_only=*/false, /*max_robots=*/100);
+  cfg.tasks.count = cfg.robots / 2 + draw<std::size_t>(1, cfg.robots / 2 + 2);
+  cfg.tasks.rate = 20;
+  cfg.map.warehouse = wp;
+  std::vector<std::string> json;
+  std::vector<std::uint64_t> hash;
+  for (unsigned threads : {1u, 2u}) {
+    cfg.sim.threads = threads;
+    auto out = run_simulation(cfg);
+    RC_ASSERT(out.has_value());
+    RC_ASSERT(out->wall.threads == threads);
+    std::ostringstream os;
+    write_results_json(out->results, os);
+    json.push_back(os.str());
+    hash.push_back(out->results.trace_hash);
+  }
+  RC_LOG() << "robots " << cfg.robots << ", tasks " << cfg.tasks.count << ", seed " << cfg.sim.seed << "\n";
+  RC_ASSERT(!json[0].empty());
+  RC_ASSERT(hash[0] == hash[1]);
+  RC_ASSERT(json[0] == json[1]);
+}
+
+}  // namespace
+}  // namespace hac::fleet
