@@ -222,6 +222,8 @@ struct MakeWay {
   CellIndex from_cell = 0;
   CellIndex avoid[8]{};  ///< the next cells of the requester's path (unused entries zero)
   std::uint32_t avoid_count = 0;
+  std::uint32_t retries = 0;  ///< times a boxed-in robot has re-tried it after passing it on
+  std::uint32_t hops = 0;     ///< robots it has been passed through (bounded: no endless relay)
 };
 
 /// Resolver -> edge server of its zone: a long cycle; reallocate the victim's task.

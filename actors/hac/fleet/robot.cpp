@@ -156,6 +156,12 @@ void Robot::start_next(Context& ctx) {
     } else {
       mode_ = Mode::idle;
       env_.world->robot_record(id_).activity = RobotActivity::idle;
+      // Nothing to do: do not wait on a station (others need it, and a station at a dead
+      // end would box us in behind the next robot that comes for it). Park on plain floor.
+      if (reserving() && (class_->aerial ? env_.world->air_map() : env_.world->map()).terrain(driver_->position()) != mapping::Terrain::free) {
+        const CellIndex spot = parking_cell({}, mapping::invalid_cell);
+        if (spot != mapping::invalid_cell) park(ctx, spot);
+      }
     }
     return;
   }
@@ -479,13 +485,22 @@ bool Robot::holds(CellIndex c) const {
 void Robot::reserve_ahead(Context& ctx) {
   const std::uint32_t w = env_.reservation->window;
   const std::size_t last = w == 0 ? path_.size() - 1 : std::min(path_.size() - 1, path_pos_ + w);
+  // In path order, one request outstanding at a time: a robot that waits for a cell holds
+  // none beyond it. (Holding cells ahead while waiting lets two robots each hold what the
+  // other needs next: a cycle made by the window alone, and one no yield can undo when the
+  // victim is boxed in.)
   for (std::size_t i = path_pos_ + 1; i <= last; ++i) {
     const CellIndex cell = path_[i];
-    if (std::any_of(claims_.begin(), claims_.end(), [&](const Claim& k) { return k.cell == cell; })) continue;
+    const auto held = find_claim(cell);
+    if (held != claims_.end()) {
+      if (!held->granted) return;  // wait for it before asking for the next
+      continue;
+    }
     const std::uint32_t ticket = next_ticket_++;
     claims_.push_back(Claim{cell, ticket});
     ctx.send(cell_ref(cell), Reserve{id_, cell, send_stamp(), priority(), ticket});
     env_.world->count_reservation();
+    return;
   }
 }
 
@@ -519,6 +534,7 @@ void Robot::on(Context& ctx, const Granted& g) {
   }
   it->granted = true;
   it->holder = id_;
+  if (!backing_off_) reserve_ahead(ctx);  // the next cell of the window
   if (is_next(it->cell)) {
     unblock(ctx);
     if (!backing_off_) schedule_step(ctx, 1);
@@ -568,8 +584,9 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
   if (!p.deadlock_handling) return;  // the comparison run: wait forever if need be
   const std::uint64_t waited = blocked_ ? tick - blocked_since_ : 0;
   // Two robots meeting head-on would both change lanes on the same tick and meet again (a
-  // corridor dance, forever): the one of lower id waits two ticks longer before it re-plans.
-  const std::uint64_t reroute_after = id_ < blocker_ ? 4 : 2;
+  // corridor dance, forever): the one of higher id re-plans first; the other waits until
+  // deadlock detection (probe_delay) has had its turn, in case the first found no way round.
+  const std::uint64_t reroute_after = id_ < blocker_ ? 2 * std::uint64_t{p.probe_delay} + 2 : 2;
   if (p.reroute && blocked_ && blocker_ != no_robot && !rerouted_ && waited >= reroute_after &&
       mode_ != Mode::making_way) {
     // Congestion: plan again around the robots we sense before anything else; in two-lane
@@ -881,6 +898,34 @@ bool Robot::step_aside(Context& ctx, std::span<const CellIndex> avoid, CellIndex
   return true;
 }
 
+CellIndex Robot::parking_cell(std::span<const CellIndex> avoid, CellIndex also_avoid) const {
+  const mapping::GridMap& m = class_->aerial ? env_.world->air_map() : env_.world->map();
+  const CellIndex start = driver_->position();
+  constexpr std::size_t max_nodes = 256;
+  thread_local std::vector<CellIndex> seen;
+  seen.assign(1, start);
+  for (std::size_t head = 0; head < seen.size() && seen.size() < max_nodes; ++head) {
+    std::array<CellIndex, 4> nb{};
+    const std::size_t n = m.neighbours(seen[head], nb);
+    for (std::size_t i = 0; i < n; ++i) {
+      const CellIndex c = nb[i];
+      if (std::find(seen.begin(), seen.end(), c) != seen.end()) continue;
+      seen.push_back(c);
+      if (c != also_avoid && m.terrain(c) == mapping::Terrain::free && !env_.world->occupied(c, class_->aerial) &&
+          std::find(avoid.begin(), avoid.end(), c) == avoid.end())
+        return c;
+    }
+  }
+  return mapping::invalid_cell;
+}
+
+void Robot::park(Context& ctx, CellIndex cell) {
+  resume_ = Mode::idle;
+  backoff_after_aside_ = 0;
+  env_.world->count_make_way();
+  start_leg(ctx, cell, Mode::making_way);
+}
+
 void Robot::on(Context& ctx, const MakeWay& m) {
   if (mode_ == Mode::dead || m.from == id_) return;
   // Backing off after a yield, in the way of a robot we yielded to: the refuge was on its
@@ -917,7 +962,7 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   const mapping::GridMap& map = class_->aerial ? env_.world->air_map() : env_.world->map();
   std::array<CellIndex, 4> nb{};
   const std::size_t n = map.neighbours(driver_->position(), nb);
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < n && m.retries == 0; ++i) {  // a re-try only looks for room
     if (nb[i] == m.from_cell) continue;
     const RobotId occupant = env_.world->occupant(nb[i], class_->aerial);
     if (occupant == no_robot || occupant == id_ || occupant == m.from) continue;
@@ -925,7 +970,16 @@ void Robot::on(Context& ctx, const MakeWay& m) {
     pass.from = id_;
     pass.from_cell = driver_->position();
     pass.avoid_count = 0;
+    pass.retries = 0;
+    if (++pass.hops > max_make_way_hops) break;
     ctx.send(env_.world->robot_ref(occupant), pass);
+    // Once the neighbour has moved, there is room: try again, once (a push along a corridor
+    // of idle robots, one step per robot per try).
+    if (m.retries < max_make_way_retries) {
+      MakeWay again = m;
+      ++again.retries;
+      ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(2 * env_.world->tick_seconds() * 1e9)), again);
+    }
     break;
   }
   if (moving) {  // not moved after all: carry on waiting

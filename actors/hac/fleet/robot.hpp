@@ -133,6 +133,13 @@ class Robot {
   /// True if a robot of the cycle we yielded to, still on the move, is within one cell of
   /// `exit`. Updates where they were last seen.
   bool yielded_to_near(CellIndex exit);
+  static constexpr std::uint32_t max_make_way_retries = 1;
+  static constexpr std::uint32_t max_make_way_hops = 8;
+  /// The nearest plain floor cell nobody stands in, off `avoid`, searched through occupied
+  /// cells too (the way there is reserved like any other); invalid_cell if none is close.
+  CellIndex parking_cell(std::span<const CellIndex> avoid, CellIndex also_avoid) const;
+  /// Drives to `cell` in making-way mode and turns idle there.
+  void park(Context& ctx, CellIndex cell);
   static constexpr std::uint32_t max_extra_waits = 8;
   void drop_job(Context& ctx, TaskId t);
   void record_wait_end(Context& ctx);
