@@ -7,8 +7,9 @@
 ///     Cost = D_mk / V_m + omega1 * (1 - B_m) + omega2 * Q_m,
 ///
 /// gives the task to the robot of least cost (ties to the lower id), takes it from the
-/// victim (Revoke) and tells the task actor (Assigned). One reallocation at a time; further
-/// reports wait in order.
+/// victim (Revoke) and, once the victim confirms it dropped the task (RevokeReply), tells the
+/// task actor (Assigned). A victim that has loaded the task meanwhile keeps it, and the new
+/// robot gets a Revoke instead. One reallocation at a time; further reports wait in order.
 
 #include <deque>
 #include <vector>
@@ -22,7 +23,7 @@ class World;
 
 class EdgeServer {
  public:
-  using Handles = hac::Handles<DeadlockReport, CostReply, AwardReply, CostDeadline>;
+  using Handles = hac::Handles<DeadlockReport, CostReply, AwardReply, CostDeadline, RevokeReply>;
 
   EdgeServer(World* world, std::uint32_t zone) : world_(world), zone_(zone) {}
 
@@ -30,8 +31,11 @@ class EdgeServer {
   void on(Context& ctx, const CostReply& c);
   void on(Context& ctx, const CostDeadline& d);
   void on(Context& ctx, const AwardReply& r);
+  void on(Context& ctx, const RevokeReply& r);
 
   std::uint64_t reallocated() const { return reallocated_; }
+  /// Reallocations undone: the victim had loaded the task before the Revoke came.
+  std::uint64_t undone() const { return undone_; }
 
  private:
   void start(Context& ctx);
@@ -46,7 +50,10 @@ class EdgeServer {
   DeadlockReport current_;
   std::vector<CostReply> replies_;
   std::size_t next_ = 0;
+  bool collecting_ = false;        ///< the reply window is open
+  bool awaiting_revoke_ = false;   ///< the winner accepted; waiting for the victim's answer
   std::uint64_t reallocated_ = 0;
+  std::uint64_t undone_ = 0;
 };
 
 }  // namespace hac::fleet

@@ -254,6 +254,14 @@ struct Revoke {
   static constexpr std::string_view hac_type_name = "fleet.Revoke";
   TaskId task = 0;
 };
+/// Robot -> edge server, the answer to Revoke: whether it dropped the task. A robot that
+/// has loaded it already keeps it (the load is on board); the server then takes the task
+/// back from the new robot instead, so that exactly one robot delivers it.
+struct RevokeReply {
+  static constexpr std::string_view hac_type_name = "fleet.RevokeReply";
+  TaskId task = 0;
+  bool dropped = false;
+};
 
 // ---- Self-addressed timers ------------------------------------------------------------
 

@@ -998,11 +998,23 @@ void Robot::on(Context& ctx, const CostQuery& q) {
   if (const auto c = reallocation_cost(q.task)) ctx.send(ctx.sender(), CostReply{q.task.id, id_, q.round, *c});
 }
 
-void Robot::on(Context& ctx, const Revoke& r) { drop_job(ctx, r.task); }
+void Robot::on(Context& ctx, const Revoke& r) {
+  ctx.send(ctx.sender(), RevokeReply{r.task, drop_job(ctx, r.task)});
+}
 
-void Robot::drop_job(Context& ctx, TaskId t) {
-  std::erase_if(queue_, [&](const Job& j) { return j.info.id == t; });
-  if (!current_ || current_->info.id != t || mode_ != Mode::to_pickup) return;
+bool Robot::drop_job(Context& ctx, TaskId t) {
+  if (std::erase_if(queue_, [&](const Job& j) { return j.info.id == t; }) > 0) return true;
+  if (!current_ || current_->info.id != t) return false;
+  // Not loaded yet: on the way to the pickup, or stepping aside (or backing off) on the way.
+  if (mode_ == Mode::making_way && resume_ == Mode::to_pickup) {
+    current_.reset();
+    resume_ = Mode::idle;  // finish stepping aside, then take the next job
+    backoff_after_aside_ = 0;
+    report_status(ctx);
+    return true;
+  }
+  if (mode_ != Mode::to_pickup) return false;
+  ++backoff_epoch_;  // a pending BackoffOver is void
   current_.reset();
   path_.resize(path_pos_ + 1);
   if (reserving()) {
@@ -1013,6 +1025,7 @@ void Robot::drop_job(Context& ctx, TaskId t) {
   mode_ = Mode::idle;
   start_next(ctx);
   report_status(ctx);
+  return true;
 }
 
 }  // namespace hac::fleet

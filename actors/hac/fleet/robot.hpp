@@ -141,7 +141,9 @@ class Robot {
   /// Drives to `cell` in making-way mode and turns idle there.
   void park(Context& ctx, CellIndex cell);
   static constexpr std::uint32_t max_extra_waits = 8;
-  void drop_job(Context& ctx, TaskId t);
+  /// Drops task `t` if it is queued or not loaded yet; false if the load is on board (or the
+  /// task is not ours).
+  bool drop_job(Context& ctx, TaskId t);
   void record_wait_end(Context& ctx);
 
   RobotEnv env_;

@@ -41,15 +41,20 @@ class FixedDriver final : public Driver {
   double battery_;
 };
 
-/// A robot stand-in: keeps what the edge server (and other robots) send it; the test answers.
+/// A robot stand-in: keeps what the edge server (and other robots) send it; the test answers,
+/// except Revoke, which it answers itself: dropped (or kept, when `keeps_load`).
 struct FakeRobot {
+  bool keeps_load = false;
   using Handles = hac::Handles<CostQuery, Award, Revoke, Probe, MakeWay, Granted, Waiting>;
   std::vector<CostQuery> queries;
   std::vector<Award> awards;
   std::vector<Revoke> revokes;
   void on(const CostQuery& q) { queries.push_back(q); }
   void on(const Award& a) { awards.push_back(a); }
-  void on(const Revoke& r) { revokes.push_back(r); }
+  void on(Context& ctx, const Revoke& r) {
+    revokes.push_back(r);
+    ctx.send(ctx.sender(), RevokeReply{r.task, !keeps_load});
+  }
   void on(const Probe&) {}
   void on(const MakeWay&) {}
   void on(const Granted&) {}
@@ -281,6 +286,7 @@ TEST(EdgeServer, AwardsTheLeastEquation13CostThenRevokesAndAssigns) {
   });
   b.fx.expect<AwardReply>().from(b.robots[0]).to(b.edge).with([](const AwardReply& r) { return r.accepted; });
   b.fx.expect<Revoke>().from(b.edge).to(b.robots[3]).with([](const Revoke& r) { return r.task == 1; });
+  b.fx.expect<RevokeReply>().from(b.robots[3]).to(b.edge).with([](const RevokeReply& r) { return r.dropped; });
   b.fx.expect<Assigned>().from(b.edge).to(b.task).with([](const Assigned& a) {
     return a.task == 1 && a.robot == 0 && a.cost == 3.0;
   });
@@ -374,6 +380,30 @@ TEST(EdgeServer, DeclineFallsToTheNextCheapestAndTiesGoToTheLowerId) {
   EXPECT_EQ(b.fake(3).revokes.size(), 1u);
 }
 
+/// The victim loaded the task before the Revoke came (RevokeReply, not dropped): it delivers
+/// it, so the task actor is not told of a new robot and the new robot gets a Revoke itself.
+TEST(EdgeServer, VictimThatLoadedTheTaskKeepsItAndTheNewRobotIsRevoked) {
+  Bench b({at(0, 8), at(0, 10), at(0, 12)}, {1, 1, 1}, {false, false, false});
+  b.fake(2).keeps_load = true;
+  b.report(2, Bench::make_task(7, at(0, 12), at(0, 20)));
+  b.fx.run();
+  b.fx.sys.send(b.edge, CostReply{7, 0, 1, 2.0});
+  b.fx.run();
+  b.fx.advance_time(20ms);
+  b.fx.expect<CostDeadline>();
+  b.fx.expect<Award>().to(b.robots[0]);
+  b.fx.sys.send(b.edge, AwardReply{7, 0, true});
+  b.fx.expect<AwardReply>();
+  b.fx.expect<Revoke>().from(b.edge).to(b.robots[2]);
+  b.fx.expect<RevokeReply>().from(b.robots[2]).to(b.edge).with([](const RevokeReply& r) { return !r.dropped; });
+  b.fx.expect<Revoke>().from(b.edge).to(b.robots[0]).with([](const Revoke& r) { return r.task == 7; });
+  b.fx.run();
+  EXPECT_TRUE(b.fake_task().assigned.empty());
+  EXPECT_EQ(b.server().reallocated(), 0u);
+  EXPECT_EQ(b.server().undone(), 1u);
+  EXPECT_EQ(b.fake(0).revokes.size(), 1u);
+}
+
 /// Everybody declines: the victim keeps the task.
 TEST(EdgeServer, AllDeclinedLeavesTheTaskWithTheVictim) {
   Bench b({at(0, 8), at(0, 10), at(0, 12)}, {1, 1, 1}, {false, false, false});
@@ -437,9 +467,6 @@ TEST(EdgeServer, DuplicateReportsOfOneTaskAreHandledOnce) {
 /// The reply window is a deadline: a reply that comes after it (the decision made, the task
 /// offered) is late, as a bid after the bid window is for the task actor.
 TEST(EdgeServer, ReplyAfterTheDeadlineIsNotConsidered) {
-  GTEST_SKIP() << "Bug: EdgeServer::on(CostReply) (edge_server.cpp:39-41) accepts replies after "
-                  "CostDeadline; a late reply is appended to the already sorted list and offered "
-                  "when the others decline (out of cost order, after the window closed).";
   Bench b({at(0, 8), at(0, 10), at(0, 12)}, {1, 1, 1}, {false, false, false});
   b.report(2, Bench::make_task(11, at(0, 12), at(0, 20)));
   b.fx.run();
@@ -460,11 +487,6 @@ TEST(EdgeServer, ReplyAfterTheDeadlineIsNotConsidered) {
 /// to the other robot (Award, accepted) and revokes it from the victim. The victim must drop
 /// the task: only the new robot delivers it.
 TEST(EdgeServer, RevokedVictimDropsTheTaskAndOnlyTheNewRobotDelivers) {
-  GTEST_SKIP() << "Bug: Robot::drop_job (robot.cpp, the mode_ != Mode::to_pickup test) drops the current job only in "
-                  "Mode::to_pickup; the stuck (and long-cycle Yield) path sends the "
-                  "DeadlockReport and then steps aside (Mode::making_way, resume to_pickup), so "
-                  "the Revoke that follows within the bid window is ignored: the victim keeps the "
-                  "job, and after the backoff picks up the load the new robot delivers.";
   // Row 2 is the victim's corridor: r0 at (2, 5) wants (2, 10) through (2, 6), where r1 (a
   // stand-in that never moves) stands. r2 at (0, 12) is free to take the task.
   Bench b({at(2, 5), at(2, 6), at(0, 12)}, {1, 1, 1}, {true, false, true}, /*reservation=*/true);
