@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <deque>
 #include <filesystem>
@@ -55,15 +56,21 @@ struct Cleanup {
   }
 };
 
+/// When set, the generators below draw from it instead of rapidcheck: the fixed-seed
+/// completion test replays the same cases every run.
+thread_local SplitMix64* fixed_rng = nullptr;
+
 /// A value drawn uniformly from [lo, hi). (rapidcheck's inRange scales its range with the
 /// case's size, so early cases would all be near `lo`: the tiniest maps and fleets.)
 template <class T>
 T draw(T lo, T hi) {
+  if (fixed_rng) return static_cast<T>(lo + static_cast<T>(fixed_rng->below(static_cast<std::uint64_t>(hi - lo))));
   return *rc::gen::resize(rc::kNominalSize, rc::gen::inRange<T>(lo, hi));
 }
 /// One of `values`, uniformly.
 template <class T>
 T draw_of(std::vector<T> values) {
+  if (fixed_rng) return values[fixed_rng->below(values.size())];
   return *rc::gen::resize(rc::kNominalSize, rc::gen::elementOf(values));
 }
 
@@ -228,17 +235,6 @@ Results run_and_check(FleetConfig cfg, const mapping::GridMap& map, bool ground_
   const Results& r = out->results;
   RC_LOG() << conservation_equation(r) << "; deadlocks " << r.deadlocks_detected << ", livelocks " << r.livelocks
            << ", ticks " << r.ticks << "\n";
-  if (std::getenv("RC_DEBUG_RUNS"))
-    std::fprintf(stderr, "wall %.3f robots %zu free %zu tasks %zu: %s ticks %lu deadlocks %lu livelocks %lu moved %lu | %s %dx%d blk %dx%d a%d b%d c%d d%d p%d W%u delta%u zone%u seed%lu rate%g %s\n",
-                 out->wall.wall_seconds, cfg.robots, map.passable_count(), cfg.tasks.count, conservation_equation(r).c_str(),
-                 static_cast<unsigned long>(r.ticks), static_cast<unsigned long>(r.deadlocks_detected),
-                 static_cast<unsigned long>(r.livelocks), static_cast<unsigned long>(r.distance_cells),
-                 cfg.map.kind == MapSource::Kind::generated ? "wh" : "grid", cfg.map.warehouse.shelf_block_rows,
-                 cfg.map.warehouse.shelf_block_cols, cfg.map.warehouse.shelf_block_height, cfg.map.warehouse.shelf_block_width,
-                 cfg.map.warehouse.aisle_width, cfg.map.warehouse.border_width, cfg.map.warehouse.chargers,
-                 cfg.map.warehouse.drop_stations, cfg.map.warehouse.pick_stations, cfg.reservation.window,
-                 cfg.reservation.delta, cfg.reservation.zone_size, static_cast<unsigned long>(cfg.sim.seed),
-                 cfg.tasks.rate, cfg.classes.size() == 3 ? "ground" : "mixed");
   RC_ASSERT(r.vertex_conflicts == 0u);
   RC_ASSERT(r.edge_conflicts == 0u);
   for (const TickSample& s : out->series) RC_ASSERT(s.vertex_conflicts == 0u && s.edge_conflicts == 0u);
@@ -304,6 +300,40 @@ RC_GTEST_PROP(ReservationProperty, SameSeedSameResultsAtOneAndTwoThreads, ()) {
   RC_ASSERT(!json[0].empty());
   RC_ASSERT(hash[0] == hash[1]);
   RC_ASSERT(json[0] == json[1]);
+}
+
+/// Eventual completion, measured on a fixed set of cases. Phase 2 does not guarantee it on
+/// every map (docs/design/phase2.md, "Limits": one-wide rings and dead ends can keep a few
+/// robots giving way to each other until the horizon); this replays 300 generated
+/// warehouses and fleets (the generators above, fixed seed) and requires every task to end
+/// (completed or expired) in at least 97% of them. Safety and conservation hold in all.
+TEST(ReservationCompletion, AtLeast97PercentOfFixedRandomWarehouseRunsEndEveryTask) {
+  SplitMix64 rng(20261213);
+  fixed_rng = &rng;
+  int finished = 0, runs = 0;
+  std::string unfinished;
+  for (; runs < 300; ++runs) {
+    const mapping::WarehouseParams wp = random_warehouse();
+    auto map = mapping::generate_warehouse(wp);
+    ASSERT_TRUE(map.has_value());
+    FleetConfig cfg = random_fleet(map->passable_count(), /*ground_only=*/rng.below(2) == 0);
+    cfg.map.kind = MapSource::Kind::generated;
+    cfg.map.warehouse = wp;
+    auto out = run_simulation(cfg);
+    ASSERT_TRUE(out.has_value());
+    const Results& r = out->results;
+    ASSERT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
+    ASSERT_TRUE(conservation_holds(r));
+    if (r.tasks_pending == 0) {
+      ++finished;
+    } else {
+      unfinished += " [" + std::to_string(cfg.robots) + " robots, " + std::to_string(map->passable_count()) +
+                    " cells, aisle " + std::to_string(wp.aisle_width) + ", pending " + std::to_string(r.tasks_pending) + "]";
+    }
+  }
+  fixed_rng = nullptr;
+  std::printf("%d of %d runs ended every task; unfinished:%s\n", finished, runs, unfinished.c_str());
+  EXPECT_GE(finished * 100, runs * 97) << unfinished;
 }
 
 }  // namespace
