@@ -20,6 +20,8 @@ hac_add_module(fleet
     hac/fleet/dispatcher.cpp
     hac/fleet/task_source.cpp
     hac/fleet/simulation.cpp
+    hac/fleet/learned_bid.cpp
+    hac/fleet/training.cpp
   PUBLIC_DEPS hac::runtime hac::mapping hac::planning hac::learning
   PRIVATE_DEPS nlohmann_json::nlohmann_json yaml-cpp ${LEMON_LIBRARIES})
 target_include_directories(hac_fleet PRIVATE ${LEMON_INCLUDE_DIRS})

@@ -11,6 +11,9 @@
 #include <filesystem>
 #include <functional>
 #include <hac/fleet/config_io.hpp>
+#include <hac/fleet/learned_bid.hpp>
+#include <hac/fleet/training.hpp>
+#include <hac/learning/policy_file.hpp>
 #include <hac/fleet/results_io.hpp>
 #include <hac/fleet/simulation.hpp>
 #include <hac/mapping/lorr.hpp>
@@ -385,10 +388,11 @@ struct Runner {
   std::size_t done = 0;
 
   /// One run; the error is printed and the exit code returned on failure.
-  std::expected<RunOutput, int> run(const FleetConfig& cfg, const std::string& label) {
+  std::expected<RunOutput, int> run(const FleetConfig& cfg, const std::string& label,
+                                    const hac::fleet::RunHooks& hooks = {}) {
     ++done;
     const auto t0 = std::chrono::steady_clock::now();
-    auto out = hac::fleet::run_simulation(cfg);
+    auto out = hac::fleet::run_simulation(cfg, hooks);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!out) {
       complain(label + ": " + out.error().message);
@@ -675,6 +679,126 @@ int run_lorr(const ExperimentOptions& o, FleetConfig base, const std::string& ou
   return exit_ok;
 }
 
+// --- policy ----------------------------------------------------------------------------------
+
+/// The evaluation layouts: the training layout (on other seeds) and another warehouse that
+/// training never saw (narrower blocks, wider aisles, more robots).
+std::vector<std::pair<std::string, FleetConfig>> evaluation_layouts(const FleetConfig& base) {
+  FleetConfig a = hac::fleet::TrainConfig::training_episode();
+  a.sim.threads = base.sim.threads;
+  FleetConfig b = a;
+  b.map.warehouse.shelf_block_rows = 6;
+  b.map.warehouse.shelf_block_cols = 6;
+  b.map.warehouse.shelf_block_height = 3;
+  b.map.warehouse.shelf_block_width = 6;
+  b.map.warehouse.aisle_width = 3;
+  b.map.warehouse.border_width = 2;
+  b.map.warehouse.pick_stations = 72;
+  b.map.warehouse.drop_stations = 16;
+  b.map.warehouse.chargers = 16;
+  b.map.warehouse.name = "hac_eval_b";
+  b.robots = 90;
+  b.tasks.count = 360;
+  b.tasks.rate = 3.0;
+  return {{"training-layout", a}, {"other-layout", b}};
+}
+
+int run_policy(const ExperimentOptions& o, const FleetConfig& base, const std::string& out_file) {
+  // phi = 0 first, then each --policy NAME=FILE.
+  std::vector<std::pair<std::string, std::shared_ptr<const hac::learning::BidPolicy>>> policies_loaded;
+  for (const std::string& spec : o.policies) {
+    const auto eq = spec.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size()) {
+      complain("--policy " + spec + ": expected NAME=FILE");
+      return exit_input;
+    }
+    auto p = hac::learning::load_policy(spec.substr(eq + 1));
+    if (!p) {
+      complain("--policy " + spec.substr(0, eq) + ": " + p.error().message);
+      return exit_input;
+    }
+    policies_loaded.emplace_back(spec.substr(0, eq), std::make_shared<hac::learning::BidPolicy>(std::move(*p)));
+  }
+  const unsigned seeds = was_given(o.seeds_opt) ? o.seeds : (o.quick ? 2u : 5u);
+  const std::uint64_t first_seed = 500;  // hacfrl train uses 101, 102 and 1000 onwards
+  const std::vector<Metric> metrics = {
+      {"success_rate", [](const Results& r, const WallStats&) { return r.success_rate; }},
+      {"completion_time", [](const Results& r, const WallStats&) { return r.completion_time.mean; }},
+      {"energy_per_task_j", [](const Results& r, const WallStats&) { return r.energy_per_task_j; }},
+      {"deadlock_frequency", [](const Results& r, const WallStats&) { return r.deadlock_frequency; }},
+      {"tasks_completed", [](const Results& r, const WallStats&) { return completed(r); }},
+      {"vertex_conflicts", [](const Results& r, const WallStats&) { return d(r.vertex_conflicts); }},
+      {"edge_conflicts", [](const Results& r, const WallStats&) { return d(r.edge_conflicts); }},
+  };
+  auto layouts = evaluation_layouts(base);
+  if (o.quick)
+    for (auto& [name, cfg] : layouts) {
+      cfg.robots /= 3;
+      cfg.tasks.count /= 6;
+    }
+  const std::size_t n_variants = policies_loaded.size() + 1;
+  Runner runner{o, layouts.size() * n_variants * seeds};
+  std::vector<Point> results;
+  const std::vector<std::string> key_names = {"layout", "variant", "robots", "tasks", "seeds"};
+  std::string head = "Evaluation of the bid adjustment phi_theta: seeds " + std::to_string(first_seed) + " to " +
+                     std::to_string(first_seed + seeds - 1) + " (training uses others), two layouts\n";
+  if (!o.quiet) std::fputs(head.c_str(), stderr);
+  for (const auto& [layout, cfg0] : layouts) {
+    FleetConfig cfg = cfg0;
+    if (!check_run_config(cfg, layout)) return exit_input;
+    for (std::size_t v = 0; v < n_variants; ++v) {
+      const std::string name = v == 0 ? "phi=0" : policies_loaded[v - 1].first;
+      Point point;
+      point.samples.resize(metrics.size());
+      for (unsigned s = 0; s < seeds; ++s) {
+        cfg.sim.seed = first_seed + s;
+        hac::fleet::RunHooks hooks;
+        if (v > 0)
+          hooks.phi = std::make_shared<hac::fleet::LearnedAdjustment>(policies_loaded[v - 1].second, cfg.robots,
+                                                                      hac::fleet::LearnedAdjustment::Mode::deploy);
+        auto out = runner.run(cfg, layout + ", " + name + ", seed " + std::to_string(cfg.sim.seed), hooks);
+        if (!out) return out.error();
+        for (std::size_t m = 0; m < metrics.size(); ++m)
+          point.samples[m].push_back(metrics[m].value(out->results, out->wall));
+      }
+      point.keys = {{"layout", layout},
+                    {"variant", name},
+                    {"robots", std::to_string(cfg.robots)},
+                    {"tasks", std::to_string(cfg.tasks.count)},
+                    {"seeds", std::to_string(seeds)}};
+      results.push_back(std::move(point));
+      if (!write_csv(out_file, csv_of(results, key_names, metrics))) return exit_runtime;
+    }
+  }
+  std::vector<std::vector<std::string>> rows = {
+      {"layout", "variant", "robots", "success %", "completion s", "energy/task J", "deadlock %", "conflicts"}};
+  for (const Point& p : results) {
+    auto e = [&](std::string_view name) { return p.get(metrics, name); };
+    rows.push_back({p.keys[0].second, p.keys[1].second, p.keys[2].second,
+                    with_ci(e("success_rate"), [](double x) { return fixed(100 * x, 2); }),
+                    with_ci(e("completion_time"), [](double x) { return fixed(x, 2); }),
+                    with_ci(e("energy_per_task_j"), [](double x) { return fixed(x, 0); }),
+                    with_ci(e("deadlock_frequency"), [](double x) { return fixed(x, 2); }),
+                    short_number(e("vertex_conflicts").mean + e("edge_conflicts").mean)});
+  }
+  std::string text = head + "\n" + format_table(rows, 3) + "\n" + ci_note(seeds);
+  // The signs SYSTEM.md asks of phi (Eq. 8), on each policy with a fresh memory.
+  std::vector<std::vector<std::string>> probe = {
+      {"variant", "phi(C=0.8) - phi(C=0)", "phi(closest idle) - phi", "|phi| at B=0.1", "|phi|"}};
+  for (const auto& [name, p] : policies_loaded) {
+    const hac::fleet::Eq8Probe e = hac::fleet::probe_eq8(*p);
+    probe.push_back({name, fixed(e.congested_minus_empty, 4), fixed(e.closest_idle_minus_typical, 4),
+                     fixed(e.low_battery_abs, 4), fixed(e.typical_abs, 4)});
+  }
+  if (probe.size() > 1)
+    text += "\nEq. 8 behaviour (the paper: positive when congested, negative for the closest idle robot, near 0 "
+            "at low battery), in bid units (s):\n" +
+            format_table(probe, 1) + "\n";
+  text += "CSV: " + out_file + "\n";
+  print(text);
+  return exit_ok;
+}
+
 }  // namespace
 
 void add_experiment_options(CLI::App& sub, ExperimentOptions& o) {
@@ -727,6 +851,12 @@ void add_experiment_options(CLI::App& sub, ExperimentOptions& o) {
       sub.add_option("--instance", o.instance,
                      "lorr: the League of Robot Runners 2023 instance .json (required)")
           ->type_name("FILE");
+  o.policies_opt = sub.add_option("--policy", o.policies,
+                                  "policy: a learned bid adjustment to evaluate against phi = 0, "
+                                  "NAME=FILE (a weights file of hacfrl train); repeatable")
+                       ->type_name("NAME=FILE")
+                       ->expected(1)
+                       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   o.steps_opt = sub.add_option("--steps", o.steps,
                                "lorr: ticks (steps of unit speed) to run. Default: 5000 (200 "
                                "with --quick)")
@@ -735,9 +865,23 @@ void add_experiment_options(CLI::App& sub, ExperimentOptions& o) {
 
 int run_experiment(const ExperimentOptions& o) {
   const bool density = o.kind == "density";
+  if (o.kind == "policy") {
+    std::optional<FleetConfig> base = base_config(o);
+    if (!base) return exit_input;
+    const std::string out_file = o.out.empty() ? "experiment-policy.csv" : o.out;
+    if (auto ok = hac::fleet::check_writable(out_file); !ok) {
+      complain("--out: " + ok.error());
+      return exit_input;
+    }
+    return run_policy(o, *base, out_file);
+  }
   if (!density && o.kind != "lorr") {
     complain("--kind " + (o.kind.empty() ? std::string("\"\"") : o.kind) +
-             ": expected density or lorr");
+             ": expected density, lorr or policy");
+    return exit_input;
+  }
+  if (was_given(o.policies_opt)) {
+    complain("--policy is an option of --kind policy");
     return exit_input;
   }
   // Options of the other kind are errors rather than silently ignored.

@@ -10,6 +10,8 @@
 /// - `--kind lorr`: the League of Robot Runners 2023 lifelong run on an instance
 ///   (`--instance`), round-robin assignment, unit speed, `--steps` ticks: errands completed and
 ///   wall time per step.
+/// - `--kind policy`: the evaluation of learned bid adjustments (`--policy NAME=FILE`,
+///   repeatable) against phi = 0 on seeds and a layout not used by `hacfrl train`.
 ///
 /// docs/experiment.md describes the options, the configuration each run gets and the columns.
 
@@ -41,6 +43,8 @@ struct ExperimentOptions {
   // lorr
   std::string instance;
   std::uint64_t steps = 5000;
+  // policy
+  std::vector<std::string> policies;  ///< NAME=FILE
 
   // Which options were given (set by add_experiment_options).
   CLI::Option* seeds_opt = nullptr;
@@ -50,6 +54,7 @@ struct ExperimentOptions {
   CLI::Option* tasks_per_robot_opt = nullptr;
   CLI::Option* instance_opt = nullptr;
   CLI::Option* steps_opt = nullptr;
+  CLI::Option* policies_opt = nullptr;
 };
 
 /// Declares the options of the `experiment` subcommand on `sub`, bound to `o`.

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <exception>
 #include <hac/fleet/config_io.hpp>
+#include <hac/fleet/learned_bid.hpp>
+#include <hac/learning/policy_file.hpp>
 #include <hac/fleet/progress.hpp>
 #include <hac/fleet/results_io.hpp>
 #include <hac/fleet/simulation.hpp>
@@ -18,6 +20,7 @@
 
 #include "demo.hpp"
 #include "experiment.hpp"
+#include "train.hpp"
 
 namespace {
 
@@ -50,6 +53,7 @@ struct RunOptions {
   FleetConfig defaults;  // shown in --help
   std::string config_file;
   std::string map, map_kind, robot_mix, task_file, output, trace, series;
+  std::string policy;  ///< weights file of phi_theta; "" = phi = 0
   std::vector<KeyOption> keyed = {
       {"--robots", "robots", "N", "robots in the fleet", {}, nullptr},
       {"--tasks",
@@ -160,6 +164,10 @@ void add_run_options(CLI::App& run, RunOptions& o) {
       "FILE");
   add("--series", o.series, "per-tick CSV series (moving, idle, open tasks...). Default: none",
       "FILE");
+  run.add_option("--policy", o.policy,
+                 "learned bid adjustment phi_theta: a weights file of `hacfrl train`. Default: "
+                 "phi = 0, the plain auction")
+      ->type_name("FILE");
   run.add_option("--set", o.sets,
                  "any configuration key, as a dotted path and a YAML value: "
                  "auction.lambda1=0.7, map.warehouse.chargers=20, robot_classes[3].speed=3 "
@@ -333,6 +341,17 @@ int run_fleet(const RunOptions& o) {
     return exit_ok;
   }
   if (!check_inputs(*cfg)) return exit_input;
+  std::shared_ptr<const hac::fleet::BidAdjustment> phi;
+  if (!o.policy.empty()) {
+    auto policy = hac::learning::load_policy(o.policy);
+    if (!policy) {
+      complain("--policy: " + policy.error().message);
+      return exit_input;
+    }
+    phi = std::make_shared<hac::fleet::LearnedAdjustment>(
+        std::make_shared<hac::learning::BidPolicy>(std::move(*policy)), cfg->robots,
+        hac::fleet::LearnedAdjustment::Mode::deploy);
+  }
 
   const auto mode = o.no_progress      ? hac::fleet::ProgressMode::never
                     : o.force_progress ? hac::fleet::ProgressMode::always
@@ -341,6 +360,7 @@ int run_fleet(const RunOptions& o) {
   {
     hac::fleet::ProgressBar bar(mode);
     hac::fleet::RunHooks hooks;
+    hooks.phi = phi;
     if (bar.enabled())
       hooks.on_progress = [&bar](std::uint64_t done, std::uint64_t total, double sim_seconds) {
         bar.update(done, total, sim_seconds);
@@ -418,6 +438,15 @@ int hacfrl_main(int argc, char** argv) {
       "docs/experiment.md describes the runs and the CSV columns.\n"
       "Exit codes: 0 success, 1 a run failed or the CSV could not be written, 2 bad input.");
 
+  hacfrl_app::TrainOptions train_options;
+  auto* train = app.add_subcommand(
+      "train",
+      "train the learned bid adjustment phi_theta (Mine Blast initialisation, then PPO) on "
+      "simulator episodes; writes a weights file for `hacfrl run --policy`");
+  hacfrl_app::add_train_options(*train, train_options);
+  train->footer("docs/learning.md describes the training and its outputs.\n"
+                "Exit codes: 0 success, 1 a run or a file failed, 2 bad input.");
+
   unsigned actors = 10000, workers = 2;
   std::uint64_t seed = 1;
   auto* demo =
@@ -438,6 +467,7 @@ int hacfrl_main(int argc, char** argv) {
   }
   if (run->parsed()) return run_fleet(run_options);
   if (experiment->parsed()) return hacfrl_app::run_experiment(experiment_options);
+  if (train->parsed()) return hacfrl_app::run_train(train_options);
   return hacfrl_app::run_demo(actors, workers, seed);
 }
 

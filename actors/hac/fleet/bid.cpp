@@ -23,4 +23,9 @@ double bid(const AuctionParams& a, const BidState& s, const BidAdjustment& phi, 
   return base_bid(a, s) + phi.adjustment(s, robot);
 }
 
+double bid_for(const AuctionParams& a, const BidState& s, const BidAdjustment& phi, std::uint32_t robot,
+               std::uint64_t task) {
+  return base_bid(a, s) + phi.bid_adjustment(s, robot, task);
+}
+
 }  // namespace hac::fleet

@@ -25,14 +25,38 @@ struct BidState {
   double congestion = 0;  ///< C_i / C_max at the task
 };
 
-/// phi_theta: the learned bid adjustment (Eq. 5, 8). Thread contract: adjustment() is
-/// called concurrently by robots on different workers, so it must be const and
-/// thread-safe; robots pass their own recurrent memory.
+/// What a robot reports to phi_theta when it delivers a task (the GRU's input, Eq. 7's terms).
+struct BidOutcome {
+  double completion_ratio = 1;  ///< time from award to delivery / the time estimated at the award
+  double energy_ratio = 1;      ///< energy used / the energy estimated at the award
+  bool deadlock = false;        ///< the robot met a confirmed deadlock on this task
+};
+
+/// phi_theta: the learned bid adjustment (Eq. 5, 8). Thread contract: the members are
+/// called concurrently by robots on different workers, so they are const; an
+/// implementation that keeps per-robot state (a recurrent memory) touches only robot
+/// `robot`'s slot in a call for `robot`, and a robot actor runs on one worker at a time.
 class BidAdjustment {
  public:
   virtual ~BidAdjustment() = default;
   /// Adjustment for robot `robot` in state `s`.
   virtual double adjustment(const BidState& s, std::uint32_t robot) const = 0;
+  /// The adjustment of a bid robot `robot` sends for `task` (training: a sampled one).
+  virtual double bid_adjustment(const BidState& s, std::uint32_t robot, std::uint64_t task) const {
+    (void)task;
+    return adjustment(s, robot);
+  }
+  /// Robot `robot` won `task` with the bid it sent for it.
+  virtual void awarded(std::uint32_t robot, std::uint64_t task) const {
+    (void)robot;
+    (void)task;
+  }
+  /// Robot `robot` delivered `task`.
+  virtual void completed(std::uint32_t robot, std::uint64_t task, const BidOutcome& outcome) const {
+    (void)robot;
+    (void)task;
+    (void)outcome;
+  }
 };
 
 /// phi = 0: the plain auction (the default until a policy is loaded).
@@ -52,5 +76,8 @@ double base_bid(const AuctionParams& a, const BidState& s);
 
 /// beta_ij = base_bid + phi(s).
 double bid(const AuctionParams& a, const BidState& s, const BidAdjustment& phi, std::uint32_t robot);
+/// beta_ij = base_bid + phi(s) for the bid robot `robot` sends for `task`.
+double bid_for(const AuctionParams& a, const BidState& s, const BidAdjustment& phi, std::uint32_t robot,
+               std::uint64_t task);
 
 }  // namespace hac::fleet

@@ -48,7 +48,7 @@ bool Robot::can_take_more() const {
   return queue_.size() < env_.auction->max_queue;
 }
 
-std::optional<double> Robot::evaluate(const TaskInfo& t, float congestion) const {
+std::optional<double> Robot::evaluate(const TaskInfo& t, float congestion, bool bidding) const {
   if (!can_take_more()) return std::nullopt;
   if (t.payload > class_->payload_capacity) return std::nullopt;
   const World& w = *env_.world;
@@ -74,7 +74,7 @@ std::optional<double> Robot::evaluate(const TaskInfo& t, float congestion) const
   s.queued = static_cast<double>(queued());
   s.priority = t.priority;
   s.congestion = congestion;
-  return bid(*env_.auction, s, *env_.phi, id_);
+  return bidding ? bid_for(*env_.auction, s, *env_.phi, id_, t.id) : bid(*env_.auction, s, *env_.phi, id_);
 }
 
 std::optional<double> Robot::reallocation_cost(const TaskInfo& t) const {
@@ -87,7 +87,7 @@ std::optional<double> Robot::reallocation_cost(const TaskInfo& t) const {
 // ---- Phase 1 -----------------------------------------------------------------------------
 
 void Robot::on(Context& ctx, const Announce& a) {
-  const std::optional<double> cost = evaluate(a.task, a.congestion);
+  const std::optional<double> cost = evaluate(a.task, a.congestion, true);
   if (!cost) return;  // cannot take it: stay silent (the task only waits for bids)
   ctx.send(ctx.sender(), Bid{a.task.id, id_, a.round, *cost});
 }
@@ -103,9 +103,17 @@ void Robot::on(Context& ctx, const Award& a) {
   j.info = a.task;
   j.task = a.task_actor;
   j.cost = a.cost;
-  j.energy_estimate = move_energy(*class_, w.distance(available_at(), a.task.pickup, air), 0.0) +
-                      move_energy(*class_, w.distance(a.task.pickup, a.task.drop, air), a.task.payload) +
+  const std::uint32_t to_pickup = w.distance(available_at(), a.task.pickup, air);
+  const std::uint32_t carry = w.distance(a.task.pickup, a.task.drop, air);
+  j.energy_estimate = move_energy(*class_, to_pickup, 0.0) + move_energy(*class_, carry, a.task.payload) +
                       2 * class_->energy_per_load;
+  // Until the robot is free (the estimate of its last job), then the trip and the handling.
+  const Job* last = !queue_.empty() ? &queue_.back() : current_ ? &*current_ : nullptr;
+  const double free_at = last ? last->awarded_at + last->time_estimate : now_s(ctx);
+  j.time_estimate = std::max(0.0, free_at - now_s(ctx)) +
+                    static_cast<double>(to_pickup + carry) / class_->speed + 2 * env_.tasks->handling_time;
+  j.awarded_at = now_s(ctx);
+  env_.phi->awarded(id_, a.task.id);
   // Queue by priority (high first), then task id: a total order, so the same run always
   // serves tasks in the same order.
   auto pos = std::find_if(queue_.begin(), queue_.end(), [&](const Job& q) {
@@ -402,6 +410,13 @@ void Robot::finish_job(Context& ctx) {
   if (current_->met_deadlock) ++rec.tasks_with_deadlock;
   const double energy = rec.energy_used - current_->started_energy;
   if (current_->task) ctx.send(current_->task, Delivered{current_->info.id, id_, now_s(ctx), energy});
+  if (current_->task) {
+    BidOutcome o;
+    o.completion_ratio = (now_s(ctx) - current_->awarded_at) / std::max(current_->time_estimate, 1e-3);
+    o.energy_ratio = energy / std::max(current_->energy_estimate, 1e-3);
+    o.deadlock = current_->met_deadlock;
+    env_.phi->completed(id_, current_->info.id, o);
+  }
   current_.reset();
   start_next(ctx);
   report_status(ctx);

@@ -39,6 +39,8 @@ struct Job {
   ActorRef task;       ///< the task actor (invalid for a charging job)
   double cost = 0;     ///< the bid that won it
   double energy_estimate = 0;
+  double time_estimate = 0;   ///< seconds from the award to the delivery, as estimated then
+  double awarded_at = 0;      ///< virtual seconds
   double started_energy = 0;  ///< energy used counter when it started
   bool met_deadlock = false;  ///< its robot was in a confirmed deadlock while on it
 };
@@ -68,7 +70,7 @@ class Robot {
 
   /// What the robot would bid for `t`, or nothing if it cannot take it (payload, energy,
   /// queue full, charging, dead). Exposed for tests.
-  std::optional<double> evaluate(const TaskInfo& t, float congestion) const;
+  std::optional<double> evaluate(const TaskInfo& t, float congestion, bool bidding = false) const;
   /// Eq. 13: Cost = D/V + omega1 (1 - B) + omega2 Q, or nothing if it cannot take `t`.
   std::optional<double> reallocation_cost(const TaskInfo& t) const;
 

@@ -26,3 +26,9 @@ hac_add_gtest(fleet_phase2_tests
     edge_server_test.cpp
   LIBS hac::fleet hac::runtime_testing
   LABELS "unit;actors")
+# The learned bid adjustment in the fleet, and training on simulator episodes.
+hac_add_gtest(fleet_learning_tests
+  SOURCES learned_bid_test.cpp
+  LIBS hac::fleet
+  LABELS "unit;actors"
+  TIMEOUT 300)

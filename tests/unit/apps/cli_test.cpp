@@ -425,7 +425,7 @@ TEST_F(Cli, LorrExperimentOnASmallInstance) {
 }
 
 TEST_F(Cli, ExperimentBadOptionsExitWithTwo) {
-  expect_bad_input("experiment --kind speed", "--kind speed: expected density or lorr");
+  expect_bad_input("experiment --kind speed", "--kind speed: expected density, lorr or policy");
   expect_bad_input("experiment --kind lorr", "--kind lorr needs --instance FILE");
   expect_bad_input("experiment --kind lorr --instance missing.json",
                    "--instance missing.json: does not exist");
@@ -445,6 +445,40 @@ TEST_F(Cli, ExperimentBadOptionsExitWithTwo) {
   expect_bad_input("experiment --set auction.lamda1=1", "did you mean \"lambda1\"");
   expect_bad_input("experiment --config missing.yaml", "missing.yaml: does not exist");
   expect_bad_input("experiment --no-such-option", "no-such-option");
+}
+
+// --- Learning --------------------------------------------------------------------------------
+
+TEST_F(Cli, TrainWritesWeightsCurveAndLogThatRunAndEvaluationUse) {
+  const Outcome t = hacfrl("train --quick --out phi.bin");
+  ASSERT_EQ(t.code, 0) << t.err;
+  for (const char* f : {"phi.bin", "phi.mba.bin", "phi.curve.csv", "phi.log"})
+    EXPECT_TRUE(std::filesystem::exists(dir() / f)) << f;
+  const auto curve = read_csv(dir() / "phi.curve.csv");
+  ASSERT_GE(curve.size(), 2u);
+  EXPECT_EQ(curve[0][0], "iteration");
+  EXPECT_NE(read_file(dir() / "phi.log").find("final: score"), std::string::npos);
+  // The same seed gives the same weights file.
+  ASSERT_EQ(hacfrl("train --quick --out again.bin").code, 0);
+  EXPECT_EQ(read_file(dir() / "phi.bin"), read_file(dir() / "again.bin"));
+  const Outcome r = hacfrl("run --policy phi.bin --robots 20 --tasks 40 --rate 2 --threads 1 --output r.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Outcome e = hacfrl("experiment --kind policy --quick --policy learned=phi.bin --out e.csv --quiet");
+  ASSERT_EQ(e.code, 0) << e.err;
+  EXPECT_NE(e.out.find("phi=0"), std::string::npos);
+  EXPECT_NE(e.out.find("Eq. 8 behaviour"), std::string::npos);
+  const auto rows = read_csv(dir() / "e.csv");
+  ASSERT_EQ(rows.size(), 1u + 2u * 2u);  // header, 2 layouts x (phi = 0, learned)
+}
+
+TEST_F(Cli, BadPolicyFilesAreBadInputNamingTheFile) {
+  write_file(dir() / "junk.bin", "not a policy");
+  expect_bad_input("run --policy junk.bin --robots 5 --tasks 5", "junk.bin");
+  expect_bad_input("run --policy missing.bin --robots 5 --tasks 5", "missing.bin");
+  expect_bad_input("experiment --kind policy --policy x=junk.bin", "junk.bin");
+  expect_bad_input("experiment --kind policy --policy junk.bin", "expected NAME=FILE");
+  expect_bad_input("experiment --kind density --policy x=junk.bin", "--policy is an option of --kind policy");
+  expect_bad_input("train --no-mba --no-ppo", "leave nothing to train");
 }
 
 }  // namespace

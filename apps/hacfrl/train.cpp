@@ -1,0 +1,144 @@
+#include "train.hpp"
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <hac/fleet/results_io.hpp>
+#include <hac/fleet/training.hpp>
+#include <hac/learning/learning_curve.hpp>
+#include <hac/learning/policy_file.hpp>
+
+namespace hacfrl_app {
+namespace {
+
+constexpr int exit_ok = 0;
+constexpr int exit_runtime = 1;
+constexpr int exit_input = 2;
+
+void complain(const std::string& message) { std::fprintf(stderr, "hacfrl: %s\n", message.c_str()); }
+
+std::filesystem::path beside(const std::filesystem::path& p, const std::string& suffix) {
+  std::filesystem::path q = p;
+  q.replace_extension();
+  return q.string() + suffix;
+}
+
+}  // namespace
+
+void add_train_options(CLI::App& sub, TrainOptions& o) {
+  sub.add_option("--out", o.out, "weights file to write; the MBA-only result goes to <stem>.mba.bin")
+      ->type_name("FILE")
+      ->capture_default_str();
+  sub.add_option("--curve", o.curve, "learning curve CSV (a PNG plot beside it). Default: <stem>.curve.csv")
+      ->type_name("FILE.csv");
+  sub.add_option("--log", o.log, "progress log (also printed on stderr). Default: <stem>.log")->type_name("FILE");
+  sub.add_option("--seed", o.seed, "seed of the initialisation, the search and the exploration")
+      ->capture_default_str();
+  sub.add_option("--robots", o.robots, "robots per training episode (default 60)")->check(CLI::Range(1, 100000));
+  sub.add_option("--tasks", o.tasks, "tasks per training episode (default 360)")->check(CLI::Range(1, 10000000));
+  sub.add_option("--mba-population", o.mba_population, "MBA: candidates per explosion K (default 12)")
+      ->check(CLI::Range(2, 1000));
+  sub.add_option("--mba-iterations", o.mba_iterations, "MBA: explosions after the first shot (default 20)")
+      ->check(CLI::Range(1, 10000));
+  sub.add_option("--ppo-iterations", o.ppo_iterations, "PPO: updates (default 30)")->check(CLI::Range(1, 100000));
+  sub.add_option("--ppo-episodes", o.ppo_episodes, "PPO: rollouts per update (default 4)")->check(CLI::Range(1, 1000));
+  sub.add_flag("--no-mba", o.no_mba, "skip the Mine Blast initialisation (PPO from phi = 0)");
+  sub.add_flag("--no-ppo", o.no_ppo, "skip PPO (the MBA result is the policy)");
+  sub.add_flag("--quick", o.quick, "tiny sizes for smoke tests (20 robots, 60 tasks, K 4, 2 + 2 iterations)");
+}
+
+int run_train(const TrainOptions& o) {
+  if (o.no_mba && o.no_ppo) {
+    complain("--no-mba and --no-ppo together leave nothing to train");
+    return exit_input;
+  }
+  const std::filesystem::path out = o.out;
+  const std::filesystem::path curve = o.curve.empty() ? beside(out, ".curve.csv") : std::filesystem::path(o.curve);
+  const std::filesystem::path png = beside(curve, ".png");
+  const std::filesystem::path log_path = o.log.empty() ? beside(out, ".log") : std::filesystem::path(o.log);
+  const std::filesystem::path mba_out = beside(out, ".mba.bin");
+  for (const auto& f : {out, curve, log_path})
+    if (auto ok = hac::fleet::check_writable(f.string()); !ok) {
+      complain(ok.error());
+      return exit_input;
+    }
+
+  hac::fleet::TrainConfig tc;
+  tc.seed = o.seed;
+  tc.use_mba = !o.no_mba;
+  tc.use_ppo = !o.no_ppo;
+  if (o.quick) {
+    tc.episode.robots = 20;
+    tc.episode.tasks.count = 60;
+    tc.mba.population = 4;
+    tc.mba.iterations = 2;
+    tc.mba.exploration_iterations = 1;
+    tc.ppo_iterations = 2;
+    tc.ppo_episodes = 1;
+    tc.score_seeds = {101};
+  }
+  if (o.robots) tc.episode.robots = o.robots;
+  if (o.tasks) tc.episode.tasks.count = o.tasks;
+  if (o.mba_population) tc.mba.population = o.mba_population;
+  if (o.mba_iterations) {
+    tc.mba.iterations = o.mba_iterations;
+    tc.mba.exploration_iterations = std::min(tc.mba.exploration_iterations, o.mba_iterations);
+  }
+  if (o.ppo_iterations) tc.ppo_iterations = o.ppo_iterations;
+  if (o.ppo_episodes) tc.ppo_episodes = o.ppo_episodes;
+  tc.mba.seed = o.seed;
+  tc.ppo.seed = o.seed;
+
+  std::ofstream log(log_path);
+  if (!log) {
+    complain(log_path.string() + ": cannot be written");
+    return exit_input;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto say = [&](const std::string& line) {
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    char stamp[32];
+    std::snprintf(stamp, sizeof stamp, "[%7.1f s] ", s);
+    log << stamp << line << '\n';
+    log.flush();
+    std::fprintf(stderr, "%s%s\n", stamp, line.c_str());
+  };
+  say("training episode: " + std::to_string(tc.episode.robots) + " robots, " + std::to_string(tc.episode.tasks.count) +
+      " tasks at " + std::to_string(tc.episode.tasks.rate) + "/s on the generated layout " +
+      tc.episode.map.warehouse.name + "; MBA " + (tc.use_mba ? "K " + std::to_string(tc.mba.population) + ", " +
+                                                                  std::to_string(tc.mba.iterations) + " iterations"
+                                                            : std::string("off")) +
+      "; PPO " + (tc.use_ppo ? std::to_string(tc.ppo_iterations) + " updates of " + std::to_string(tc.ppo_episodes) +
+                                   " rollouts"
+                             : std::string("off")));
+  auto result = hac::fleet::train(tc, say);
+  if (!result) {
+    complain(result.error().message);
+    return result.error().bad_input ? exit_input : exit_runtime;
+  }
+  if (auto ok = hac::learning::save_policy(result->policy, out); !ok) {
+    complain(ok.error().message);
+    return exit_runtime;
+  }
+  say("weights: " + out.string());
+  if (result->after_mba && tc.use_ppo) {
+    if (auto ok = hac::learning::save_policy(*result->after_mba, mba_out); !ok) {
+      complain(ok.error().message);
+      return exit_runtime;
+    }
+    say("MBA-only weights: " + mba_out.string());
+  }
+  if (auto ok = hac::learning::write_learning_curve(curve, png, result->curve); !ok) {
+    // The CSV is written even when gnuplot fails; say so and carry on.
+    say("learning curve: " + ok.error().message);
+  } else {
+    say("learning curve: " + curve.string() + ", " + png.string());
+  }
+  say("score (mean Eq. 7 reward per task, training seeds): phi = 0 " + std::to_string(result->initial_score) +
+      ", after MBA " + std::to_string(result->mba_score) + ", final " + std::to_string(result->final_score));
+  return exit_ok;
+}
+
+}  // namespace hacfrl_app
