@@ -99,6 +99,15 @@ reservation:                     # Phase 2: cell reservation and deadlocks
   zone_size: 32                  # side of a zone, cells; one edge server per zone
   make_way_delay: 2              # ticks waiting on an idle holder before asking it to move
   reroute: true                  # a blocked robot first plans again around the robots it senses
+faults:                          # Phase 3: heartbeats, failure detection, fault injection
+  heartbeats: true               # robots send heartbeats to their home zone's edge server (failure detection)
+  heartbeat_period: 2            # s between a robot's heartbeats
+  heartbeat_window: 6            # W: s without a heartbeat before a robot is declared failed
+  crash_fraction: 0              # share of the robots that crash
+  crash_start: 60                # s, earliest crash
+  crash_end: 300                 # s, latest crash (>= crash_start)
+  recover_after: 0               # s after its crash a robot comes back; 0 = never
+  drain_fraction: 0              # share of the robots whose battery drops to 2% in the crash window
 allocator: hacfrl                # hacfrl (auction) | greedy (nearest idle) | optimal (LEMON) | roundrobin (LoRR 2023)
 sim:                             # simulation
   seed: 1                        # random seed

@@ -45,6 +45,16 @@ void Cell::on(Context& ctx, const Release& r) {
   (void)before;
 }
 
+void Cell::on(Context& ctx, const Purge& p) {
+  std::erase_if(queue_, [&](const Request& q) { return q.robot == p.robot; });
+  if (holder_ == p.robot && index_ != p.body) {
+    holder_ = no_robot;
+    holder_ref_ = ActorRef{};
+    grant_next(ctx);
+    if (holder_ != no_robot) tell_waiters(ctx);
+  }
+}
+
 void Cell::grant_next(Context& ctx) {
   if (queue_.empty()) return;
   const Request head = queue_.front();

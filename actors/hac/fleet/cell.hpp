@@ -18,7 +18,7 @@ namespace hac::fleet {
 
 class Cell {
  public:
-  using Handles = hac::Handles<Reserve, Release>;
+  using Handles = hac::Handles<Reserve, Release, Purge>;
 
   /// A cell, held from the start by `holder` (a robot standing on it) or by nobody.
   Cell(CellIndex index, RobotId holder = no_robot, ActorRef holder_ref = {})
@@ -26,6 +26,7 @@ class Cell {
 
   void on(Context& ctx, const Reserve& r);
   void on(Context& ctx, const Release& r);
+  void on(Context& ctx, const Purge& p);
 
   CellIndex index() const { return index_; }
   RobotId holder() const { return holder_; }

@@ -88,6 +88,18 @@ struct ReservationParams {
   bool reroute = true;              ///< a blocked robot first plans again around the robots it senses
 };
 
+/// Phase 3: heartbeats, failure detection, and fault injection.
+struct FaultParams {
+  bool heartbeats = true;          ///< robots send heartbeats; their home zone's edge server monitors them
+  double heartbeat_period = 2.0;   ///< s between a robot's heartbeats (the paper: 2 s)
+  double heartbeat_window = 6.0;   ///< W: s without a heartbeat after which a robot is declared failed
+  double crash_fraction = 0;       ///< share of the robots that crash (0 to 1)
+  double crash_start = 60;         ///< s: crashes happen at uniform times in [crash_start, crash_end]
+  double crash_end = 300;
+  double recover_after = 0;        ///< s after its crash a robot comes back (fresh state); 0 = never
+  double drain_fraction = 0;       ///< share of the robots whose battery drops to 2% at a time in the crash window
+};
+
 /// Which allocator assigns tasks (all use the same cost terms).
 enum class AllocatorKind : std::uint8_t {
   hacfrl,     ///< the distributed auction (Phase 1)
@@ -114,6 +126,7 @@ struct FleetConfig {
   TaskParams tasks;
   AuctionParams auction;
   ReservationParams reservation;
+  FaultParams faults;
   AllocatorKind allocator = AllocatorKind::hacfrl;
   SimParams sim;
   std::string output = "results.json";  ///< deterministic results ("" = none)

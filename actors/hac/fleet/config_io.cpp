@@ -300,6 +300,20 @@ void fields(V& v, R& r) {
   v.leaf("reroute", r.reroute, "a blocked robot first plans again around the robots it senses");
 }
 
+template <class V, Is<FaultParams> P>
+void fields(V& v, P& f) {
+  v.leaf("heartbeats", f.heartbeats, "robots send heartbeats to their home zone's edge server (failure detection)");
+  v.leaf("heartbeat_period", f.heartbeat_period, "s between a robot's heartbeats", positive);
+  v.leaf("heartbeat_window", f.heartbeat_window, "W: s without a heartbeat before a robot is declared failed",
+         positive);
+  v.leaf("crash_fraction", f.crash_fraction, "share of the robots that crash", unit_fraction);
+  v.leaf("crash_start", f.crash_start, "s, earliest crash", non_negative);
+  v.leaf("crash_end", f.crash_end, "s, latest crash (>= crash_start)", non_negative);
+  v.leaf("recover_after", f.recover_after, "s after its crash a robot comes back; 0 = never", non_negative);
+  v.leaf("drain_fraction", f.drain_fraction, "share of the robots whose battery drops to 2% in the crash window",
+         unit_fraction);
+}
+
 template <class V, Is<SimParams> S>
 void fields(V& v, S& s) {
   v.leaf("seed", s.seed, "random seed");
@@ -320,6 +334,7 @@ void fields(V& v, F& c) {
   v.section("tasks", c.tasks, "how tasks arrive");
   v.section("auction", c.auction, "Phase 1: the fast auction");
   v.section("reservation", c.reservation, "Phase 2: cell reservation and deadlocks");
+  v.section("faults", c.faults, "Phase 3: heartbeats, failure detection, fault injection");
   v.leaf("allocator", c.allocator,
          "hacfrl (auction) | greedy (nearest idle) | optimal (LEMON) | roundrobin (LoRR 2023)");
   v.section("sim", c.sim, "simulation");
@@ -836,6 +851,18 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
         invalid("auction.backoff_max", "is " + number_text(a.backoff_max) +
                                            ", less than auction.backoff_initial (" +
                                            number_text(a.backoff_initial) + ")"));
+
+  // Faults.
+  const FaultParams& f = c.faults;
+  if (f.crash_end < f.crash_start)
+    return std::unexpected(invalid("faults.crash_end", "is " + number_text(f.crash_end) +
+                                                           ", less than faults.crash_start (" +
+                                                           number_text(f.crash_start) + ")"));
+  if (f.heartbeat_window < f.heartbeat_period)
+    return std::unexpected(invalid("faults.heartbeat_window",
+                                   "is " + number_text(f.heartbeat_window) +
+                                       ", less than one heartbeat period (faults.heartbeat_period " +
+                                       number_text(f.heartbeat_period) + "): every robot would be declared failed"));
 
   // Allocator.
   if (c.allocator == AllocatorKind::roundrobin && c.map.kind != MapSource::Kind::lorr &&

@@ -10,9 +10,15 @@ namespace {
 double seconds(const Context& ctx) { return static_cast<double>(ctx.now().count()) * 1e-9; }
 }  // namespace
 
-SimDriver::SimDriver(World& world, RobotId robot, CellIndex start)
+SimDriver::SimDriver(World& world, RobotId robot, CellIndex start, double battery)
     : world_(world), robot_(robot), class_(world.robot_class(robot)), cell_(start),
-      battery_(class_.battery_capacity) {}
+      battery_(battery < 0 ? class_.battery_capacity : std::min(battery, class_.battery_capacity)) {}
+
+void SimDriver::inject_drain(Context& ctx, double joules_left) {
+  settle(ctx);
+  battery_ = std::clamp(joules_left, 0.0, battery_);
+  world_.robot_record(robot_).battery = static_cast<float>(battery_ / class_.battery_capacity);
+}
 
 void SimDriver::spend(double joules) {
   battery_ = std::max(0.0, battery_ - joules);

@@ -41,19 +41,27 @@ class Driver {
   virtual Completion charge(Context& ctx, double seconds) = 0;
   /// Accounts for what the body consumed while idle up to now.
   virtual void settle(Context& ctx) = 0;
+  /// Fault injection (simulation only): the battery drops to `joules_left`. A real driver
+  /// ignores it.
+  virtual void inject_drain(Context& ctx, double joules_left) {
+    (void)ctx;
+    (void)joules_left;
+  }
 };
 
 /// The built-in simulated body. Moves are instantaneous at tick boundaries (the robot actor
 /// calls move_to from its Step at a tick); energy follows the robot's class.
 class SimDriver final : public Driver {
  public:
-  SimDriver(World& world, RobotId robot, CellIndex start);
+  /// `battery` < 0: a full battery.
+  SimDriver(World& world, RobotId robot, CellIndex start, double battery = -1);
   CellIndex position() const override { return cell_; }
   double battery() const override { return battery_; }
   Completion move_to(Context& ctx, CellIndex next, double load_kg) override;
   Completion handle_load(Context& ctx) override;
   Completion charge(Context& ctx, double seconds) override;
   void settle(Context& ctx) override;
+  void inject_drain(Context& ctx, double joules_left) override;
 
  private:
   void spend(double joules);

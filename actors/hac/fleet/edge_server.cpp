@@ -55,8 +55,13 @@ void EdgeServer::on(Context& ctx, const CostDeadline& d) {
 }
 
 void EdgeServer::offer_next(Context& ctx) {
-  if (next_ >= replies_.size()) {  // nobody can take it: the victim keeps it
-    finish(ctx);
+  if (next_ >= replies_.size()) {
+    if (current_.victim_failed) {
+      // Nobody nearby can take it, and its robot is gone: back to the auction (Phase 1).
+      ctx.send(current_.task_actor, GiveBack{current_.task.id, current_.victim});
+      ++world_->failure_record(current_.victim).tasks_requeued;
+    }
+    finish(ctx);  // otherwise the victim keeps it
     return;
   }
   ctx.send(world_->robot_ref(replies_[next_].robot), Award{current_.task, current_.task_actor, replies_[next_].cost});
@@ -69,6 +74,16 @@ void EdgeServer::on(Context& ctx, const AwardReply& r) {
   if (!r.accepted) {
     ++next_;
     offer_next(ctx);
+    return;
+  }
+  if (current_.victim_failed) {  // the victim is gone: nothing to take back
+    ctx.send(current_.task_actor, Assigned{current_.task.id, r.robot, replies_[next_].cost});
+    ++reallocated_;
+    world_->count_reallocation();
+    FailureRecord& f = world_->failure_record(current_.victim);
+    ++f.tasks_reallocated;
+    f.reassigned_at = static_cast<double>(ctx.now().count()) * 1e-9;
+    finish(ctx);
     return;
   }
   // Take it from the victim first; tell the task actor once the victim has dropped it.
@@ -90,6 +105,73 @@ void EdgeServer::on(Context& ctx, const RevokeReply& r) {
     ++undone_;
   }
   finish(ctx);
+}
+
+void EdgeServer::on(Context& ctx, const Heartbeat& h) {
+  const double now = static_cast<double>(ctx.now().count()) * 1e-9;
+  auto [it, fresh] = watched_.try_emplace(h.robot);
+  Watch& w = it->second;
+  if (!fresh && h.incarnation < w.beat.incarnation) return;  // an old one, overtaken
+  if (w.failed) {
+    if (h.incarnation == w.beat.incarnation) {
+      // Declared failed, yet alive (it was cut off): what it held went to others. Tell it.
+      ++world_->failure_record(h.robot).false_alarms;
+      ctx.send(world_->robot_ref(h.robot), DeclaredFailed{h.incarnation});
+      return;  // it rejoins with a new incarnation
+    }
+    w.failed = false;  // back after a crash, with fresh state
+  }
+  w.last = now;
+  w.beat = h;
+  if (!ticking_) {
+    ticking_ = true;
+    const auto period = world_->config().faults.heartbeat_period;
+    ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(period * 0.5e9)), MonitorTick{});
+  }
+}
+
+void EdgeServer::on(Context& ctx, const MonitorTick&) {
+  const FaultParams& f = world_->config().faults;
+  const double now = static_cast<double>(ctx.now().count()) * 1e-9;
+  for (auto& [robot, w] : watched_)
+    if (!w.failed && now - w.last > f.heartbeat_window) declare_failed(ctx, w);
+  ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(f.heartbeat_period * 0.5e9)), MonitorTick{});
+}
+
+void EdgeServer::declare_failed(Context& ctx, Watch& w) {
+  const Heartbeat& h = w.beat;
+  w.failed = true;
+  const double now = static_cast<double>(ctx.now().count()) * 1e-9;
+  FailureRecord& rec = world_->failure_record(h.robot);
+  ++rec.failures;
+  rec.detected_at = now;
+  rec.failed_since = w.last;
+  // Its tasks: the unloaded ones to the robot of least Eq. 13 cost, the loaded ones lost.
+  for (std::uint32_t i = 0; i < std::min(h.task_count, Heartbeat::max_tasks); ++i) {
+    const HeldTask& t = h.tasks[i];
+    if (t.loaded) {
+      ++rec.tasks_lost;
+      ctx.send(t.actor, RobotFailed{t.info.id, h.robot});
+      continue;
+    }
+    on(ctx, DeadlockReport{h.robot, t.info, t.actor, 0, true});
+  }
+  // Its reservations: the ones it reported, and whatever it may have asked for since, around
+  // its body (which keeps its own cell).
+  const CellIndex body = world_->position(h.robot);
+  for (std::uint32_t i = 0; i < std::min(h.claim_count, Heartbeat::max_claims); ++i)
+    if (h.claim_cells[i] != body) ctx.send(world_->cell_ref(h.claim_cells[i], h.aerial), Purge{h.robot, body});
+  const mapping::GridMap& m = h.aerial ? world_->air_map() : world_->map();
+  const mapping::Cell at = m.cell(body);
+  constexpr std::int32_t reach = 4;
+  for (std::int32_t dr = -reach; dr <= reach; ++dr)
+    for (std::int32_t dc = -reach; dc <= reach; ++dc) {
+      if (std::abs(dr) + std::abs(dc) > reach) continue;
+      const mapping::Cell c{at.row + dr, at.col + dc};
+      if (!m.passable(c)) continue;
+      const ActorRef ref = world_->cell_ref(m.index(c), h.aerial);
+      if (ref) ctx.send(ref, Purge{h.robot, body});
+    }
 }
 
 void EdgeServer::finish(Context& ctx) {

@@ -10,8 +10,15 @@
 /// victim (Revoke) and, once the victim confirms it dropped the task (RevokeReply), tells the
 /// task actor (Assigned). A victim that has loaded the task meanwhile keeps it, and the new
 /// robot gets a Revoke instead. One reallocation at a time; further reports wait in order.
+///
+/// It is also the failure detector (Phase 3) of the robots that start in its zone: each
+/// sends it heartbeats; one silent for faults.heartbeat_window is declared failed, its
+/// unloaded tasks are reallocated here by the same Eq. 13 round (no Revoke: the victim is
+/// gone; if nobody nearby takes a task it goes back to the auction), the task actors of its
+/// loaded tasks are told, and the cells around it drop its reservations except its body's.
 
 #include <deque>
+#include <map>
 #include <vector>
 
 #include "hac/fleet/protocol.hpp"
@@ -23,7 +30,7 @@ class World;
 
 class EdgeServer {
  public:
-  using Handles = hac::Handles<DeadlockReport, CostReply, AwardReply, CostDeadline, RevokeReply>;
+  using Handles = hac::Handles<DeadlockReport, CostReply, AwardReply, CostDeadline, RevokeReply, Heartbeat, MonitorTick>;
 
   EdgeServer(World* world, std::uint32_t zone) : world_(world), zone_(zone) {}
 
@@ -32,6 +39,10 @@ class EdgeServer {
   void on(Context& ctx, const CostDeadline& d);
   void on(Context& ctx, const AwardReply& r);
   void on(Context& ctx, const RevokeReply& r);
+  /// Phase 3, as the monitor of the robots whose home zone this is: heartbeats in, and a
+  /// periodic check that declares a robot failed after faults.heartbeat_window without one.
+  void on(Context& ctx, const Heartbeat& h);
+  void on(Context& ctx, const MonitorTick& t);
 
   std::uint64_t reallocated() const { return reallocated_; }
   /// Reallocations undone: the victim had loaded the task before the Revoke came.
@@ -54,6 +65,16 @@ class EdgeServer {
   bool awaiting_revoke_ = false;   ///< the winner accepted; waiting for the victim's answer
   std::uint64_t reallocated_ = 0;
   std::uint64_t undone_ = 0;
+
+  // Phase 3: the robots this server monitors.
+  struct Watch {
+    double last = 0;  ///< s of the last heartbeat
+    bool failed = false;
+    Heartbeat beat;   ///< the last one
+  };
+  void declare_failed(Context& ctx, Watch& w);
+  std::map<RobotId, Watch> watched_;  ///< ordered: the check visits robots in id order
+  bool ticking_ = false;
 };
 
 }  // namespace hac::fleet

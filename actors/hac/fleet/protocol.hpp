@@ -233,6 +233,7 @@ struct DeadlockReport {
   TaskInfo task;
   ActorRef task_actor;
   std::uint32_t length = 0;
+  bool victim_failed = false;  ///< from the monitor: the victim is declared failed (no Revoke)
 };
 
 /// Edge server -> robots near a task: your Eq. 13 cost for it?
@@ -263,7 +264,72 @@ struct RevokeReply {
   bool dropped = false;
 };
 
+// ---- Phase 3: heartbeats, failure detection and recovery --------------------------------
+
+/// One task a robot holds, as its heartbeat reports it.
+struct HeldTask {
+  TaskInfo info;
+  ActorRef actor;       ///< the task actor
+  bool loaded = false;  ///< the load is on board (it cannot be given to another robot)
+};
+
+/// Robot -> the edge server of its home zone (its monitor), every faults.heartbeat_period:
+/// alive, where, and what it holds (so that the monitor can reallocate and release if it
+/// stops hearing it).
+struct Heartbeat {
+  static constexpr std::string_view hac_type_name = "fleet.Heartbeat";
+  static constexpr std::uint32_t max_tasks = 8;
+  static constexpr std::uint32_t max_claims = 8;
+  RobotId robot = no_robot;
+  std::uint32_t incarnation = 0;  ///< bumped when the robot comes back after a crash or a failure verdict
+  CellIndex cell = 0;
+  bool aerial = false;
+  float battery = 1;
+  std::uint32_t task_count = 0;
+  HeldTask tasks[max_tasks];
+  std::uint32_t claim_count = 0;  ///< reservations beyond the body's cell
+  CellIndex claim_cells[max_claims]{};
+  std::uint32_t claim_tickets[max_claims]{};
+};
+
+/// Monitor -> a robot it had declared failed and hears again in the same incarnation (it
+/// was cut off, not dead): its unloaded tasks went to others; drop them and rejoin.
+struct DeclaredFailed {
+  static constexpr std::string_view hac_type_name = "fleet.DeclaredFailed";
+  std::uint32_t incarnation = 0;
+};
+
+/// Monitor -> a task actor whose load is on a robot declared failed: it will not be
+/// delivered (unless that robot turns out to be alive); the task expires at its deadline.
+struct RobotFailed {
+  static constexpr std::string_view hac_type_name = "fleet.RobotFailed";
+  TaskId task = 0;
+  RobotId robot = no_robot;
+};
+
+/// Monitor -> the cells around a robot declared failed: drop its grants and requests, except
+/// the cell its body stands on (the body stays an obstacle until removed).
+struct Purge {
+  static constexpr std::string_view hac_type_name = "fleet.Purge";
+  RobotId robot = no_robot;
+  CellIndex body = 0;
+};
+
+/// Fault injection (the simulation -> a robot, not over the radio).
+struct Crash {
+  static constexpr std::string_view hac_type_name = "fleet.Crash";
+};
+struct Drain {
+  static constexpr std::string_view hac_type_name = "fleet.Drain";
+  float to = 0.02f;  ///< battery fraction left
+};
+
 // ---- Self-addressed timers ------------------------------------------------------------
+
+/// Robot -> itself: send the next heartbeat.
+struct HeartbeatTick {};
+/// Edge server -> itself: check the robots it monitors.
+struct MonitorTick {};
 
 /// Robot -> itself at a tick boundary: move one cell, or continue handling / charging.
 struct Step {

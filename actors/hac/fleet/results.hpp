@@ -80,6 +80,18 @@ struct Results {
   double reservation_messages_per_robot_tick = 0;  ///< Reserve/Release/Granted/Waiting
   double detection_messages_per_robot_tick = 0;    ///< probes and verifications
 
+  // Phase 3: failures (heartbeat monitors) and injected faults.
+  bool heartbeats = false;
+  std::uint64_t robots_crashed = 0;        ///< injected crashes
+  std::uint64_t robots_recovered = 0;      ///< crashed robots that came back
+  std::uint64_t failures_detected = 0;     ///< failure verdicts of the monitors
+  std::uint64_t false_alarms = 0;          ///< verdicts on robots heard again in the same incarnation
+  std::uint64_t tasks_reallocated_after_failure = 0;  ///< to the Eq. 13 minimum
+  std::uint64_t tasks_requeued_after_failure = 0;     ///< nobody nearby: back to the auction
+  std::uint64_t tasks_lost_with_robot = 0;  ///< loaded on a failed robot: expire at the deadline
+  Distribution detection_time;             ///< s from a crash to its verdict
+  Distribution recovery_time;              ///< s from a crash to its last task reassigned
+
   // Messages by type (fleet protocol plus runtime totals).
   std::map<std::string, MessageCount> messages;
   std::uint64_t messages_total = 0;

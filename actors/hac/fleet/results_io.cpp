@@ -317,6 +317,19 @@ std::ostream& write_results_json(const Results& r, std::ostream& out) {
   j.field("detection_messages_per_robot_tick", r.detection_messages_per_robot_tick);
   j.close();
 
+  j.open("phase3");
+  j.field("heartbeats", r.heartbeats);
+  j.field("robots_crashed", r.robots_crashed);
+  j.field("robots_recovered", r.robots_recovered);
+  j.field("failures_detected", r.failures_detected);
+  j.field("false_alarms", r.false_alarms);
+  j.field("tasks_reallocated_after_failure", r.tasks_reallocated_after_failure);
+  j.field("tasks_requeued_after_failure", r.tasks_requeued_after_failure);
+  j.field("tasks_lost_with_robot", r.tasks_lost_with_robot);
+  j.distribution("detection_time", r.detection_time);
+  j.distribution("recovery_time", r.recovery_time);
+  j.close();
+
   j.open("messages");
   j.field("messages_total", r.messages_total);
   j.field("dead_letters", r.dead_letters);
@@ -429,6 +442,19 @@ std::string summary_table(const Results& r, const WallStats& w) {
     t.row("reservation messages", human(r.reservation_messages_per_robot_tick),
           "per robot per tick");
     t.row("detection messages", human(r.detection_messages_per_robot_tick), "per robot per tick");
+  }
+
+  if (r.heartbeats && (r.robots_crashed > 0 || r.failures_detected > 0)) {
+    t.section("Phase 3 (failures)");
+    t.row("robots crashed", std::to_string(r.robots_crashed), std::to_string(r.robots_recovered) + " came back");
+    t.row("failures detected", std::to_string(r.failures_detected),
+          std::to_string(r.false_alarms) + " false alarms");
+    t.row("detection time", human(r.detection_time.mean) + " s", "mean; " + spread(r.detection_time, "s"));
+    t.row("recovery time", human(r.recovery_time.mean) + " s",
+          "crash to its last task reassigned; " + spread(r.recovery_time, "s"));
+    t.row("tasks reallocated", std::to_string(r.tasks_reallocated_after_failure),
+          std::to_string(r.tasks_requeued_after_failure) + " back to the auction");
+    t.row("tasks lost", std::to_string(r.tasks_lost_with_robot), "load on board of a failed robot");
   }
 
   t.section("Messages");

@@ -11,8 +11,102 @@ double move_energy(const RobotClass& c, double cells, double kg) {
   return cells * (c.energy_per_cell + c.energy_per_cell_per_kg * kg);
 }
 
-Robot::Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver)
-    : env_(env), id_(id), class_(&env.world->robot_class(id)), driver_(std::move(driver)) {}
+Robot::Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver, std::uint32_t incarnation)
+    : env_(env), id_(id), class_(&env.world->robot_class(id)), driver_(std::move(driver)), incarnation_(incarnation) {}
+
+// ---- Phase 3: heartbeats and faults ------------------------------------------------------
+
+void Robot::on_start(Context& ctx) {
+  if (incarnation_ > 0 && reserving()) {
+    // Back after a crash: the body's cell is still ours (nobody else could enter it); ask
+    // for it again to get a ticket of this incarnation.
+    current_ticket_ = next_ticket_++;
+    ctx.send(cell_ref(driver_->position()),
+             Reserve{id_, driver_->position(), send_stamp(), 0.0f, current_ticket_});
+  }
+  if (!env_.faults || !env_.faults->heartbeats) return;
+  // The first beat at once (the monitor learns the robot), the next ones staggered by id
+  // over one period so that a fleet does not beat in step.
+  send_heartbeat(ctx);
+  const double period = env_.faults->heartbeat_period;
+  const double offset = period * static_cast<double>(id_ % 64) / 64.0;
+  ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>((period + offset) * 1e9)), HeartbeatTick{});
+}
+
+bool Robot::loaded() const {
+  if (!current_) return false;
+  if (charge_then_drop_) return true;
+  return mode_ == Mode::to_drop || mode_ == Mode::at_drop || (mode_ == Mode::making_way && resume_ == Mode::to_drop);
+}
+
+void Robot::send_heartbeat(Context& ctx) {
+  Heartbeat h;
+  h.robot = id_;
+  h.incarnation = incarnation_;
+  h.cell = driver_->position();
+  h.aerial = class_->aerial;
+  h.battery = static_cast<float>(battery_fraction());
+  auto add = [&](const Job& j, bool on_board) {
+    if (!j.task || h.task_count >= Heartbeat::max_tasks) return;
+    h.tasks[h.task_count++] = HeldTask{j.info, j.task, on_board};
+  };
+  if (current_) add(*current_, loaded());
+  for (const Job& j : queue_) add(j, false);
+  for (const Claim& c : claims_) {
+    if (h.claim_count >= Heartbeat::max_claims) break;
+    h.claim_cells[h.claim_count] = c.cell;
+    h.claim_tickets[h.claim_count++] = c.ticket;
+  }
+  ctx.send(env_.world->monitor_ref(id_), h);
+}
+
+void Robot::on(Context& ctx, const HeartbeatTick&) {
+  if (mode_ == Mode::dead) return;  // a dead robot is silent: the monitor will notice
+  send_heartbeat(ctx);
+  ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(env_.faults->heartbeat_period * 1e9)),
+               HeartbeatTick{});
+}
+
+void Robot::on(Context& ctx, const Crash&) {
+  // A crash: the robot stops at once, where it stands, holding what it held. Its actor
+  // stops too (messages to it are dead letters); the monitor finds out by its silence.
+  RobotRecord& rec = env_.world->robot_record(id_);
+  rec.crashed_at = now_s(ctx);
+  ++rec.crashes;
+  rec.activity = RobotActivity::dead;
+  mode_ = Mode::dead;
+  env_.world->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::crash), id_, driver_->position(), 0,
+                      ctx.self_logical()});
+  ctx.stop();
+}
+
+void Robot::on(Context& ctx, const Drain& d) {
+  if (mode_ == Mode::dead) return;
+  driver_->inject_drain(ctx, d.to * class_->battery_capacity);
+}
+
+void Robot::on(Context& ctx, const DeclaredFailed& d) {
+  if (d.incarnation != incarnation_ || mode_ == Mode::dead) return;
+  // The monitor gave up on us (we were cut off): our unloaded tasks have new robots. Drop
+  // them, keep a load that is on board (its task knows and still takes the delivery), and
+  // rejoin under a new incarnation.
+  ++incarnation_;
+  queue_.clear();
+  if (current_ && !loaded()) {
+    current_.reset();
+    if (reserving()) {
+      path_.resize(path_pos_ + 1);
+      release_claims(ctx, false);
+      unblock(ctx);
+    }
+    backing_off_ = false;
+    ++backoff_epoch_;
+    mode_ = Mode::idle;
+    start_next(ctx);
+  }
+  send_heartbeat(ctx);
+  report_status(ctx);
+}
 
 double Robot::now_s(const Context& ctx) const { return static_cast<double>(ctx.now().count()) * 1e-9; }
 
@@ -121,6 +215,8 @@ void Robot::on(Context& ctx, const Award& a) {
   });
   queue_.insert(pos, j);
   env_.world->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::award), a.task.id, id_, a.cost, ctx.self_logical()});
+  // The monitor must know every task we hold, not only those of the last periodic beat.
+  if (env_.faults && env_.faults->heartbeats) send_heartbeat(ctx);
   if (mode_ == Mode::idle && !current_) start_next(ctx);
   report_status(ctx);
 }
@@ -316,6 +412,7 @@ void Robot::on(Context& ctx, const Step& s) {
     case Mode::at_pickup: {
       load_kg_ = current_->info.payload;
       start_leg(ctx, current_->info.drop, Mode::to_drop);
+      if (env_.faults && env_.faults->heartbeats) send_heartbeat(ctx);  // loaded: it cannot go to another robot
       return;
     }
     case Mode::at_drop:
@@ -359,6 +456,7 @@ void Robot::arrive(Context& ctx) {
       if (handling == 0) {  // no handling time (LoRR errands): on at once
         load_kg_ = current_->info.payload;
         start_leg(ctx, current_->info.drop, Mode::to_drop);
+        if (env_.faults && env_.faults->heartbeats) send_heartbeat(ctx);
       } else {
         schedule_step(ctx, handling);
       }

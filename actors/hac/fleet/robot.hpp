@@ -31,6 +31,7 @@ struct RobotEnv {
   const TaskParams* tasks = nullptr;
   const BidAdjustment* phi = nullptr;
   ActorRef dispatcher;  ///< valid with a central allocator: send it RobotStatus
+  const FaultParams* faults = nullptr;  ///< Phase 3 (null: no heartbeats)
 };
 
 /// A task the robot has accepted.
@@ -51,9 +52,18 @@ double move_energy(const RobotClass& c, double cells, double kg);
 class Robot {
  public:
   using Handles = hac::Handles<Announce, Award, Step, DriverEvent, Granted, Waiting, Probe, Yield, MakeWay,
-                               BackoffOver, CostQuery, Revoke>;  // and it sends GiveBack to tasks
+                               BackoffOver, CostQuery, Revoke, HeartbeatTick, Crash, Drain,
+                               DeclaredFailed>;  // and it sends GiveBack to tasks
 
-  Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver);
+  /// `incarnation` > 0: the robot comes back after a crash, holding only its body's cell.
+  Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver, std::uint32_t incarnation = 0);
+
+  void on_start(Context& ctx);
+  /// Phase 3: heartbeats to the monitor, injected faults, a failure verdict it survived.
+  void on(Context& ctx, const HeartbeatTick& t);
+  void on(Context& ctx, const Crash& c);
+  void on(Context& ctx, const Drain& d);
+  void on(Context& ctx, const DeclaredFailed& d);
 
   void on(Context& ctx, const Announce& a);
   void on(Context& ctx, const Award& a);
@@ -146,6 +156,9 @@ class Robot {
   /// Drops task `t` if it is queued or not loaded yet; false if the load is on board (or the
   /// task is not ours).
   bool drop_job(Context& ctx, TaskId t);
+  /// The current job's load is on board.
+  bool loaded() const;
+  void send_heartbeat(Context& ctx);
   void record_wait_end(Context& ctx);
 
   RobotEnv env_;
@@ -189,6 +202,9 @@ class Robot {
   std::uint32_t edge_round_ = 0;
   std::uint64_t next_energy_check_ = 0;  ///< tick of the next "can I still afford it" check
   bool charge_then_drop_ = false;        ///< charging with a load on board
+
+  // Phase 3.
+  std::uint32_t incarnation_ = 0;
 };
 
 }  // namespace hac::fleet

@@ -225,20 +225,72 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     if (any_aerial)
       world.set_cell_ref(c, true, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c) ^ 0xA1Aull}, c, air_at[c]));
   }
-  if (cfg.reservation.enabled)
-    for (std::uint32_t z = 0; z < world.zone_count(); ++z)
-      world.set_edge_ref(z, sys.spawn_with<EdgeServer>(SpawnOptions{singleton_logical(100 + z)}, &world, z));
+  // Edge servers: Phase 2 reallocation, and the Phase 3 monitors of the robots of their zone.
+  for (std::uint32_t z = 0; z < world.zone_count(); ++z)
+    world.set_edge_ref(z, sys.spawn_with<EdgeServer>(SpawnOptions{singleton_logical(100 + z)}, &world, z));
 
   const ZeroAdjustment zero;
   const BidAdjustment* phi = hooks.phi ? hooks.phi.get() : &zero;
   ActorRef dispatcher;
   if (cfg.allocator == AllocatorKind::greedy || cfg.allocator == AllocatorKind::optimal)
     dispatcher = sys.spawn_with<Dispatcher>(SpawnOptions{singleton_logical(1)}, &world, cfg.allocator);
-  RobotEnv env{&world, &cfg.auction, &cfg.reservation, &cfg.sim, &cfg.tasks, phi, dispatcher};
+  RobotEnv env{&world, &cfg.auction, &cfg.reservation, &cfg.sim, &cfg.tasks, phi, dispatcher, &cfg.faults};
   for (RobotId r = 0; r < cfg.robots; ++r) {
     auto driver = std::make_unique<SimDriver>(world, r, starts[r]);
     world.set_robot_ref(r, sys.spawn_with<Robot>(SpawnOptions{robot_logical(r)}, env, r, std::move(driver)));
   }
+  // Phase 3 fault injection, drawn up front from the seed: who crashes (or is drained) when,
+  // and when a crashed robot comes back.
+  struct Fault {
+    std::uint64_t tick;
+    RobotId robot;
+    enum class Kind : std::uint8_t { crash, drain, recover } kind;
+    bool operator<(const Fault& o) const {
+      return tick != o.tick ? tick < o.tick : robot != o.robot ? robot < o.robot : kind < o.kind;
+    }
+  };
+  std::vector<Fault> faults;
+  {
+    const FaultParams& f = cfg.faults;
+    SplitMix64 frng(detail::mix64(cfg.sim.seed ^ 0x6661756C74ull /* "fault" */));
+    std::vector<RobotId> order(cfg.robots);
+    for (RobotId r = 0; r < cfg.robots; ++r) order[r] = r;
+    for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[frng.below(i)]);
+    const auto crashes = static_cast<std::size_t>(std::llround(f.crash_fraction * static_cast<double>(cfg.robots)));
+    const auto drains = std::min(cfg.robots - crashes,
+                                 static_cast<std::size_t>(std::llround(f.drain_fraction * static_cast<double>(cfg.robots))));
+    auto tick_at = [&](double s) { return std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::ceil(s / world.tick_seconds()))); };
+    for (std::size_t i = 0; i < crashes + drains; ++i) {
+      const double at = f.crash_start + frng.uniform() * (f.crash_end - f.crash_start);
+      const bool crash = i < crashes;
+      faults.push_back({tick_at(at), order[i], crash ? Fault::Kind::crash : Fault::Kind::drain});
+      if (crash && f.recover_after > 0) faults.push_back({tick_at(at + f.recover_after), order[i], Fault::Kind::recover});
+    }
+    std::sort(faults.begin(), faults.end());
+  }
+  std::size_t next_fault = 0;
+  std::vector<std::uint32_t> incarnation(cfg.robots, 0);
+  auto inject = [&](std::uint64_t tick) {
+    for (; next_fault < faults.size() && faults[next_fault].tick <= tick; ++next_fault) {
+      const Fault& f = faults[next_fault];
+      switch (f.kind) {
+        case Fault::Kind::crash: sys.send(world.robot_ref(f.robot), Crash{}); break;
+        case Fault::Kind::drain: sys.send(world.robot_ref(f.robot), Drain{}); break;
+        case Fault::Kind::recover: {
+          // A fresh robot actor in the old body, at the cell it stopped in, with the energy
+          // it had: nothing of its former state survives.
+          const std::uint32_t inc = ++incarnation[f.robot];
+          const double joules = world.robot_record(f.robot).battery * world.robot_class(f.robot).battery_capacity;
+          auto driver = std::make_unique<SimDriver>(world, f.robot, world.position(f.robot), joules);
+          world.robot_record(f.robot).activity = RobotActivity::idle;
+          world.set_robot_ref(f.robot, sys.spawn_with<Robot>(SpawnOptions{robot_logical(f.robot) ^ detail::mix64(inc)},
+                                                             env, f.robot, std::move(driver), inc));
+          break;
+        }
+      }
+    }
+  };
+
   const bool round_robin = cfg.allocator == AllocatorKind::roundrobin;
   const std::size_t total_tasks = round_robin ? 0 : tasks.size();  // lifelong: as many as revealed
   sys.spawn_with<TaskSource>(SpawnOptions{singleton_logical(2)}, &world, &cfg.auction, dispatcher, std::move(tasks),
@@ -258,6 +310,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   while (k < horizon_ticks) {
     ++k;
     const auto t0 = std::chrono::steady_clock::now();
+    inject(k);
     sys.run(Time{static_cast<std::int64_t>(std::llround(static_cast<double>(k) * dt * 1e9))});
     world.commit_tick(k);
     tick_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
@@ -316,8 +369,22 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   r.completion_time = summarise(std::move(completion));
   r.auction_latency = summarise(std::move(latency));
   std::uint64_t tasks_with_deadlock = 0;
+  r.heartbeats = cfg.faults.heartbeats;
+  std::vector<double> detection, recovery;
   for (RobotId i = 0; i < cfg.robots; ++i) {
     const RobotRecord& rr = world.robot_record(i);
+    const FailureRecord& fr = world.failure_record(i);
+    r.robots_crashed += rr.crashes;
+    r.robots_recovered += incarnation[i];
+    r.failures_detected += fr.failures;
+    r.false_alarms += fr.false_alarms;
+    r.tasks_reallocated_after_failure += fr.tasks_reallocated;
+    r.tasks_requeued_after_failure += fr.tasks_requeued;
+    r.tasks_lost_with_robot += fr.tasks_lost;
+    if (rr.crashed_at >= 0 && fr.detected_at >= rr.crashed_at) {
+      detection.push_back(fr.detected_at - rr.crashed_at);
+      recovery.push_back(std::max(fr.reassigned_at, fr.detected_at) - rr.crashed_at);
+    }
     r.energy_total_j += rr.energy_used;
     r.distance_cells += rr.cells_moved;
     r.charging_trips += rr.charging_trips;
@@ -326,6 +393,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     r.longest_wait = std::max(r.longest_wait, rr.longest_wait);
     tasks_with_deadlock += rr.tasks_with_deadlock;
   }
+  r.detection_time = summarise(std::move(detection));
+  r.recovery_time = summarise(std::move(recovery));
   const std::uint64_t completed = r.tasks_completed_on_time + r.tasks_completed_late;
   r.energy_per_task_j = completed ? r.energy_total_j / static_cast<double>(completed) : 0;
   r.vertex_conflicts = world.vertex_conflicts();

@@ -165,8 +165,19 @@ void Task::on(Context& ctx, const Delivered& d) {
   ctx.stop();
 }
 
+void Task::on(Context& ctx, const RobotFailed& f) {
+  TaskRecord& rec = world_->task_record(info_.id);
+  if (done_ || !awarded_ || rec.robot != f.robot) return;
+  lost_ = true;
+  world_->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::lost), info_.id, f.robot, 0, ctx.self_logical()});
+  if (now_s(ctx) >= info_.deadline) on(ctx, DeadlineReached{});
+}
+
 void Task::on(Context& ctx, const DeadlineReached&) {
-  if (done_ || awarded_) return;  // an awarded task is still delivered, late if need be
+  // An awarded task is still delivered, late if need be, unless its load went down with a
+  // failed robot.
+  if (done_ || (awarded_ && !lost_)) return;
+  if (lost_) world_->task_record(info_.id).lost = true;
   done_ = true;
   world_->task_record(info_.id).state = TaskRecord::State::expired;
   world_->count_expired();

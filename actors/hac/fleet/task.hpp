@@ -18,7 +18,8 @@ class World;
 
 class Task {
  public:
-  using Handles = hac::Handles<Bid, AwardReply, Delivered, Assigned, GiveBack, BidDeadline, Reannounce, DeadlineReached>;
+  using Handles = hac::Handles<Bid, AwardReply, Delivered, Assigned, GiveBack, BidDeadline, Reannounce, DeadlineReached,
+                               RobotFailed>;
 
   /// A task of `info`. With a `dispatcher` it registers there; with a `preassigned` robot
   /// (League of Robot Runners round robin) it goes straight to that robot and tells
@@ -35,6 +36,8 @@ class Task {
   void on(Context& ctx, const BidDeadline& d);
   void on(Context& ctx, const Reannounce& r);
   void on(Context& ctx, const DeadlineReached&);
+  /// Phase 3: the robot carrying my load was declared failed.
+  void on(Context& ctx, const RobotFailed& f);
 
  private:
   void announce(Context& ctx);
@@ -52,6 +55,7 @@ class Task {
   bool collecting_ = false;
   bool awarded_ = false;
   bool done_ = false;
+  bool lost_ = false;  ///< the load is on a robot declared failed: expire at the deadline
   double backoff_ = 0;
   std::vector<Bid> bids_;       ///< this round's bids
   std::size_t next_bid_ = 0;    ///< the next one to award after a decline

@@ -22,6 +22,8 @@ std::string_view event_name(EventKind k) {
     case EventKind::delivered: return "delivered";
     case EventKind::expired: return "expired";
     case EventKind::charge: return "charge";
+    case EventKind::crash: return "crash";
+    case EventKind::lost: return "lost";
   }
   return "?";
 }
@@ -164,6 +166,9 @@ World::World(std::shared_ptr<const mapping::GridMap> map, const FleetConfig& cfg
   zone_rows_ = (static_cast<std::uint32_t>(map_->rows()) + zone_size_ - 1) / zone_size_;
   zone_cols_ = (static_cast<std::uint32_t>(map_->cols()) + zone_size_ - 1) / zone_size_;
   edges_.resize(zone_rows_ * zone_cols_);
+  failure_records_.resize(robot_class_.size());
+  home_zone_.resize(robot_class_.size());
+  for (RobotId r = 0; r < robot_class_.size(); ++r) home_zone_[r] = zone_of(pos_[r]);
 }
 
 World::~World() { close_trace(); }

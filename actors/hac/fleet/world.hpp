@@ -41,8 +41,22 @@ struct RobotRecord {
   double seconds_waiting = 0;             ///< blocked on cells held by others
   double longest_wait = 0;
   bool depleted = false;
+  double crashed_at = -1;   ///< s of its (last) injected crash, -1 if none
+  std::uint32_t crashes = 0;
   RobotActivity activity = RobotActivity::idle;
   float battery = 1;
+};
+
+/// What the robot's monitor (the edge server of its home zone) saw (written by it only).
+struct FailureRecord {
+  double detected_at = -1;      ///< s when it was (last) declared failed
+  double failed_since = -1;     ///< s of the last heartbeat before that verdict
+  double reassigned_at = -1;    ///< s when the last of its reallocated tasks found a new robot
+  std::uint32_t failures = 0;   ///< verdicts
+  std::uint32_t false_alarms = 0;  ///< verdicts for a robot heard again in the same incarnation
+  std::uint32_t tasks_reallocated = 0;
+  std::uint32_t tasks_requeued = 0;  ///< nobody nearby took it: back to the auction
+  std::uint32_t tasks_lost = 0;      ///< the load was on board
 };
 
 /// What a task leaves behind (written by its actor only).
@@ -58,6 +72,7 @@ struct TaskRecord {
   double energy = 0;
   std::uint32_t announcements = 0;
   std::uint32_t bids = 0;
+  bool lost = false;  ///< expired because its load was on a robot declared failed
   std::uint32_t rejections = 0;
   /// Wall clock (steady, ns) at the first announcement and at the award: how long the
   /// decision took in real time. Not deterministic; reported in WallStats only.
@@ -76,7 +91,7 @@ struct WorldEvent {
   std::uint64_t order = 0;  ///< sender-side sequence: sorts ties deterministically
 };
 
-enum class EventKind : std::uint8_t { task_created, announce, award, decline, delivered, expired, charge };
+enum class EventKind : std::uint8_t { task_created, announce, award, decline, delivered, expired, charge, crash, lost };
 std::string_view event_name(EventKind k);
 
 class World {
@@ -148,6 +163,8 @@ class World {
   // ---- directory of the reservation points and zone servers (set at setup) ----
   void set_cell_ref(CellIndex c, bool aerial, ActorRef ref) { (aerial ? air_cells_ : cells_)[c] = ref; }
   ActorRef cell_ref(CellIndex c, bool aerial) const { return (aerial ? air_cells_ : cells_)[c]; }
+  /// The monitor of robot r: the edge server of the zone it started in.
+  ActorRef monitor_ref(RobotId r) const { return edges_[home_zone_[r]]; }
   /// Zones are squares of reservation.zone_size cells, numbered row by row.
   std::uint32_t zone_of(CellIndex c) const;
   std::uint32_t zone_count() const { return zone_rows_ * zone_cols_; }
@@ -176,6 +193,8 @@ class World {
   // ---- records ----
   RobotRecord& robot_record(RobotId r) { return robot_records_[r]; }
   const RobotRecord& robot_record(RobotId r) const { return robot_records_[r]; }
+  FailureRecord& failure_record(RobotId r) { return failure_records_[r]; }
+  const FailureRecord& failure_record(RobotId r) const { return failure_records_[r]; }
   /// The record of task t. Records live in fixed chunks, so one never moves: the task source
   /// (one actor) creates them in id order with add_task_record while other actors read and
   /// write theirs.
@@ -233,6 +252,7 @@ class World {
   std::vector<CellIndex> charger_of_[2];
 
   std::vector<RobotRecord> robot_records_;
+  std::vector<FailureRecord> failure_records_;
   static constexpr std::size_t task_chunk = 4096;
   std::vector<std::unique_ptr<TaskRecord[]>> task_chunks_;  // reserved up front: never reallocates
   std::vector<std::atomic<TaskRecord*>> task_chunk_ptrs_;
@@ -243,6 +263,7 @@ class World {
       by_yield_{0}, by_edge_{0}, reallocations_{0};
   std::vector<ActorRef> cells_, air_cells_, edges_;
   std::uint32_t zone_size_ = 32, zone_rows_ = 1, zone_cols_ = 1;
+  std::vector<std::uint32_t> home_zone_;
 
   std::vector<std::unique_ptr<EventBuffer>> event_buffers_;
   std::mutex event_buffers_mutex_;  // registering a thread's buffer only

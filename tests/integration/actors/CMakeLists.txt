@@ -3,3 +3,9 @@ hac_add_gtest(fleet_deadlock_tests
   LIBS hac::fleet
   LABELS "integration;actors")
 
+find_package(nlohmann_json 3 REQUIRED)
+hac_add_gtest(fleet_fault_tests
+  SOURCES faults_test.cpp
+  LIBS hac::fleet nlohmann_json::nlohmann_json
+  LABELS "integration;actors"
+  TIMEOUT 300)

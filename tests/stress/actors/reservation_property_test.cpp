@@ -302,6 +302,44 @@ RC_GTEST_PROP(ReservationProperty, SameSeedSameResultsAtOneAndTwoThreads, ()) {
   RC_ASSERT(json[0] == json[1]);
 }
 
+/// Phase 3 under random fault mixes: crashes (some coming back), drained batteries, on
+/// random warehouses. Every task is still accounted for, bodies never collide, every crash
+/// is detected, and the run is the same at 1 and 2 worker threads.
+RC_GTEST_PROP(FaultProperty, RandomFaultMixesKeepConservationSafetyAndDeterminism, ()) {
+  const mapping::WarehouseParams wp = random_warehouse(1, 3);
+  auto map = mapping::generate_warehouse(wp);
+  RC_ASSERT(map.has_value());
+  FleetConfig cfg = random_fleet(map->passable_count(), *rc::gen::arbitrary<bool>());
+  cfg.map.kind = MapSource::Kind::generated;
+  cfg.map.warehouse = wp;
+  cfg.faults.crash_fraction = draw_of<double>({0.1, 0.3, 0.5});
+  cfg.faults.drain_fraction = draw_of<double>({0.0, 0.1});
+  cfg.faults.crash_start = 5;
+  cfg.faults.crash_end = draw_of<double>({20.0, 60.0});
+  cfg.faults.recover_after = draw_of<double>({0.0, 15.0, 40.0});
+  // Long enough for every crash, its detection and its comeback.
+  cfg.sim.duration = cfg.faults.crash_end + cfg.faults.recover_after + 60;
+  std::vector<std::string> json;
+  for (unsigned threads : {1u, 2u}) {
+    cfg.sim.threads = threads;
+    auto out = run_simulation(cfg);
+    RC_ASSERT(out.has_value());
+    const Results& r = out->results;
+    RC_LOG() << "robots " << cfg.robots << ", crash " << cfg.faults.crash_fraction << ", recover "
+             << cfg.faults.recover_after << ": " << conservation_equation(r) << ", crashed " << r.robots_crashed
+             << ", detected " << r.failures_detected << "\n";
+    RC_ASSERT(r.vertex_conflicts + r.edge_conflicts == 0u);
+    RC_ASSERT(conservation_holds(r));
+    RC_ASSERT(r.robots_crashed == static_cast<std::uint64_t>(std::llround(cfg.faults.crash_fraction * static_cast<double>(cfg.robots))));
+    // Every crash is detected (each crash happens well before the end of the run).
+    RC_ASSERT(r.failures_detected >= r.robots_crashed);
+    std::ostringstream os;
+    write_results_json(r, os);
+    json.push_back(os.str());
+  }
+  RC_ASSERT(json[0] == json[1]);
+}
+
 /// Eventual completion, measured on a fixed set of cases. Phase 2 does not guarantee it on
 /// every map (docs/design/phase2.md, "Limits": one-wide rings and dead ends can keep a few
 /// robots giving way to each other until the horizon); this replays 300 generated

@@ -45,7 +45,7 @@ class FixedDriver final : public Driver {
 /// except Revoke, which it answers itself: dropped (or kept, when `keeps_load`).
 struct FakeRobot {
   bool keeps_load = false;
-  using Handles = hac::Handles<CostQuery, Award, Revoke, Probe, MakeWay, Granted, Waiting>;
+  using Handles = hac::Handles<CostQuery, Award, Revoke, Probe, MakeWay, Granted, Waiting, DeclaredFailed>;
   std::vector<CostQuery> queries;
   std::vector<Award> awards;
   std::vector<Revoke> revokes;
@@ -59,17 +59,21 @@ struct FakeRobot {
   void on(const MakeWay&) {}
   void on(const Granted&) {}
   void on(const Waiting&) {}
+  void on(const DeclaredFailed&) {}
 };
 
 /// The task actor's stand-in: keeps Assigned and Delivered.
 struct FakeTask {
-  using Handles = hac::Handles<Assigned, Delivered, AwardReply, GiveBack>;
+  using Handles = hac::Handles<Assigned, Delivered, AwardReply, GiveBack, RobotFailed>;
   std::vector<Assigned> assigned;
   std::vector<Delivered> delivered;
+  std::vector<RobotFailed> failed;
+  std::vector<GiveBack> given_back;
+  void on(const RobotFailed& f) { failed.push_back(f); }
   void on(const Assigned& a) { assigned.push_back(a); }
   void on(const Delivered& d) { delivered.push_back(d); }
   void on(const AwardReply&) {}
-  void on(const GiveBack&) {}
+  void on(const GiveBack& g) { given_back.push_back(g); }
 };
 
 /// Sends one robot one Award at start (to give it a job, so that its queue term is not 0).
@@ -402,6 +406,97 @@ TEST(EdgeServer, VictimThatLoadedTheTaskKeepsItAndTheNewRobotIsRevoked) {
   EXPECT_EQ(b.server().reallocated(), 0u);
   EXPECT_EQ(b.server().undone(), 1u);
   EXPECT_EQ(b.fake(0).revokes.size(), 1u);
+}
+
+// ---- Phase 3: the monitor ------------------------------------------------------------------
+
+/// Virtual time on by `d` in 100 ms steps, every message of each step handled.
+void pass(Bench& b, std::chrono::milliseconds d) {
+  for (auto t = std::chrono::milliseconds(0); t < d; t += std::chrono::milliseconds(100)) {
+    b.fx.advance_time(std::chrono::milliseconds(100));
+    b.fx.run();
+  }
+}
+
+Heartbeat beat(RobotId robot, CellIndex cell, std::vector<HeldTask> tasks) {
+  Heartbeat h;
+  h.robot = robot;
+  h.cell = cell;
+  for (const HeldTask& t : tasks) h.tasks[h.task_count++] = t;
+  return h;
+}
+
+/// Heartbeats at 0, 2 and 4 s, then silence: with W = 6 s the robot is declared failed at the
+/// first check after 10 s and not before; its unloaded task goes to the robot of least
+/// Eq. 13 cost (r1, 2 cells away, beats r0, 4 away) without a Revoke to the victim.
+TEST(Monitor, DeclaresARobotFailedAfterTheWindowAndNotBeforeThenReallocates) {
+  Bench b({at(0, 8), at(0, 10), at(0, 12)}, {1, 1, 1}, {true, true, false});
+  ASSERT_EQ(b.cfg.faults.heartbeat_window, 6.0);
+  const TaskInfo t = Bench::make_task(9, at(0, 12), at(0, 20));
+  for (int s = 0; s <= 4; s += 2) {
+    b.fx.sys.send(b.edge, beat(2, at(0, 12), {HeldTask{t, b.task, false}}));
+    b.fx.run();
+    pass(b, std::chrono::milliseconds(2000));
+  }
+  // Now t = 6 s; the last beat was at 4 s.
+  pass(b, std::chrono::milliseconds(4000));  // t = 10: silent for exactly W
+  EXPECT_EQ(b.world->failure_record(2).failures, 0u) << "declared failed before the window passed";
+  EXPECT_EQ(b.robot(0).queued() + b.robot(1).queued(), 0u);
+  pass(b, std::chrono::milliseconds(1000));  // the check at 11 s
+  ASSERT_EQ(b.world->failure_record(2).failures, 1u);
+  EXPECT_DOUBLE_EQ(b.world->failure_record(2).failed_since, 4.0);
+  pass(b, std::chrono::milliseconds(100));  // cost replies, the deadline, the award, the acceptance
+  ASSERT_EQ(b.fake_task().assigned.size(), 1u);
+  EXPECT_EQ(b.fake_task().assigned[0].robot, 1u);
+  EXPECT_DOUBLE_EQ(b.fake_task().assigned[0].cost, 2.0);  // D/V = 2, full battery, empty queue
+  EXPECT_TRUE(b.fake(2).revokes.empty());
+  EXPECT_EQ(b.robot(1).queued(), 1u);
+  EXPECT_EQ(b.world->failure_record(2).tasks_reallocated, 1u);
+  EXPECT_GT(b.world->failure_record(2).reassigned_at, 11.0);
+}
+
+/// A loaded task cannot move to another robot: its task actor is told (RobotFailed) instead;
+/// a task nobody nearby can take goes back to the auction (GiveBack).
+TEST(Monitor, LoadedTasksAreReportedLostAndUntakeableOnesGoBackToTheAuction) {
+  Bench b({at(0, 2), at(0, 30)}, {1, 1}, {false, false});  // nobody answers cost queries
+  const TaskInfo loaded = Bench::make_task(3, at(0, 30), at(0, 35));
+  const TaskInfo queued = Bench::make_task(4, at(0, 31), at(0, 36));
+  b.fx.sys.send(b.edge, beat(1, at(0, 30), {HeldTask{loaded, b.task, true}, HeldTask{queued, b.task, false}}));
+  b.fx.run();
+  pass(b, std::chrono::milliseconds(8000));
+  ASSERT_EQ(b.world->failure_record(1).failures, 1u);
+  pass(b, std::chrono::milliseconds(100));
+  ASSERT_EQ(b.fake_task().failed.size(), 1u);
+  EXPECT_EQ(b.fake_task().failed[0].task, 3u);
+  ASSERT_EQ(b.fake_task().given_back.size(), 1u);
+  EXPECT_EQ(b.fake_task().given_back[0].task, 4u);
+  EXPECT_EQ(b.world->failure_record(1).tasks_lost, 1u);
+  EXPECT_EQ(b.world->failure_record(1).tasks_requeued, 1u);
+  // Robot 0 never sent a heartbeat: it is not monitored, so never declared failed.
+  EXPECT_EQ(b.world->failure_record(0).failures, 0u);
+}
+
+/// A robot heard again after its verdict: in a new incarnation it is simply alive again; in
+/// the same one it was cut off, and is told so (DeclaredFailed), counted as a false alarm.
+TEST(Monitor, ARobotHeardAgainIsAliveInANewIncarnationAndToldInTheSameOne) {
+  Bench b({at(0, 2), at(0, 30)}, {1, 1}, {false, false});
+  b.fx.sys.send(b.edge, beat(1, at(0, 30), {}));
+  b.fx.run();
+  pass(b, std::chrono::milliseconds(8000));
+  ASSERT_EQ(b.world->failure_record(1).failures, 1u);
+  b.fx.sys.send(b.edge, beat(1, at(0, 30), {}));  // same incarnation
+  b.fx.expect<Heartbeat>().to(b.edge);
+  b.fx.expect<DeclaredFailed>().from(b.edge).to(b.robots[1]);
+  EXPECT_EQ(b.world->failure_record(1).false_alarms, 1u);
+  Heartbeat back = beat(1, at(0, 30), {});
+  back.incarnation = 1;
+  b.fx.sys.send(b.edge, back);
+  b.fx.run();
+  pass(b, std::chrono::milliseconds(4000));  // beats again within the window: no second verdict
+  b.fx.sys.send(b.edge, back);
+  b.fx.run();
+  pass(b, std::chrono::milliseconds(4000));
+  EXPECT_EQ(b.world->failure_record(1).failures, 1u);
 }
 
 /// Everybody declines: the victim keeps the task.

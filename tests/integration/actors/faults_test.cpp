@@ -1,0 +1,106 @@
+// Phase 3 on whole runs: crashed robots are detected, their tasks reallocated, and robots
+// that come back (a new incarnation, fresh state) take and deliver new work; nothing is lost.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "hac/fleet/results_io.hpp"
+#include "hac/fleet/simulation.hpp"
+
+namespace hac::fleet {
+namespace {
+
+FleetConfig fleet() {
+  FleetConfig cfg;
+  cfg.map.warehouse.shelf_block_rows = 6;
+  cfg.map.warehouse.shelf_block_cols = 4;
+  cfg.map.warehouse.pick_stations = 40;
+  cfg.map.warehouse.drop_stations = 10;
+  cfg.map.warehouse.chargers = 10;
+  cfg.robots = 60;
+  cfg.tasks.count = 400;
+  cfg.tasks.rate = 1.0;
+  cfg.sim.seed = 5;
+  cfg.sim.threads = 2;
+  cfg.output.clear();
+  cfg.faults.crash_fraction = 0.3;
+  cfg.faults.crash_start = 30;
+  cfg.faults.crash_end = 120;
+  return cfg;
+}
+
+TEST(Faults, CrashedRobotsAreDetectedAndTheirTasksReallocated) {
+  const FleetConfig cfg = fleet();
+  auto out = run_simulation(cfg);
+  ASSERT_TRUE(out.has_value()) << out.error().message;
+  const Results& r = out->results;
+  EXPECT_EQ(r.robots_crashed, 18u);
+  EXPECT_EQ(r.failures_detected, 18u);
+  EXPECT_EQ(r.false_alarms, 0u);
+  EXPECT_GT(r.tasks_reallocated_after_failure + r.tasks_requeued_after_failure, 0u);
+  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
+  EXPECT_TRUE(conservation_holds(r)) << conservation_equation(r);
+  // Detection takes between W (6 s) and W + one check period + one heartbeat period.
+  ASSERT_EQ(r.detection_time.count, 18u);
+  EXPECT_GE(r.detection_time.max, 0.0);
+  EXPECT_LE(r.detection_time.max, 6.0 + 1.0 + 2.0 + 0.5);
+  EXPECT_GE(r.recovery_time.mean, r.detection_time.mean);
+}
+
+TEST(Faults, RobotsBackFromACrashRejoinAndDeliverNewWork) {
+  FleetConfig cfg = fleet();
+  cfg.faults.recover_after = 30;
+  const std::filesystem::path trace =
+      std::filesystem::temp_directory_path() / ("hacfrl_faults_" + std::to_string(::getpid()) + ".jsonl");
+  cfg.trace = trace.string();
+  auto out = run_simulation(cfg);
+  ASSERT_TRUE(out.has_value()) << out.error().message;
+  const Results& r = out->results;
+  EXPECT_EQ(r.robots_crashed, 18u);
+  EXPECT_EQ(r.robots_recovered, 18u);
+  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
+  EXPECT_TRUE(conservation_holds(r)) << conservation_equation(r);
+  // From the trace: robots that crashed and later delivered a task they won after coming back.
+  std::ifstream in(trace);
+  std::map<std::uint64_t, double> crashed_at;
+  std::map<std::uint64_t, std::uint64_t> winner;  // task -> robot, awards after a comeback
+  std::size_t delivered_after_comeback = 0;
+  for (std::string line; std::getline(in, line);) {
+    if (line.find("\"ev\"") == std::string::npos) continue;
+    const auto e = nlohmann::json::parse(line);
+    const std::string ev = e["ev"];
+    const double t = e["t"];
+    const std::uint64_t a = e["a"], b = e["b"];
+    if (ev == "crash") crashed_at[a] = t;
+    if (ev == "award" && crashed_at.contains(b) && t > crashed_at[b] + cfg.faults.recover_after) winner[a] = b;
+    if (ev == "delivered" && winner.contains(a) && winner[a] == b) ++delivered_after_comeback;
+  }
+  std::filesystem::remove(trace);
+  EXPECT_EQ(crashed_at.size(), 18u);
+  EXPECT_GT(delivered_after_comeback, 0u) << "no robot back from a crash delivered new work";
+}
+
+TEST(Faults, SameSeedSameResultsUnderFaultsAtOneAndTwoThreads) {
+  std::string json[2];
+  for (unsigned threads : {1u, 2u}) {
+    FleetConfig cfg = fleet();
+    cfg.faults.recover_after = 20;
+    cfg.faults.drain_fraction = 0.1;
+    cfg.sim.threads = threads;
+    auto out = run_simulation(cfg);
+    ASSERT_TRUE(out.has_value());
+    std::ostringstream os;
+    write_results_json(out->results, os);
+    json[threads - 1] = os.str();
+  }
+  EXPECT_EQ(json[0], json[1]);
+}
+
+}  // namespace
+}  // namespace hac::fleet
