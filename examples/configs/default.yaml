@@ -103,11 +103,23 @@ faults:                          # Phase 3: heartbeats, failure detection, fault
   heartbeats: true               # robots send heartbeats to their home zone's edge server (failure detection)
   heartbeat_period: 2            # s between a robot's heartbeats
   heartbeat_window: 6            # W: s without a heartbeat before a robot is declared failed
+  adaptive_window: true          # over a lossy radio, widen W until losing all its beats has odds below 1e-6
   crash_fraction: 0              # share of the robots that crash
   crash_start: 60                # s, earliest crash
   crash_end: 300                 # s, latest crash (>= crash_start)
   recover_after: 0               # s after its crash a robot comes back; 0 = never
   drain_fraction: 0              # share of the robots whose battery drops to 2% in the crash window
+network:                         # Phase 3: the simulated radio network
+  enabled: false                 # messages travel over the simulated radio (latency, loss, range)
+  latency_min: 0.05              # s, the least latency of a message
+  latency_max: 0.05              # s, the greatest latency (>= latency_min)
+  loss: 0                        # probability a message is lost (per hop)
+  range: 0                       # R_c, cells; farther messages are relayed by the zone's edge server; 0 = unlimited
+  timeout_factor: 1.2            # T_out = timeout_factor * latency_max + timeout_extra
+  timeout_extra: 0.06            # s, the constant part of T_out
+  partition_zone: -1             # a zone cut off from the rest for a while; -1 = none
+  partition_start: 0             # s, when the partition starts
+  partition_duration: 0          # s, how long it lasts
 allocator: hacfrl                # hacfrl (auction) | greedy (nearest idle) | optimal (LEMON) | roundrobin (LoRR 2023)
 sim:                             # simulation
   seed: 1                        # random seed

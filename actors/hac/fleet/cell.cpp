@@ -2,7 +2,18 @@
 
 #include <algorithm>
 
+#include "hac/fleet/world.hpp"
+
 namespace hac::fleet {
+
+template <class M>
+void Cell::tell(Context& ctx, ActorRef to, RobotId robot, M&& m) {
+  if (world_ != nullptr) {
+    world_->radio_send(ctx, to, std::forward<M>(m), index_, world_->position(robot));
+  } else {
+    ctx.send(to, std::forward<M>(m));
+  }
+}
 
 std::uint64_t Cell::stamp() { return ++lamport_; }
 
@@ -12,7 +23,7 @@ void Cell::on(Context& ctx, const Reserve& r) {
     // Already the holder (a duplicate, or a re-request after a re-plan): confirm.
     holder_ticket_ = r.ticket;
     holder_priority_ = r.priority;
-    ctx.send(ctx.sender(), Granted{index_, r.robot, stamp(), r.ticket});
+    tell(ctx, ctx.sender(), r.robot, Granted{index_, r.robot, stamp(), r.ticket});
     return;
   }
   // One request per robot: a newer ticket replaces an older one.
@@ -26,11 +37,14 @@ void Cell::on(Context& ctx, const Reserve& r) {
   const auto pos = static_cast<std::uint32_t>(
       std::find_if(queue_.begin(), queue_.end(), [&](const Request& q) { return q.robot == r.robot; }) -
       queue_.begin());
-  ctx.send(ctx.sender(), Waiting{index_, r.robot, holder_, holder_priority_, pos, stamp(), r.ticket});
+  tell(ctx, ctx.sender(), r.robot, Waiting{index_, r.robot, holder_, holder_priority_, pos, stamp(), r.ticket});
 }
 
 void Cell::on(Context& ctx, const Release& r) {
   lamport_ = std::max(lamport_, r.lamport) + 1;
+  // Over a lossy radio the robot resends until it hears this (a duplicate changes nothing).
+  if (world_ != nullptr && world_->radio_on() && ctx.sender())
+    tell(ctx, ctx.sender(), r.robot, ReleaseAck{index_, r.ticket});
   if (r.robot == holder_ && r.ticket != holder_ticket_) return;  // an older grant's release: stale
   if (r.robot == holder_) {
     holder_ = no_robot;
@@ -45,14 +59,12 @@ void Cell::on(Context& ctx, const Release& r) {
   (void)before;
 }
 
-void Cell::on(Context& ctx, const Purge& p) {
+void Cell::on(Context&, const Purge& p) {
+  // Only the requests: a grant stays with its robot. A verdict of failure may be false (the
+  // robot was only cut off, and still moves into the cells it holds), and safety must not
+  // depend on the failure detector being right. A crashed robot's grants beyond its body
+  // (at most the reservation window) stay blocked with it.
   std::erase_if(queue_, [&](const Request& q) { return q.robot == p.robot; });
-  if (holder_ == p.robot && index_ != p.body) {
-    holder_ = no_robot;
-    holder_ref_ = ActorRef{};
-    grant_next(ctx);
-    if (holder_ != no_robot) tell_waiters(ctx);
-  }
 }
 
 void Cell::grant_next(Context& ctx) {
@@ -63,13 +75,13 @@ void Cell::grant_next(Context& ctx) {
   holder_ref_ = head.ref;
   holder_ticket_ = head.ticket;
   holder_priority_ = head.priority;
-  ctx.send(head.ref, Granted{index_, head.robot, stamp(), head.ticket});
+  tell(ctx, head.ref, head.robot, Granted{index_, head.robot, stamp(), head.ticket});
 }
 
 void Cell::tell_waiters(Context& ctx) {
   // The holder changed: every waiter's wait-for edge now points at the new holder.
   for (std::uint32_t i = 0; i < queue_.size(); ++i)
-    ctx.send(queue_[i].ref, Waiting{index_, queue_[i].robot, holder_, holder_priority_, i, stamp(), queue_[i].ticket});
+    tell(ctx, queue_[i].ref, queue_[i].robot, Waiting{index_, queue_[i].robot, holder_, holder_priority_, i, stamp(), queue_[i].ticket});
 }
 
 }  // namespace hac::fleet

@@ -16,13 +16,16 @@
 
 namespace hac::fleet {
 
+class World;
+
 class Cell {
  public:
   using Handles = hac::Handles<Reserve, Release, Purge>;
 
-  /// A cell, held from the start by `holder` (a robot standing on it) or by nobody.
-  Cell(CellIndex index, RobotId holder = no_robot, ActorRef holder_ref = {})
-      : index_(index), holder_(holder), holder_ref_(holder_ref) {}
+  /// A cell, held from the start by `holder` (a robot standing on it) or by nobody. With a
+  /// `world`, replies travel over its simulated radio (Phase 3); without, directly.
+  Cell(CellIndex index, RobotId holder = no_robot, ActorRef holder_ref = {}, World* world = nullptr)
+      : index_(index), holder_(holder), holder_ref_(holder_ref), world_(world) {}
 
   void on(Context& ctx, const Reserve& r);
   void on(Context& ctx, const Release& r);
@@ -43,6 +46,8 @@ class Cell {
     bool operator<(const Request& o) const { return lamport != o.lamport ? lamport < o.lamport : robot < o.robot; }
   };
   void grant_next(Context& ctx);
+  template <class M>
+  void tell(Context& ctx, ActorRef to, RobotId robot, M&& m);
   void tell_waiters(Context& ctx);
   std::uint64_t stamp();
 
@@ -53,6 +58,7 @@ class Cell {
   float holder_priority_ = 0;
   std::vector<Request> queue_;  ///< sorted; usually 0-3 entries
   std::uint64_t lamport_ = 0;
+  World* world_ = nullptr;
 };
 
 }  // namespace hac::fleet

@@ -88,11 +88,27 @@ struct ReservationParams {
   bool reroute = true;              ///< a blocked robot first plans again around the robots it senses
 };
 
+/// Phase 3: the simulated radio between robot, task, cell and edge actors (virtual time).
+struct NetworkParams {
+  bool enabled = false;         ///< false: every message arrives at once and none is lost
+  double latency_min = 0.05;    ///< s; each message's latency is uniform in [latency_min, latency_max]
+  double latency_max = 0.05;
+  double loss = 0;              ///< probability that a message (per hop) is lost
+  double range = 0;             ///< R_c, cells; a message between points farther apart is relayed
+                                ///< through the sender's zone edge server: two hops; 0 = unlimited
+  double timeout_factor = 1.2;  ///< T_out = timeout_factor * latency_max + timeout_extra
+  double timeout_extra = 0.06;  ///< s
+  std::int64_t partition_zone = -1;  ///< a zone cut off (nothing in or out of it), -1 = none
+  double partition_start = 0;        ///< s
+  double partition_duration = 0;     ///< s
+};
+
 /// Phase 3: heartbeats, failure detection, and fault injection.
 struct FaultParams {
   bool heartbeats = true;          ///< robots send heartbeats; their home zone's edge server monitors them
   double heartbeat_period = 2.0;   ///< s between a robot's heartbeats (the paper: 2 s)
   double heartbeat_window = 6.0;   ///< W: s without a heartbeat after which a robot is declared failed
+  bool adaptive_window = true;     ///< over a lossy radio, widen W so that losing every beat of it has odds < 1e-6
   double crash_fraction = 0;       ///< share of the robots that crash (0 to 1)
   double crash_start = 60;         ///< s: crashes happen at uniform times in [crash_start, crash_end]
   double crash_end = 300;
@@ -127,6 +143,7 @@ struct FleetConfig {
   AuctionParams auction;
   ReservationParams reservation;
   FaultParams faults;
+  NetworkParams network;
   AllocatorKind allocator = AllocatorKind::hacfrl;
   SimParams sim;
   std::string output = "results.json";  ///< deterministic results ("" = none)

@@ -306,12 +306,29 @@ void fields(V& v, P& f) {
   v.leaf("heartbeat_period", f.heartbeat_period, "s between a robot's heartbeats", positive);
   v.leaf("heartbeat_window", f.heartbeat_window, "W: s without a heartbeat before a robot is declared failed",
          positive);
+  v.leaf("adaptive_window", f.adaptive_window,
+         "over a lossy radio, widen W until losing all its beats has odds below 1e-6");
   v.leaf("crash_fraction", f.crash_fraction, "share of the robots that crash", unit_fraction);
   v.leaf("crash_start", f.crash_start, "s, earliest crash", non_negative);
   v.leaf("crash_end", f.crash_end, "s, latest crash (>= crash_start)", non_negative);
   v.leaf("recover_after", f.recover_after, "s after its crash a robot comes back; 0 = never", non_negative);
   v.leaf("drain_fraction", f.drain_fraction, "share of the robots whose battery drops to 2% in the crash window",
          unit_fraction);
+}
+
+template <class V, Is<NetworkParams> N>
+void fields(V& v, N& n) {
+  v.leaf("enabled", n.enabled, "messages travel over the simulated radio (latency, loss, range)");
+  v.leaf("latency_min", n.latency_min, "s, the least latency of a message", non_negative);
+  v.leaf("latency_max", n.latency_max, "s, the greatest latency (>= latency_min)", non_negative);
+  v.leaf("loss", n.loss, "probability a message is lost (per hop)", unit_fraction);
+  v.leaf("range", n.range, "R_c, cells; farther messages are relayed by the zone's edge server; 0 = unlimited",
+         non_negative);
+  v.leaf("timeout_factor", n.timeout_factor, "T_out = timeout_factor * latency_max + timeout_extra", positive);
+  v.leaf("timeout_extra", n.timeout_extra, "s, the constant part of T_out", non_negative);
+  v.leaf("partition_zone", n.partition_zone, "a zone cut off from the rest for a while; -1 = none");
+  v.leaf("partition_start", n.partition_start, "s, when the partition starts", non_negative);
+  v.leaf("partition_duration", n.partition_duration, "s, how long it lasts", non_negative);
 }
 
 template <class V, Is<SimParams> S>
@@ -335,6 +352,7 @@ void fields(V& v, F& c) {
   v.section("auction", c.auction, "Phase 1: the fast auction");
   v.section("reservation", c.reservation, "Phase 2: cell reservation and deadlocks");
   v.section("faults", c.faults, "Phase 3: heartbeats, failure detection, fault injection");
+  v.section("network", c.network, "Phase 3: the simulated radio network");
   v.leaf("allocator", c.allocator,
          "hacfrl (auction) | greedy (nearest idle) | optimal (LEMON) | roundrobin (LoRR 2023)");
   v.section("sim", c.sim, "simulation");
@@ -863,6 +881,11 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
                                    "is " + number_text(f.heartbeat_window) +
                                        ", less than one heartbeat period (faults.heartbeat_period " +
                                        number_text(f.heartbeat_period) + "): every robot would be declared failed"));
+
+  if (c.network.latency_max < c.network.latency_min)
+    return std::unexpected(invalid("network.latency_max", "is " + number_text(c.network.latency_max) +
+                                                              ", less than network.latency_min (" +
+                                                              number_text(c.network.latency_min) + ")"));
 
   // Allocator.
   if (c.allocator == AllocatorKind::roundrobin && c.map.kind != MapSource::Kind::lorr &&

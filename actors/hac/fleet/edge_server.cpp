@@ -7,6 +7,41 @@
 
 namespace hac::fleet {
 
+template <class M>
+void EdgeServer::radio(Context& ctx, ActorRef to, M&& m, CellIndex at) {
+  world_->radio_send(ctx, to, std::forward<M>(m), world_->zone_center(zone_), at);
+}
+
+void EdgeServer::send_award(Context& ctx) {
+  const CostReply& c = replies_[next_];
+  radio(ctx, world_->robot_ref(c.robot), Award{current_.task, current_.task_actor, c.cost}, world_->position(c.robot));
+}
+
+void EdgeServer::send_revoke(Context& ctx, RobotId to) {
+  revoking_ = to;
+  radio(ctx, world_->robot_ref(to), Revoke{current_.task.id}, world_->position(to));
+}
+
+void EdgeServer::on(Context& ctx, const EdgeTimeout& t) {
+  if (!busy_ || t.round != round_) return;
+  const bool waiting_award = !t.revoke && !collecting_ && !awaiting_revoke_ && next_ < replies_.size();
+  const bool waiting_revoke = t.revoke && awaiting_revoke_;
+  if (!waiting_award && !waiting_revoke) return;
+  if (t.attempt + 1 >= max_attempts) {
+    if (waiting_award) {  // no answer: as a decline
+      ++next_;
+      offer_next(ctx);
+    } else {  // the victim never answered: assume it kept the task, take it from the winner
+      on(ctx, RevokeReply{current_.task.id, false});
+    }
+    return;
+  }
+  if (waiting_award) send_award(ctx);
+  else send_revoke(ctx, revoking_);
+  ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(world_->radio_timeout() * 1e9)),
+               EdgeTimeout{round_, t.attempt + 1, t.revoke});
+}
+
 void EdgeServer::on(Context& ctx, const DeadlockReport& r) {
   // The same task reported twice (two resolvers, or a stuck report after a cycle): once.
   if (busy_ && current_.task.id == r.task.id) return;
@@ -33,8 +68,9 @@ void EdgeServer::start(Context& ctx) {
   thread_local std::vector<RobotId> near;
   world_->robots_within(current_.task.pickup, world_->config().auction.r_max, near);
   for (RobotId m : near)
-    if (m != current_.victim) ctx.send(world_->robot_ref(m), CostQuery{current_.task, round_});
-  const auto window = std::chrono::nanoseconds(static_cast<std::int64_t>(world_->config().auction.bid_window * 1e9));
+    if (m != current_.victim) radio(ctx, world_->robot_ref(m), CostQuery{current_.task, round_}, world_->position(m));
+  const auto window =
+      std::chrono::nanoseconds(static_cast<std::int64_t>(world_->reply_window(world_->config().auction.bid_window) * 1e9));
   ctx.schedule(window, CostDeadline{round_});
 }
 
@@ -58,13 +94,16 @@ void EdgeServer::offer_next(Context& ctx) {
   if (next_ >= replies_.size()) {
     if (current_.victim_failed) {
       // Nobody nearby can take it, and its robot is gone: back to the auction (Phase 1).
-      ctx.send(current_.task_actor, GiveBack{current_.task.id, current_.victim});
+      radio(ctx, current_.task_actor, GiveBack{current_.task.id, current_.victim}, current_.task.pickup);
       ++world_->failure_record(current_.victim).tasks_requeued;
     }
     finish(ctx);  // otherwise the victim keeps it
     return;
   }
-  ctx.send(world_->robot_ref(replies_[next_].robot), Award{current_.task, current_.task_actor, replies_[next_].cost});
+  send_award(ctx);
+  if (world_->radio_on())
+    ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(world_->radio_timeout() * 1e9)),
+                 EdgeTimeout{round_, 0, false});
 }
 
 void EdgeServer::on(Context& ctx, const AwardReply& r) {
@@ -77,7 +116,7 @@ void EdgeServer::on(Context& ctx, const AwardReply& r) {
     return;
   }
   if (current_.victim_failed) {  // the victim is gone: nothing to take back
-    ctx.send(current_.task_actor, Assigned{current_.task.id, r.robot, replies_[next_].cost});
+    radio(ctx, current_.task_actor, Assigned{current_.task.id, r.robot, replies_[next_].cost}, current_.task.pickup);
     ++reallocated_;
     world_->count_reallocation();
     FailureRecord& f = world_->failure_record(current_.victim);
@@ -88,7 +127,10 @@ void EdgeServer::on(Context& ctx, const AwardReply& r) {
   }
   // Take it from the victim first; tell the task actor once the victim has dropped it.
   awaiting_revoke_ = true;
-  ctx.send(world_->robot_ref(current_.victim), Revoke{current_.task.id});
+  send_revoke(ctx, current_.victim);
+  if (world_->radio_on())
+    ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(world_->radio_timeout() * 1e9)),
+                 EdgeTimeout{round_, 0, true});
 }
 
 void EdgeServer::on(Context& ctx, const RevokeReply& r) {
@@ -96,12 +138,12 @@ void EdgeServer::on(Context& ctx, const RevokeReply& r) {
   awaiting_revoke_ = false;
   const CostReply& winner = replies_[next_];
   if (r.dropped) {
-    ctx.send(current_.task_actor, Assigned{current_.task.id, winner.robot, winner.cost});
+    radio(ctx, current_.task_actor, Assigned{current_.task.id, winner.robot, winner.cost}, current_.task.pickup);
     ++reallocated_;
     world_->count_reallocation();
   } else {
     // The victim loaded it meanwhile and delivers it: the new robot must not.
-    ctx.send(world_->robot_ref(winner.robot), Revoke{current_.task.id});
+    radio(ctx, world_->robot_ref(winner.robot), Revoke{current_.task.id}, world_->position(winner.robot));
     ++undone_;
   }
   finish(ctx);
@@ -116,7 +158,7 @@ void EdgeServer::on(Context& ctx, const Heartbeat& h) {
     if (h.incarnation == w.beat.incarnation) {
       // Declared failed, yet alive (it was cut off): what it held went to others. Tell it.
       ++world_->failure_record(h.robot).false_alarms;
-      ctx.send(world_->robot_ref(h.robot), DeclaredFailed{h.incarnation});
+      radio(ctx, world_->robot_ref(h.robot), DeclaredFailed{h.incarnation}, h.cell);
       return;  // it rejoins with a new incarnation
     }
     w.failed = false;  // back after a crash, with fresh state
@@ -133,9 +175,25 @@ void EdgeServer::on(Context& ctx, const Heartbeat& h) {
 void EdgeServer::on(Context& ctx, const MonitorTick&) {
   const FaultParams& f = world_->config().faults;
   const double now = static_cast<double>(ctx.now().count()) * 1e-9;
+  const double window = monitor_window();
   for (auto& [robot, w] : watched_)
-    if (!w.failed && now - w.last > f.heartbeat_window) declare_failed(ctx, w);
+    if (!w.failed && now - w.last > window) declare_failed(ctx, w);
   ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(f.heartbeat_period * 0.5e9)), MonitorTick{});
+}
+
+double EdgeServer::monitor_window() const {
+  const FaultParams& f = world_->config().faults;
+  const NetworkParams& n = world_->config().network;
+  double w = f.heartbeat_window;
+  if (n.enabled) {
+    w += n.latency_max;  // the last beat may be on its way
+    if (f.adaptive_window && n.loss > 0) {
+      // Enough beats that all of them being lost (a false alarm) has odds below 1e-6.
+      const double beats = std::ceil(std::log(1e-6) / std::log(std::min(n.loss, 0.99)));
+      w = std::max(w, beats * f.heartbeat_period + n.latency_max);
+    }
+  }
+  return w;
 }
 
 void EdgeServer::declare_failed(Context& ctx, Watch& w) {
@@ -151,7 +209,7 @@ void EdgeServer::declare_failed(Context& ctx, Watch& w) {
     const HeldTask& t = h.tasks[i];
     if (t.loaded) {
       ++rec.tasks_lost;
-      ctx.send(t.actor, RobotFailed{t.info.id, h.robot});
+      radio(ctx, t.actor, RobotFailed{t.info.id, h.robot}, t.info.pickup);
       continue;
     }
     on(ctx, DeadlockReport{h.robot, t.info, t.actor, 0, true});
@@ -160,7 +218,8 @@ void EdgeServer::declare_failed(Context& ctx, Watch& w) {
   // its body (which keeps its own cell).
   const CellIndex body = world_->position(h.robot);
   for (std::uint32_t i = 0; i < std::min(h.claim_count, Heartbeat::max_claims); ++i)
-    if (h.claim_cells[i] != body) ctx.send(world_->cell_ref(h.claim_cells[i], h.aerial), Purge{h.robot, body});
+    if (h.claim_cells[i] != body)
+      radio(ctx, world_->cell_ref(h.claim_cells[i], h.aerial), Purge{h.robot, body}, h.claim_cells[i]);
   const mapping::GridMap& m = h.aerial ? world_->air_map() : world_->map();
   const mapping::Cell at = m.cell(body);
   constexpr std::int32_t reach = 4;
@@ -170,7 +229,7 @@ void EdgeServer::declare_failed(Context& ctx, Watch& w) {
       const mapping::Cell c{at.row + dr, at.col + dc};
       if (!m.passable(c)) continue;
       const ActorRef ref = world_->cell_ref(m.index(c), h.aerial);
-      if (ref) ctx.send(ref, Purge{h.robot, body});
+      if (ref) radio(ctx, ref, Purge{h.robot, body}, m.index(c));
     }
 }
 

@@ -30,7 +30,8 @@ class World;
 
 class EdgeServer {
  public:
-  using Handles = hac::Handles<DeadlockReport, CostReply, AwardReply, CostDeadline, RevokeReply, Heartbeat, MonitorTick>;
+  using Handles = hac::Handles<DeadlockReport, CostReply, AwardReply, CostDeadline, RevokeReply, Heartbeat, MonitorTick,
+                               EdgeTimeout, TaskAck>;
 
   EdgeServer(World* world, std::uint32_t zone) : world_(world), zone_(zone) {}
 
@@ -43,6 +44,9 @@ class EdgeServer {
   /// periodic check that declares a robot failed after faults.heartbeat_window without one.
   void on(Context& ctx, const Heartbeat& h);
   void on(Context& ctx, const MonitorTick& t);
+  /// Lossy radio: an Award or Revoke not answered within T_out is sent again.
+  void on(Context& ctx, const EdgeTimeout& t);
+  void on(Context&, const TaskAck&) {}  // acks of our GiveBacks: nothing to do
 
   std::uint64_t reallocated() const { return reallocated_; }
   /// Reallocations undone: the victim had loaded the task before the Revoke came.
@@ -73,6 +77,15 @@ class EdgeServer {
     Heartbeat beat;   ///< the last one
   };
   void declare_failed(Context& ctx, Watch& w);
+  /// W, widened by the radio: latency_max, and with faults.adaptive_window enough beats that
+  /// losing all of them has odds below 1e-6.
+  double monitor_window() const;
+  template <class M>
+  void radio(Context& ctx, ActorRef to, M&& m, CellIndex at);
+  void send_award(Context& ctx);
+  void send_revoke(Context& ctx, RobotId to);
+  static constexpr std::uint32_t max_attempts = 10;
+  RobotId revoking_ = no_robot;
   std::map<RobotId, Watch> watched_;  ///< ordered: the check visits robots in id order
   bool ticking_ = false;
 };

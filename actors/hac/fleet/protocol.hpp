@@ -307,12 +307,25 @@ struct RobotFailed {
   RobotId robot = no_robot;
 };
 
-/// Monitor -> the cells around a robot declared failed: drop its grants and requests, except
-/// the cell its body stands on (the body stays an obstacle until removed).
+/// Monitor -> the cells around a robot declared failed: drop its waiting requests (its grants
+/// stay: the verdict may be false, and a robot only ever enters cells it holds).
 struct Purge {
   static constexpr std::string_view hac_type_name = "fleet.Purge";
   RobotId robot = no_robot;
   CellIndex body = 0;
+};
+
+/// Cell -> robot, over a lossy radio: the Release (cell, ticket) arrived. The robot sends
+/// the Release again until it hears this.
+struct ReleaseAck {
+  static constexpr std::string_view hac_type_name = "fleet.ReleaseAck";
+  CellIndex cell = 0;
+  std::uint32_t ticket = 0;
+};
+/// Task -> robot, over a lossy radio: the Delivered or GiveBack for `task` arrived.
+struct TaskAck {
+  static constexpr std::string_view hac_type_name = "fleet.TaskAck";
+  TaskId task = 0;
 };
 
 /// Fault injection (the simulation -> a robot, not over the radio).
@@ -328,6 +341,22 @@ struct Drain {
 
 /// Robot -> itself: send the next heartbeat.
 struct HeartbeatTick {};
+/// Robot -> itself: resend what is not acknowledged yet (lossy radio).
+struct RetryTick {};
+/// Task -> itself: no AwardReply within T_out; send the Award again.
+struct AwardTimeout {
+  std::uint32_t round = 0;
+  std::size_t bid = 0;
+  std::uint32_t attempt = 0;
+};
+/// Task -> itself: stop, once duplicates of the delivery can no longer come (lossy radio).
+struct Linger {};
+/// Edge server -> itself: no answer to its Award or Revoke within T_out.
+struct EdgeTimeout {
+  std::uint32_t round = 0;
+  std::uint32_t attempt = 0;
+  bool revoke = false;
+};
 /// Edge server -> itself: check the robots it monitors.
 struct MonitorTick {};
 

@@ -91,6 +91,15 @@ struct Results {
   std::uint64_t tasks_lost_with_robot = 0;  ///< loaded on a failed robot: expire at the deadline
   Distribution detection_time;             ///< s from a crash to its verdict
   Distribution recovery_time;              ///< s from a crash to its last task reassigned
+  // Phase 3: the simulated radio (all zero when network.enabled is false).
+  bool network = false;
+  std::uint64_t radio_messages = 0;        ///< messages sent over the radio
+  std::uint64_t radio_lost = 0;            ///< of which lost (loss, partition)
+  std::uint64_t radio_relayed = 0;         ///< delivered over two hops (beyond R_c)
+  std::uint64_t radio_bytes = 0;
+  double radio_bytes_per_second = 0;       ///< total, over the simulated time
+  double radio_bytes_per_robot_second = 0;
+  double radio_messages_per_second = 0;
 
   // Messages by type (fleet protocol plus runtime totals).
   std::map<std::string, MessageCount> messages;

@@ -328,6 +328,14 @@ std::ostream& write_results_json(const Results& r, std::ostream& out) {
   j.field("tasks_lost_with_robot", r.tasks_lost_with_robot);
   j.distribution("detection_time", r.detection_time);
   j.distribution("recovery_time", r.recovery_time);
+  j.field("network", r.network);
+  j.field("radio_messages", r.radio_messages);
+  j.field("radio_lost", r.radio_lost);
+  j.field("radio_relayed", r.radio_relayed);
+  j.field("radio_bytes", r.radio_bytes);
+  j.field("radio_bytes_per_second", r.radio_bytes_per_second);
+  j.field("radio_bytes_per_robot_second", r.radio_bytes_per_robot_second);
+  j.field("radio_messages_per_second", r.radio_messages_per_second);
   j.close();
 
   j.open("messages");
@@ -455,6 +463,15 @@ std::string summary_table(const Results& r, const WallStats& w) {
     t.row("tasks reallocated", std::to_string(r.tasks_reallocated_after_failure),
           std::to_string(r.tasks_requeued_after_failure) + " back to the auction");
     t.row("tasks lost", std::to_string(r.tasks_lost_with_robot), "load on board of a failed robot");
+  }
+
+  if (r.network) {
+    t.section("Radio (simulated)");
+    t.row("messages", std::to_string(r.radio_messages), human(r.radio_messages_per_second) + " per second");
+    t.row("lost", std::to_string(r.radio_lost), percent(r.radio_lost, r.radio_messages));
+    t.row("relayed", std::to_string(r.radio_relayed), "beyond R_c, through the edge server");
+    t.row("bandwidth", bytes(static_cast<std::uint64_t>(r.radio_bytes_per_second)) + "/s",
+          bytes(static_cast<std::uint64_t>(r.radio_bytes_per_robot_second)) + "/s per robot");
   }
 
   t.section("Messages");

@@ -14,15 +14,77 @@ double move_energy(const RobotClass& c, double cells, double kg) {
 Robot::Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver, std::uint32_t incarnation)
     : env_(env), id_(id), class_(&env.world->robot_class(id)), driver_(std::move(driver)), incarnation_(incarnation) {}
 
-// ---- Phase 3: heartbeats and faults ------------------------------------------------------
+// ---- Phase 3: the radio, heartbeats and faults ---------------------------------------------
+
+template <class M>
+void Robot::radio(Context& ctx, ActorRef to, M&& m, CellIndex at) {
+  env_.world->radio_send(ctx, to, std::forward<M>(m), driver_->position(), at);
+}
+
+void Robot::arm_retry(Context& ctx) {
+  if (retry_armed_ || !env_.world->radio_on()) return;
+  retry_armed_ = true;
+  ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(env_.world->radio_timeout() * 1e9)), RetryTick{});
+}
+
+void Robot::send_release(Context& ctx, CellIndex cell, std::uint32_t ticket) {
+  const std::uint64_t l = send_stamp();
+  radio(ctx, cell_ref(cell), Release{id_, cell, l, ticket}, cell);
+  if (!env_.world->radio_on()) return;
+  releases_.push_back({cell, ticket, l, now_s(ctx)});
+  arm_retry(ctx);
+}
+
+void Robot::send_to_task(Context& ctx, ActorRef task, CellIndex at, const Delivered* d, const GiveBack* g) {
+  if (d) radio(ctx, task, *d, at);
+  if (g) radio(ctx, task, *g, at);
+  if (!env_.world->radio_on()) return;
+  ToTask t{task, at, d != nullptr, d ? *d : Delivered{}, g ? *g : GiveBack{}, now_s(ctx)};
+  to_tasks_.push_back(t);
+  arm_retry(ctx);
+}
+
+void Robot::on(Context&, const TaskAck& a) {
+  std::erase_if(to_tasks_, [&](const ToTask& t) { return (t.delivered ? t.d.task : t.g.task) == a.task; });
+}
+
+void Robot::on(Context&, const ReleaseAck& a) {
+  std::erase_if(releases_, [&](const PendingRelease& r) { return r.cell == a.cell && r.ticket == a.ticket; });
+}
+
+void Robot::on(Context& ctx, const RetryTick&) {
+  retry_armed_ = false;
+  if (mode_ == Mode::dead) return;
+  const double now = now_s(ctx), out = env_.world->radio_timeout();
+  for (ToTask& t : to_tasks_)
+    if (now - t.sent >= out) {
+      if (t.delivered) radio(ctx, t.task, t.d, t.at);
+      else radio(ctx, t.task, t.g, t.at);
+      t.sent = now;
+      ++t.attempts;
+    }
+  std::erase_if(to_tasks_, [](const ToTask& t) { return t.attempts > max_task_attempts; });
+  for (PendingRelease& r : releases_)
+    if (now - r.sent >= out) {
+      radio(ctx, cell_ref(r.cell), Release{id_, r.cell, r.lamport, r.ticket}, r.cell);
+      r.sent = now;
+    }
+  for (Claim& c : claims_)
+    if (!c.replied && now - c.sent >= out) {  // the Reserve or its answer was lost: ask again
+      radio(ctx, cell_ref(c.cell), Reserve{id_, c.cell, c.lamport, priority(), c.ticket}, c.cell);
+      c.sent = now;
+    }
+  const bool unreplied = std::any_of(claims_.begin(), claims_.end(), [](const Claim& c) { return !c.replied; });
+  if (!to_tasks_.empty() || !releases_.empty() || unreplied) arm_retry(ctx);
+}
 
 void Robot::on_start(Context& ctx) {
   if (incarnation_ > 0 && reserving()) {
     // Back after a crash: the body's cell is still ours (nobody else could enter it); ask
     // for it again to get a ticket of this incarnation.
     current_ticket_ = next_ticket_++;
-    ctx.send(cell_ref(driver_->position()),
-             Reserve{id_, driver_->position(), send_stamp(), 0.0f, current_ticket_});
+    radio(ctx, cell_ref(driver_->position()), Reserve{id_, driver_->position(), send_stamp(), 0.0f, current_ticket_},
+          driver_->position());
   }
   if (!env_.faults || !env_.faults->heartbeats) return;
   // The first beat at once (the monitor learns the robot), the next ones staggered by id
@@ -57,7 +119,7 @@ void Robot::send_heartbeat(Context& ctx) {
     h.claim_cells[h.claim_count] = c.cell;
     h.claim_tickets[h.claim_count++] = c.ticket;
   }
-  ctx.send(env_.world->monitor_ref(id_), h);
+  radio(ctx, env_.world->monitor_ref(id_), h, env_.world->zone_center(env_.world->home_zone(id_)));
 }
 
 void Robot::on(Context& ctx, const HeartbeatTick&) {
@@ -183,13 +245,20 @@ std::optional<double> Robot::reallocation_cost(const TaskInfo& t) const {
 void Robot::on(Context& ctx, const Announce& a) {
   const std::optional<double> cost = evaluate(a.task, a.congestion, true);
   if (!cost) return;  // cannot take it: stay silent (the task only waits for bids)
-  ctx.send(ctx.sender(), Bid{a.task.id, id_, a.round, *cost});
+  radio(ctx, ctx.sender(), Bid{a.task.id, id_, a.round, *cost}, a.task.pickup);
 }
 
 void Robot::on(Context& ctx, const Award& a) {
+  // A resent Award (our reply was lost): the same answer, and the task only once.
+  const bool held = (current_ && current_->info.id == a.task.id) ||
+                    std::any_of(queue_.begin(), queue_.end(), [&](const Job& j) { return j.info.id == a.task.id; });
+  if (held) {
+    radio(ctx, ctx.sender(), AwardReply{a.task.id, id_, true}, a.task.pickup);
+    return;
+  }
   const std::optional<double> cost = evaluate(a.task, 0.0f);
   const bool accept = cost.has_value();
-  ctx.send(ctx.sender(), AwardReply{a.task.id, id_, accept});
+  radio(ctx, ctx.sender(), AwardReply{a.task.id, id_, accept}, a.task.pickup);
   if (!accept) return;
   const World& w = *env_.world;
   const bool air = class_->aerial;
@@ -239,7 +308,10 @@ bool Robot::can_afford(const TaskInfo& t) const {
 
 void Robot::give_back_all(Context& ctx) {
   for (const Job& j : queue_)
-    if (j.task) ctx.send(j.task, GiveBack{j.info.id, id_});
+    if (j.task) {
+      const GiveBack g{j.info.id, id_};
+      send_to_task(ctx, j.task, j.info.pickup, nullptr, &g);
+    }
   queue_.clear();
 }
 
@@ -346,7 +418,10 @@ void Robot::on(Context& ctx, const Step& s) {
   const bool check_energy = before_pickup && current_ && s.tick >= next_energy_check_;
   if (check_energy) next_energy_check_ = s.tick + 8;
   if (check_energy && !can_afford(current_->info)) {
-    if (current_->task) ctx.send(current_->task, GiveBack{current_->info.id, id_});
+    if (current_->task) {
+      const GiveBack g{current_->info.id, id_};
+      send_to_task(ctx, current_->task, current_->info.pickup, nullptr, &g);
+    }
     give_back_all(ctx);
     current_.reset();
     if (reserving()) {
@@ -394,7 +469,7 @@ void Robot::on(Context& ctx, const Step& s) {
       last_move_tick_ = s.tick;
       if (reserving()) {
         // Leave the old cell behind: release it; the claim we moved into is now our cell.
-        ctx.send(cell_ref(from), Release{id_, from, send_stamp(), current_ticket_});
+        send_release(ctx, from, current_ticket_);
         current_ticket_ = claim->ticket;
         claims_.erase(claim);
         unblock(ctx);
@@ -507,7 +582,10 @@ void Robot::finish_job(Context& ctx) {
   ++rec.tasks_done;
   if (current_->met_deadlock) ++rec.tasks_with_deadlock;
   const double energy = rec.energy_used - current_->started_energy;
-  if (current_->task) ctx.send(current_->task, Delivered{current_->info.id, id_, now_s(ctx), energy});
+  if (current_->task) {
+    const Delivered d{current_->info.id, id_, now_s(ctx), energy};
+    send_to_task(ctx, current_->task, current_->info.pickup, &d, nullptr);
+  }
   if (current_->task) {
     BidOutcome o;
     o.completion_ratio = (now_s(ctx) - current_->awarded_at) / std::max(current_->time_estimate, 1e-3);
@@ -611,7 +689,11 @@ void Robot::reserve_ahead(Context& ctx) {
     }
     const std::uint32_t ticket = next_ticket_++;
     claims_.push_back(Claim{cell, ticket});
-    ctx.send(cell_ref(cell), Reserve{id_, cell, send_stamp(), priority(), ticket});
+    const std::uint64_t l = send_stamp();
+    claims_.back().lamport = l;
+    claims_.back().sent = now_s(ctx);
+    radio(ctx, cell_ref(cell), Reserve{id_, cell, l, priority(), ticket}, cell);
+    arm_retry(ctx);
     env_.world->count_reservation();
     return;
   }
@@ -629,7 +711,7 @@ void Robot::release_claims(Context& ctx, bool keep_path_cells) {
   }
   for (const Claim& k : claims_) {
     const bool keep = std::any_of(kept.begin(), kept.end(), [&](const Claim& c) { return c.ticket == k.ticket; });
-    if (!keep) ctx.send(cell_ref(k.cell), Release{id_, k.cell, send_stamp(), k.ticket});
+    if (!keep) send_release(ctx, k.cell, k.ticket);
   }
   claims_ = std::move(kept);
 }
@@ -642,10 +724,11 @@ void Robot::on(Context& ctx, const Granted& g) {
   if (it == claims_.end()) {
     // A grant we no longer want (we re-planned, or yielded): hand it straight back, or the
     // cell would stay held by nobody's body.
-    ctx.send(cell_ref(g.cell), Release{id_, g.cell, send_stamp(), g.ticket});
+    send_release(ctx, g.cell, g.ticket);
     return;
   }
   it->granted = true;
+  it->replied = true;
   it->holder = id_;
   if (!backing_off_) reserve_ahead(ctx);  // the next cell of the window
   if (is_next(it->cell)) {
@@ -660,6 +743,7 @@ void Robot::on(Context& ctx, const Waiting& w) {
                          [&](const Claim& k) { return k.cell == w.cell && k.ticket == w.ticket; });
   if (it == claims_.end() || it->granted) return;
   it->holder = w.holder;
+  it->replied = true;
   if (is_next(it->cell) && w.holder != no_robot && w.holder != id_) block_on(ctx, w.holder);
 }
 
@@ -729,14 +813,14 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
       m.priority = effective_priority(tick);
       m.from_cell = driver_->position();
       for (std::size_t i = path_pos_ + 1; i < path_.size() && m.avoid_count < 8; ++i) m.avoid[m.avoid_count++] = path_[i];
-      ctx.send(env_.world->robot_ref(blocker_), m);
+      radio(ctx, env_.world->robot_ref(blocker_), m, env_.world->position(blocker_));
       asked_way_ = true;
     }
     if (waited >= p.probe_delay && (!probed_ || waited % (2 * p.probe_delay) == 0)) {
       Probe probe;
       probe.length = 1;
       probe.path[0] = member();
-      ctx.send(env_.world->robot_ref(blocker_), probe);
+      radio(ctx, env_.world->robot_ref(blocker_), probe, env_.world->position(blocker_));
       env_.world->count_probe();
       probed_ = true;
     }
@@ -749,7 +833,7 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
     env_.world->count_livelock();
     if (current_ && current_->task && mode_ == Mode::to_pickup) {
       DeadlockReport r{id_, current_->info, current_->task, 0};
-      ctx.send(env_.world->edge_ref(driver_->position()), r);
+      radio(ctx, env_.world->edge_ref(driver_->position()), r, env_.world->edge_cell(driver_->position()));
     }
     last_progress_ = tick;
     const CellIndex blocked_cell = path_[path_pos_ + 1];
@@ -789,7 +873,7 @@ void Robot::on(Context& ctx, const Probe& p) {
       // The probe came back: a cycle, if every member is still blocked as it was. Check.
       Probe v = p;
       v.verify = true;
-      ctx.send(env_.world->robot_ref(blocker_), v);
+      radio(ctx, env_.world->robot_ref(blocker_), v, env_.world->position(blocker_));
       env_.world->count_probe();
       return;
     }
@@ -821,7 +905,7 @@ void Robot::on(Context& ctx, const Probe& p) {
       for (std::uint32_t k = 0; k < p.path[i].route_length && y.route_count < Yield::max_route; ++k)
         y.route[y.route_count++] = p.path[i].route[k];
     }
-    ctx.send(env_.world->robot_ref(victim->robot), y);
+    radio(ctx, env_.world->robot_ref(victim->robot), y, env_.world->position(victim->robot));
     return;
   }
   if (!blocked_ || blocker_ == no_robot) return;  // not waiting: no cycle through us
@@ -833,7 +917,7 @@ void Robot::on(Context& ctx, const Probe& p) {
     if (i == n || p.path[i].epoch != block_epoch_) return;
     const RobotId next = i + 1 < n ? p.path[i + 1].robot : p.path[0].robot;
     if (next != blocker_) return;
-    ctx.send(env_.world->robot_ref(blocker_), p);
+    radio(ctx, env_.world->robot_ref(blocker_), p, env_.world->position(blocker_));
     env_.world->count_probe();
     return;
   }
@@ -843,7 +927,7 @@ void Robot::on(Context& ctx, const Probe& p) {
   if (q.length < max_probe_path)
     q.path[q.length] = member();
   ++q.length;
-  ctx.send(env_.world->robot_ref(blocker_), q);
+  radio(ctx, env_.world->robot_ref(blocker_), q, env_.world->position(blocker_));
   env_.world->count_probe();
 }
 
@@ -879,7 +963,8 @@ void Robot::on(Context& ctx, const Yield& y) {
   current_->met_deadlock = true;
   // A long cycle: hand the task to the edge server (Eq. 13), unless it is on board already.
   if (y.to_edge_server && current_->task && mode_ == Mode::to_pickup)
-    ctx.send(env_.world->edge_ref(driver_->position()), DeadlockReport{id_, current_->info, current_->task, y.length});
+    radio(ctx, env_.world->edge_ref(driver_->position()), DeadlockReport{id_, current_->info, current_->task, y.length},
+          env_.world->edge_cell(driver_->position()));
   // Give back everything ahead. If the cycle waits for the very cell we stand on (robots
   // meeting head on), step aside out of it first, and back off there.
   const Mode moving = mode_;
@@ -1085,7 +1170,7 @@ void Robot::on(Context& ctx, const MakeWay& m) {
     pass.avoid_count = 0;
     pass.retries = 0;
     if (++pass.hops > max_make_way_hops) break;
-    ctx.send(env_.world->robot_ref(occupant), pass);
+    radio(ctx, env_.world->robot_ref(occupant), pass, nb[i]);
     // Once the neighbour has moved, there is room: try again, once (a push along a corridor
     // of idle robots, one step per robot per try).
     if (m.retries < max_make_way_retries) {
@@ -1108,11 +1193,19 @@ void Robot::on(Context& ctx, const MakeWay& m) {
 }
 
 void Robot::on(Context& ctx, const CostQuery& q) {
-  if (const auto c = reallocation_cost(q.task)) ctx.send(ctx.sender(), CostReply{q.task.id, id_, q.round, *c});
+  if (const auto c = reallocation_cost(q.task))
+    radio(ctx, ctx.sender(), CostReply{q.task.id, id_, q.round, *c}, env_.world->edge_cell(q.task.pickup));
 }
 
 void Robot::on(Context& ctx, const Revoke& r) {
-  ctx.send(ctx.sender(), RevokeReply{r.task, drop_job(ctx, r.task)});
+  // A resent Revoke (our answer was lost) gets the same answer.
+  bool dropped = std::find(revoked_.begin(), revoked_.end(), r.task) != revoked_.end();
+  if (!dropped) dropped = drop_job(ctx, r.task);
+  if (dropped) {
+    revoked_.push_back(r.task);
+    if (revoked_.size() > 16) revoked_.erase(revoked_.begin());
+  }
+  radio(ctx, ctx.sender(), RevokeReply{r.task, dropped}, driver_->position());
 }
 
 bool Robot::drop_job(Context& ctx, TaskId t) {

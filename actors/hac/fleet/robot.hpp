@@ -53,7 +53,7 @@ class Robot {
  public:
   using Handles = hac::Handles<Announce, Award, Step, DriverEvent, Granted, Waiting, Probe, Yield, MakeWay,
                                BackoffOver, CostQuery, Revoke, HeartbeatTick, Crash, Drain,
-                               DeclaredFailed>;  // and it sends GiveBack to tasks
+                               DeclaredFailed, TaskAck, ReleaseAck, RetryTick>;  // and it sends GiveBack to tasks
 
   /// `incarnation` > 0: the robot comes back after a crash, holding only its body's cell.
   Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver, std::uint32_t incarnation = 0);
@@ -64,6 +64,10 @@ class Robot {
   void on(Context& ctx, const Crash& c);
   void on(Context& ctx, const Drain& d);
   void on(Context& ctx, const DeclaredFailed& d);
+  /// Lossy radio: acknowledgements, and the timer that resends what has none yet.
+  void on(Context& ctx, const TaskAck& a);
+  void on(Context& ctx, const ReleaseAck& a);
+  void on(Context& ctx, const RetryTick&);
 
   void on(Context& ctx, const Announce& a);
   void on(Context& ctx, const Award& a);
@@ -105,6 +109,27 @@ class Robot {
     std::uint32_t ticket;
     bool granted = false;
     RobotId holder = no_robot;  ///< who holds it while we wait (from Waiting)
+    bool replied = false;       ///< a Granted or Waiting came (else, over a lossy radio, ask again)
+    std::uint64_t lamport = 0;  ///< the stamp of the request (kept when it is resent)
+    double sent = 0;            ///< s
+  };
+  /// A message to a task actor that must arrive (Delivered, GiveBack): resent until TaskAck.
+  struct ToTask {
+    ActorRef task;
+    CellIndex at;  ///< where the task actor is (its pickup)
+    bool delivered;
+    Delivered d;
+    GiveBack g;
+    double sent;
+    std::uint32_t attempts = 1;
+  };
+  static constexpr std::uint32_t max_task_attempts = 30;  ///< the task actor lingers longer than that
+  /// A Release that must arrive: resent until ReleaseAck.
+  struct PendingRelease {
+    CellIndex cell;
+    std::uint32_t ticket;
+    std::uint64_t lamport;
+    double sent;
   };
 
   // Phase 1.
@@ -159,6 +184,12 @@ class Robot {
   /// The current job's load is on board.
   bool loaded() const;
   void send_heartbeat(Context& ctx);
+  /// Sends over the simulated radio from where the robot stands to an actor at `at`.
+  template <class M>
+  void radio(Context& ctx, ActorRef to, M&& m, CellIndex at);
+  void send_release(Context& ctx, CellIndex cell, std::uint32_t ticket);
+  void send_to_task(Context& ctx, ActorRef task, CellIndex at, const Delivered* d, const GiveBack* g);
+  void arm_retry(Context& ctx);
   void record_wait_end(Context& ctx);
 
   RobotEnv env_;
@@ -205,6 +236,10 @@ class Robot {
 
   // Phase 3.
   std::uint32_t incarnation_ = 0;
+  std::vector<ToTask> to_tasks_;             ///< unacknowledged (lossy radio)
+  std::vector<PendingRelease> releases_;     ///< unacknowledged (lossy radio)
+  std::vector<TaskId> revoked_;              ///< recent Revokes obeyed (a resent one gets the same answer)
+  bool retry_armed_ = false;
 };
 
 }  // namespace hac::fleet

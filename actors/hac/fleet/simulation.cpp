@@ -219,11 +219,11 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   for (std::size_t i = 0; i < map.size(); ++i) {
     const auto c = static_cast<CellIndex>(i);
     if (map.passable(c)) {
-      world.set_cell_ref(c, false, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c)}, c, ground_at[c]));
+      world.set_cell_ref(c, false, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c)}, c, ground_at[c], ActorRef{}, &world));
       ++cells;
     }
     if (any_aerial)
-      world.set_cell_ref(c, true, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c) ^ 0xA1Aull}, c, air_at[c]));
+      world.set_cell_ref(c, true, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c) ^ 0xA1Aull}, c, air_at[c], ActorRef{}, &world));
   }
   // Edge servers: Phase 2 reallocation, and the Phase 3 monitors of the robots of their zone.
   for (std::uint32_t z = 0; z < world.zone_count(); ++z)
@@ -392,6 +392,16 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     r.robot_seconds_waiting += rr.seconds_waiting;
     r.longest_wait = std::max(r.longest_wait, rr.longest_wait);
     tasks_with_deadlock += rr.tasks_with_deadlock;
+  }
+  r.network = cfg.network.enabled;
+  r.radio_messages = world.radio_messages();
+  r.radio_lost = world.radio_lost();
+  r.radio_relayed = world.radio_relayed();
+  r.radio_bytes = world.radio_bytes();
+  if (r.sim_seconds > 0) {
+    r.radio_bytes_per_second = static_cast<double>(r.radio_bytes) / r.sim_seconds;
+    r.radio_messages_per_second = static_cast<double>(r.radio_messages) / r.sim_seconds;
+    r.radio_bytes_per_robot_second = r.radio_bytes_per_second / static_cast<double>(std::max<std::size_t>(1, cfg.robots));
   }
   r.detection_time = summarise(std::move(detection));
   r.recovery_time = summarise(std::move(recovery));

@@ -53,7 +53,7 @@ void Task::announce(Context& ctx) {
   thread_local std::vector<RobotId> hearers;
   world_->robots_within(info_.pickup, radius, hearers);
   const Announce a{info_, congestion, round_};
-  for (RobotId r : hearers) ctx.send(world_->robot_ref(r), a);
+  for (RobotId r : hearers) world_->radio_send(ctx, world_->robot_ref(r), a, info_.pickup, world_->position(r));
   TaskRecord& rec = world_->task_record(info_.id);
   if (rec.first_announce < 0) {
     rec.first_announce = now_s(ctx);
@@ -62,7 +62,7 @@ void Task::announce(Context& ctx) {
   ++rec.announcements;
   world_->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::announce), info_.id,
                   static_cast<std::uint32_t>(hearers.size()), radius, ctx.self_logical()});
-  ctx.schedule(secs(auction_->bid_window), BidDeadline{round_});
+  ctx.schedule(secs(world_->reply_window(auction_->bid_window)), BidDeadline{round_});
 }
 
 void Task::on(Context&, const Bid& b) {
@@ -87,8 +87,34 @@ void Task::award_next(Context& ctx) {
     return;
   }
   const Bid& b = bids_[next_bid_];
-  ctx.send(world_->robot_ref(b.robot), Award{info_, ctx.self(), b.cost});
+  world_->radio_send(ctx, world_->robot_ref(b.robot), Award{info_, ctx.self(), b.cost}, info_.pickup,
+                     world_->position(b.robot));
+  if (world_->radio_on()) ctx.schedule(secs(world_->radio_timeout()), AwardTimeout{round_, next_bid_, 0});
 }
+
+void Task::on(Context& ctx, const AwardTimeout& t) {
+  if (done_ || awarded_ || t.round != round_ || t.bid != next_bid_ || next_bid_ >= bids_.size()) return;
+  if (t.attempt + 1 >= max_award_attempts) {  // no answer at all: as if it had declined
+    ++next_bid_;
+    award_next(ctx);
+    return;
+  }
+  const Bid& b = bids_[next_bid_];
+  world_->radio_send(ctx, world_->robot_ref(b.robot), Award{info_, ctx.self(), b.cost}, info_.pickup,
+                     world_->position(b.robot));
+  ctx.schedule(secs(world_->radio_timeout()), AwardTimeout{round_, next_bid_, t.attempt + 1});
+}
+
+void Task::finish(Context& ctx) {
+  // Over a lossy radio a robot resends its Delivered until it hears our ack: stay a while.
+  if (world_->radio_on()) {
+    ctx.schedule(secs(60 * world_->radio_timeout() + 10), Linger{});
+  } else {
+    ctx.stop();
+  }
+}
+
+void Task::on(Context& ctx, const Linger&) { ctx.stop(); }
 
 void Task::on(Context& ctx, const AwardReply& r) {
   if (done_ || awarded_) return;
@@ -137,6 +163,8 @@ void Task::on(Context& ctx, const Assigned& a) {
 }
 
 void Task::on(Context& ctx, const GiveBack& g) {
+  if (world_->radio_on() && ctx.sender())
+    world_->radio_send(ctx, ctx.sender(), TaskAck{info_.id}, info_.pickup, world_->position(g.robot));
   TaskRecord& rec = world_->task_record(info_.id);
   if (done_ || !awarded_ || rec.robot != g.robot) return;
   // Back to the market: a fresh round, as if it had just arrived.
@@ -152,6 +180,8 @@ void Task::on(Context& ctx, const GiveBack& g) {
 }
 
 void Task::on(Context& ctx, const Delivered& d) {
+  if (world_->radio_on() && ctx.sender())
+    world_->radio_send(ctx, ctx.sender(), TaskAck{info_.id}, info_.pickup, world_->position(d.robot));
   if (done_) return;
   done_ = true;
   TaskRecord& rec = world_->task_record(info_.id);
@@ -162,7 +192,7 @@ void Task::on(Context& ctx, const Delivered& d) {
   world_->record({d.time, static_cast<std::uint8_t>(EventKind::delivered), info_.id, d.robot, d.energy,
                   ctx.self_logical()});
   if (source_) ctx.send(source_, TaskDone{info_.id, d.robot});
-  ctx.stop();
+  finish(ctx);
 }
 
 void Task::on(Context& ctx, const RobotFailed& f) {
@@ -183,7 +213,7 @@ void Task::on(Context& ctx, const DeadlineReached&) {
   world_->count_expired();
   if (dispatcher_) ctx.send(dispatcher_, Assigned{info_.id, no_robot, 0});  // withdraw
   world_->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::expired), info_.id, 0, 0, ctx.self_logical()});
-  ctx.stop();
+  finish(ctx);
 }
 
 }  // namespace hac::fleet

@@ -19,7 +19,7 @@ class World;
 class Task {
  public:
   using Handles = hac::Handles<Bid, AwardReply, Delivered, Assigned, GiveBack, BidDeadline, Reannounce, DeadlineReached,
-                               RobotFailed>;
+                               RobotFailed, AwardTimeout, Linger>;
 
   /// A task of `info`. With a `dispatcher` it registers there; with a `preassigned` robot
   /// (League of Robot Runners round robin) it goes straight to that robot and tells
@@ -38,6 +38,9 @@ class Task {
   void on(Context& ctx, const DeadlineReached&);
   /// Phase 3: the robot carrying my load was declared failed.
   void on(Context& ctx, const RobotFailed& f);
+  /// Lossy radio: resend an unanswered Award; stop once late duplicates cannot come.
+  void on(Context& ctx, const AwardTimeout& t);
+  void on(Context& ctx, const Linger&);
 
  private:
   void announce(Context& ctx);
@@ -55,7 +58,9 @@ class Task {
   bool collecting_ = false;
   bool awarded_ = false;
   bool done_ = false;
-  bool lost_ = false;  ///< the load is on a robot declared failed: expire at the deadline
+  bool lost_ = false;
+  void finish(Context& ctx);
+  static constexpr std::uint32_t max_award_attempts = 10;  ///< the load is on a robot declared failed: expire at the deadline
   double backoff_ = 0;
   std::vector<Bid> bids_;       ///< this round's bids
   std::size_t next_bid_ = 0;    ///< the next one to award after a decline

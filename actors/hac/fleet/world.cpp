@@ -310,6 +310,19 @@ std::uint32_t World::zone_of(CellIndex c) const {
   return static_cast<std::uint32_t>(rc.row) / zone_size_ * zone_cols_ + static_cast<std::uint32_t>(rc.col) / zone_size_;
 }
 
+CellIndex World::zone_center(std::uint32_t zone) const {
+  const std::int32_t zr = static_cast<std::int32_t>(zone / zone_cols_), zc = static_cast<std::int32_t>(zone % zone_cols_);
+  const std::int32_t z = static_cast<std::int32_t>(zone_size_);
+  const std::int32_t row = std::min(map_->rows() - 1, zr * z + z / 2), col = std::min(map_->cols() - 1, zc * z + z / 2);
+  return map_->index({row, col});
+}
+
+double World::cell_distance(CellIndex a, CellIndex b) const {
+  const mapping::Cell p = map_->cell(a), q = map_->cell(b);
+  const double dr = p.row - q.row, dc = p.col - q.col;
+  return std::sqrt(dr * dr + dc * dc);
+}
+
 World::EventBuffer& World::local_events() {
   auto& slot = cache().events;
   if (!slot) {

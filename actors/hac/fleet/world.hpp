@@ -25,6 +25,7 @@
 #include "hac/fleet/results.hpp"
 #include "hac/mapping/grid_map.hpp"
 #include "hac/planning/grid_planner.hpp"
+#include "hac/runtime/actor_system.hpp"
 
 namespace hac::fleet {
 
@@ -165,11 +166,72 @@ class World {
   ActorRef cell_ref(CellIndex c, bool aerial) const { return (aerial ? air_cells_ : cells_)[c]; }
   /// The monitor of robot r: the edge server of the zone it started in.
   ActorRef monitor_ref(RobotId r) const { return edges_[home_zone_[r]]; }
+  std::uint32_t home_zone(RobotId r) const { return home_zone_[r]; }
   /// Zones are squares of reservation.zone_size cells, numbered row by row.
   std::uint32_t zone_of(CellIndex c) const;
   std::uint32_t zone_count() const { return zone_rows_ * zone_cols_; }
   void set_edge_ref(std::uint32_t zone, ActorRef ref) { edges_[zone] = ref; }
   ActorRef edge_ref(CellIndex c) const { return edges_[zone_of(c)]; }
+
+  // ---- the simulated radio (Phase 3) ----
+  bool radio_on() const { return cfg_.network.enabled; }
+  /// T_out = timeout_factor * latency_max + timeout_extra (s): how long to wait for a reply.
+  double radio_timeout() const {
+    return cfg_.network.timeout_factor * cfg_.network.latency_max + cfg_.network.timeout_extra;
+  }
+  /// A window for replies to a broadcast (bids, cost replies): `base`, or over the radio at
+  /// least a round trip, 2 latency_max + timeout_extra.
+  double reply_window(double base) const {
+    return cfg_.network.enabled ? std::max(base, 2 * cfg_.network.latency_max + cfg_.network.timeout_extra) : base;
+  }
+  /// The cell an edge server stands for (the middle of its zone, clamped to the map).
+  CellIndex zone_center(std::uint32_t zone) const;
+  CellIndex edge_cell(CellIndex c) const { return zone_center(zone_of(c)); }
+  /// Sends `m` from a sender at cell `from` to an actor at cell `at` over the simulated radio:
+  /// lost with probability network.loss per hop, or inside a partition; delayed by a latency
+  /// drawn per hop from [latency_min, latency_max]; beyond R_c relayed through the sender's
+  /// zone edge server (two hops). Counted (messages, bytes, losses). Network off: ctx.send.
+  /// Deterministic: the draws come from ctx.rng().
+  template <class M>
+  void radio_send(hac::Context& ctx, ActorRef to, M&& m, CellIndex from, CellIndex at) {
+    if (!cfg_.network.enabled) {
+      ctx.send(to, std::forward<M>(m));
+      return;
+    }
+    const NetworkParams& n = cfg_.network;
+    radio_messages_.fetch_add(1, std::memory_order_relaxed);
+    radio_bytes_.fetch_add(sizeof(std::decay_t<M>), std::memory_order_relaxed);
+    const double now = static_cast<double>(ctx.now().count()) * 1e-9;
+    if (partitioned(from, now) != partitioned(at, now)) {  // across the cut: nothing passes
+      radio_lost_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    SplitMix64 rng = ctx.rng();
+    const int hops = n.range > 0 && cell_distance(from, at) > n.range ? 2 : 1;
+    double latency = 0;
+    for (int h = 0; h < hops; ++h) {
+      if (n.loss > 0 && rng.uniform() < n.loss) {
+        radio_lost_.fetch_add(1, std::memory_order_relaxed);
+        return;
+      }
+      latency += n.latency_min + rng.uniform() * (n.latency_max - n.latency_min);
+    }
+    if (hops == 2) radio_relayed_.fetch_add(1, std::memory_order_relaxed);
+    ctx.send_after(std::chrono::nanoseconds(std::max<std::int64_t>(1, static_cast<std::int64_t>(latency * 1e9))), to,
+                   std::forward<M>(m));
+  }
+  std::uint64_t radio_messages() const { return radio_messages_.load(std::memory_order_relaxed); }
+  std::uint64_t radio_lost() const { return radio_lost_.load(std::memory_order_relaxed); }
+  std::uint64_t radio_relayed() const { return radio_relayed_.load(std::memory_order_relaxed); }
+  std::uint64_t radio_bytes() const { return radio_bytes_.load(std::memory_order_relaxed); }
+  /// Euclidean distance between two cells of the map, in cells.
+  double cell_distance(CellIndex a, CellIndex b) const;
+  /// Is `c` inside the partitioned zone at time `t` (s)?
+  bool partitioned(CellIndex c, double t) const {
+    const NetworkParams& n = cfg_.network;
+    return n.partition_zone >= 0 && t >= n.partition_start && t < n.partition_start + n.partition_duration &&
+           zone_of(c) == static_cast<std::uint32_t>(n.partition_zone);
+  }
 
   // ---- Phase 2 counters (commutative: the same totals at any thread count) ----
   void count_reservation() { reservations_.fetch_add(1, std::memory_order_relaxed); }
@@ -261,6 +323,7 @@ class World {
   std::atomic<std::uint64_t> created_{0}, completed_{0}, expired_{0};
   std::atomic<std::uint64_t> reservations_{0}, probes_{0}, livelocks_{0}, make_way_{0}, deadlocks_{0},
       by_yield_{0}, by_edge_{0}, reallocations_{0};
+  std::atomic<std::uint64_t> radio_messages_{0}, radio_lost_{0}, radio_relayed_{0}, radio_bytes_{0};
   std::vector<ActorRef> cells_, air_cells_, edges_;
   std::uint32_t zone_size_ = 32, zone_rows_ = 1, zone_cols_ = 1;
   std::vector<std::uint32_t> home_zone_;
