@@ -19,6 +19,12 @@ std::uint64_t Cell::stamp() { return ++lamport_; }
 
 void Cell::on(Context& ctx, const Reserve& r) {
   lamport_ = std::max(lamport_, r.lamport) + 1;  // Lamport: receive
+  // Tickets only grow (per robot, across its incarnations): an older one is a duplicate
+  // overtaken on the radio. Acting on it could re-key the grant to a ticket whose Release is
+  // also on its way, and that Release would then free a cell the robot stands in.
+  if (r.robot == holder_ && r.ticket < holder_ticket_) return;
+  for (const Request& q : queue_)
+    if (q.robot == r.robot && q.ticket > r.ticket) return;
   if (r.robot == holder_) {
     // Already the holder (a duplicate, or a re-request after a re-plan): confirm.
     holder_ticket_ = r.ticket;

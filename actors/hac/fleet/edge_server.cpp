@@ -162,6 +162,11 @@ void EdgeServer::on(Context& ctx, const Heartbeat& h) {
       return;  // it rejoins with a new incarnation
     }
     w.failed = false;  // back after a crash, with fresh state
+  } else if (!fresh && h.incarnation > w.beat.incarnation) {
+    // Back after a crash we had not noticed yet: its former self failed, and what that one
+    // held must find other robots now (the new incarnation starts empty).
+    declare_failed(ctx, w);
+    w.failed = false;
   }
   w.last = now;
   w.beat = h;
@@ -170,6 +175,21 @@ void EdgeServer::on(Context& ctx, const Heartbeat& h) {
     const auto period = world_->config().faults.heartbeat_period;
     ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(period * 0.5e9)), MonitorTick{});
   }
+}
+
+void EdgeServer::on_start(Context& ctx) {
+  const FaultParams& f = world_->config().faults;
+  if (!f.heartbeats) return;
+  for (RobotId r = 0; r < world_->robot_count(); ++r) {
+    if (world_->home_zone(r) != zone_) continue;
+    Watch& w = watched_[r];
+    w.beat.robot = r;
+    w.beat.cell = world_->position(r);
+    w.beat.aerial = world_->aerial(r);
+  }
+  if (watched_.empty()) return;
+  ticking_ = true;
+  ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(f.heartbeat_period * 0.5e9)), MonitorTick{});
 }
 
 void EdgeServer::on(Context& ctx, const MonitorTick&) {
@@ -189,7 +209,9 @@ double EdgeServer::monitor_window() const {
     w += n.latency_max;  // the last beat may be on its way
     if (f.adaptive_window && n.loss > 0) {
       // Enough beats that all of them being lost (a false alarm) has odds below 1e-6.
-      const double beats = std::ceil(std::log(1e-6) / std::log(std::min(n.loss, 0.99)));
+      // A beat beyond R_c takes two hops, and is lost if either is.
+      const double loss = n.range > 0 ? 1 - (1 - n.loss) * (1 - n.loss) : n.loss;
+      const double beats = std::ceil(std::log(1e-6) / std::log(std::min(loss, 0.99)));
       w = std::max(w, beats * f.heartbeat_period + n.latency_max);
     }
   }

@@ -43,6 +43,9 @@ class EdgeServer {
   /// Phase 3, as the monitor of the robots whose home zone this is: heartbeats in, and a
   /// periodic check that declares a robot failed after faults.heartbeat_window without one.
   void on(Context& ctx, const Heartbeat& h);
+  /// The roster: every robot whose home zone this is is watched from the start, so that one
+  /// never heard (all its beats lost) is still declared failed when it stays silent.
+  void on_start(Context& ctx);
   void on(Context& ctx, const MonitorTick& t);
   /// Lossy radio: an Award or Revoke not answered within T_out is sent again.
   void on(Context& ctx, const EdgeTimeout& t);

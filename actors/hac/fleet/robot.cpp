@@ -12,7 +12,13 @@ double move_energy(const RobotClass& c, double cells, double kg) {
 }
 
 Robot::Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver, std::uint32_t incarnation)
-    : env_(env), id_(id), class_(&env.world->robot_class(id)), driver_(std::move(driver)), incarnation_(incarnation) {}
+    : env_(env),
+      id_(id),
+      class_(&env.world->robot_class(id)),
+      driver_(std::move(driver)),
+      // Tickets keep growing across incarnations: cells tell a stale request by its ticket.
+      next_ticket_(1 + (incarnation << 24)),
+      incarnation_(incarnation) {}
 
 // ---- Phase 3: the radio, heartbeats and faults ---------------------------------------------
 
@@ -166,6 +172,15 @@ void Robot::on(Context& ctx, const DeclaredFailed& d) {
     mode_ = Mode::idle;
     start_next(ctx);
   }
+  // The verdict purged our waiting requests at the cells: ask again.
+  for (Claim& c : claims_)
+    if (!c.granted) {
+      c.replied = false;
+      c.lamport = send_stamp();
+      c.sent = now_s(ctx);
+      radio(ctx, cell_ref(c.cell), Reserve{id_, c.cell, c.lamport, priority(), c.ticket}, c.cell);
+    }
+  arm_retry(ctx);
   send_heartbeat(ctx);
   report_status(ctx);
 }

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -100,6 +101,67 @@ TEST(Faults, SameSeedSameResultsUnderFaultsAtOneAndTwoThreads) {
     json[threads - 1] = os.str();
   }
   EXPECT_EQ(json[0], json[1]);
+}
+
+FleetConfig radio(FleetConfig cfg, double loss, double latency_max) {
+  cfg.network.enabled = true;
+  cfg.network.latency_min = 0.05;
+  cfg.network.latency_max = latency_max;
+  cfg.network.loss = loss;
+  return cfg;
+}
+
+/// The worst case together: half the robots crash, 30% of messages are lost, up to
+/// 500 ms latency. The run ends, nothing collides, every task is accounted for, every crash
+/// is detected and there are no false verdicts (the monitor's window widens for the loss).
+TEST(Radio, HalfTheRobotsCrashedThirtyPercentLossAndHalfSecondLatency) {
+  FleetConfig cfg = radio(fleet(), 0.3, 0.5);
+  cfg.faults.crash_fraction = 0.5;
+  auto out = run_simulation(cfg);
+  ASSERT_TRUE(out.has_value()) << out.error().message;
+  const Results& r = out->results;
+  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
+  EXPECT_TRUE(conservation_holds(r)) << conservation_equation(r);
+  EXPECT_EQ(r.robots_crashed, 30u);
+  EXPECT_GE(r.failures_detected, 30u);
+  EXPECT_EQ(r.false_alarms, 0u);
+  EXPECT_GT(r.radio_lost, r.radio_messages / 4);  // about 30% lost
+  EXPECT_LT(r.radio_lost, r.radio_messages * 35 / 100);
+  EXPECT_GT(r.tasks_completed_on_time + r.tasks_completed_late, 0u);
+}
+
+TEST(Radio, SameSeedSameResultsAtOneAndTwoThreads) {
+  std::string json[2];
+  for (unsigned threads : {1u, 2u}) {
+    FleetConfig cfg = radio(fleet(), 0.2, 0.3);
+    cfg.network.range = 20;
+    cfg.sim.threads = threads;
+    auto out = run_simulation(cfg);
+    ASSERT_TRUE(out.has_value());
+    EXPECT_GT(out->results.radio_relayed, 0u);
+    std::ostringstream os;
+    write_results_json(out->results, os);
+    json[threads - 1] = os.str();
+  }
+  EXPECT_EQ(json[0], json[1]);
+}
+
+/// A zone cut off for a minute: its robots are declared failed although alive (false
+/// alarms), are told so when the partition heals, drop what was given to others and rejoin;
+/// nothing collides and nothing is lost.
+TEST(Radio, APartitionGivesFalseAlarmsAndTheRobotsRejoin) {
+  FleetConfig cfg = radio(fleet(), 0.0, 0.05);
+  cfg.faults.crash_fraction = 0;
+  cfg.network.partition_zone = 0;
+  cfg.network.partition_start = 40;
+  cfg.network.partition_duration = 60;
+  auto out = run_simulation(cfg);
+  ASSERT_TRUE(out.has_value());
+  const Results& r = out->results;
+  EXPECT_GT(r.failures_detected, 0u);
+  EXPECT_EQ(r.false_alarms, r.failures_detected);  // nobody really failed
+  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
+  EXPECT_TRUE(conservation_holds(r)) << conservation_equation(r);
 }
 
 }  // namespace

@@ -302,8 +302,8 @@ RC_GTEST_PROP(ReservationProperty, SameSeedSameResultsAtOneAndTwoThreads, ()) {
   RC_ASSERT(json[0] == json[1]);
 }
 
-/// Phase 3 under random fault mixes: crashes (some coming back), drained batteries, on
-/// random warehouses. Every task is still accounted for, bodies never collide, every crash
+/// Phase 3 under random fault mixes: crashes (some coming back), drained batteries, and half
+/// the time a lossy, slow radio with a limited range, on random warehouses. Every task is still accounted for, bodies never collide, every crash
 /// is detected, and the run is the same at 1 and 2 worker threads.
 RC_GTEST_PROP(FaultProperty, RandomFaultMixesKeepConservationSafetyAndDeterminism, ()) {
   const mapping::WarehouseParams wp = random_warehouse(1, 3);
@@ -317,8 +317,15 @@ RC_GTEST_PROP(FaultProperty, RandomFaultMixesKeepConservationSafetyAndDeterminis
   cfg.faults.crash_start = 5;
   cfg.faults.crash_end = draw_of<double>({20.0, 60.0});
   cfg.faults.recover_after = draw_of<double>({0.0, 15.0, 40.0});
-  // Long enough for every crash, its detection and its comeback.
-  cfg.sim.duration = cfg.faults.crash_end + cfg.faults.recover_after + 60;
+  if (*rc::gen::arbitrary<bool>()) {  // over the simulated radio
+    cfg.network.enabled = true;
+    cfg.network.latency_max = draw_of<double>({0.05, 0.2, 0.5});
+    cfg.network.latency_min = std::min(0.05, cfg.network.latency_max);
+    cfg.network.loss = draw_of<double>({0.0, 0.1, 0.3});
+    cfg.network.range = draw_of<double>({0.0, 8.0});
+  }
+  // Long enough for every crash, its detection (the window widens with loss) and comeback.
+  cfg.sim.duration = cfg.faults.crash_end + cfg.faults.recover_after + 90;
   std::vector<std::string> json;
   for (unsigned threads : {1u, 2u}) {
     cfg.sim.threads = threads;

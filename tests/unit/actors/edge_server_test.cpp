@@ -76,6 +76,33 @@ struct FakeTask {
   void on(const GiveBack& g) { given_back.push_back(g); }
 };
 
+/// Sends `robot` the same Award three times (as a task whose replies were lost would).
+struct AwardResender {
+  using Handles = hac::Handles<AwardReply, Delivered, GiveBack>;
+  ActorRef robot;
+  TaskInfo task;
+  std::vector<AwardReply> replies;
+  void on_start(Context& ctx) {
+    for (int i = 0; i < 3; ++i) ctx.send(robot, Award{task, ctx.self(), 1.0});
+  }
+  void on(const AwardReply& r) { replies.push_back(r); }
+  void on(const Delivered&) {}
+  void on(const GiveBack&) {}
+};
+
+/// Sends `robot` the Revoke of `task` twice (the first answer lost, say) and keeps the answers.
+struct RevokeAsker {
+  using Handles = hac::Handles<RevokeReply>;
+  ActorRef robot;
+  TaskId task = 0;
+  std::vector<RevokeReply> answers;
+  void on_start(Context& ctx) {
+    ctx.send(robot, Revoke{task});
+    ctx.send(robot, Revoke{task});
+  }
+  void on(const RevokeReply& r) { answers.push_back(r); }
+};
+
 /// Sends one robot one Award at start (to give it a job, so that its queue term is not 0).
 /// It is then that job's task actor: it keeps what comes back.
 struct Awarder {
@@ -472,8 +499,8 @@ TEST(Monitor, LoadedTasksAreReportedLostAndUntakeableOnesGoBackToTheAuction) {
   EXPECT_EQ(b.fake_task().given_back[0].task, 4u);
   EXPECT_EQ(b.world->failure_record(1).tasks_lost, 1u);
   EXPECT_EQ(b.world->failure_record(1).tasks_requeued, 1u);
-  // Robot 0 never sent a heartbeat: it is not monitored, so never declared failed.
-  EXPECT_EQ(b.world->failure_record(0).failures, 0u);
+  // Robot 0 never sent a heartbeat: it is on the roster all the same, and silent for W.
+  EXPECT_EQ(b.world->failure_record(0).failures, 1u);
 }
 
 /// A robot heard again after its verdict: in a new incarnation it is simply alive again; in
@@ -497,6 +524,39 @@ TEST(Monitor, ARobotHeardAgainIsAliveInANewIncarnationAndToldInTheSameOne) {
   b.fx.run();
   pass(b, std::chrono::milliseconds(4000));
   EXPECT_EQ(b.world->failure_record(1).failures, 1u);
+}
+
+// ---- Phase 3: resent messages are idempotent -----------------------------------------------
+
+/// Over a lossy radio a task resends its Award when the reply is lost: the robot answers the
+/// same and holds the task once (no double booking).
+TEST(Resend, ADuplicateAwardIsAcceptedAgainAndQueuedOnce) {
+  Bench b({at(0, 8)}, {1}, {true});
+  const TaskInfo t = Bench::make_task(21, at(0, 12), at(0, 20));
+  const ActorRef giver = b.fx.spawn<AwardResender>(b.robots[0], t);
+  b.fx.run();
+  EXPECT_EQ(b.robot(0).queued(), 1u);
+  const auto& replies = b.fx.state<AwardResender>(giver).replies;
+  ASSERT_EQ(replies.size(), 3u);
+  for (const AwardReply& r : replies) EXPECT_TRUE(r.accepted);
+}
+
+/// A resent Revoke (the RevokeReply was lost) gets the same answer: dropped.
+TEST(Resend, ADuplicateRevokeGetsTheSameAnswer) {
+  Bench b({at(0, 8), at(0, 30)}, {1, 1}, {true, false});
+  const TaskInfo t = Bench::make_task(22, at(0, 12), at(0, 20));
+  const TaskInfo other = Bench::make_task(23, at(0, 14), at(0, 20));
+  b.fx.spawn<Awarder>(b.robots[0], t);
+  b.fx.spawn<Awarder>(b.robots[0], other);
+  b.fx.run();
+  ASSERT_EQ(b.robot(0).queued(), 2u);
+  const ActorRef asker = b.fx.spawn<RevokeAsker>(b.robots[0], TaskId{23});
+  b.fx.run();
+  const auto& answers = b.fx.state<RevokeAsker>(asker).answers;
+  ASSERT_EQ(answers.size(), 2u);
+  EXPECT_TRUE(answers[0].dropped);
+  EXPECT_TRUE(answers[1].dropped);
+  EXPECT_EQ(b.robot(0).queued(), 1u);
 }
 
 /// Everybody declines: the victim keeps the task.
