@@ -679,6 +679,142 @@ int run_lorr(const ExperimentOptions& o, FleetConfig base, const std::string& ou
   return exit_ok;
 }
 
+// --- faults ----------------------------------------------------------------------------------
+
+/// One point of a Phase 3 sweep: which sweep, the value shown, how it changes the base.
+struct FaultPoint {
+  std::string sweep;
+  std::string value;
+  std::function<void(FleetConfig&)> apply;
+};
+
+int run_faults(const ExperimentOptions& o, FleetConfig base, const std::string& out_file) {
+  const unsigned seeds = was_given(o.seeds_opt) ? o.seeds : (o.quick ? 2u : 5u);
+  if (o.quick) {
+    base.robots = std::min<std::size_t>(base.robots, 60);
+    base.tasks.count = std::min<std::size_t>(base.tasks.count, 120);
+  }
+  // The common ground of every point: the radio on (50 ms), heartbeats, a 15-minute run.
+  base.network.enabled = true;
+  base.network.latency_min = 0.05;
+  base.network.latency_max = 0.05;
+  if (!was_given(o.duration_opt)) base.sim.duration = o.quick ? 300 : 900;
+  else base.sim.duration = o.duration;
+  base.faults.crash_start = 60;
+  base.faults.crash_end = std::min(300.0, base.sim.duration / 2);
+  auto num = [](double v) { return short_number(v); };
+  std::vector<FaultPoint> points;
+  for (double l : {0.05, 0.1, 0.2, 0.4, 0.8})
+    points.push_back({"latency", num(l), [l](FleetConfig& c) { c.network.latency_max = l; }});
+  for (double f : {0.0, 0.1, 0.2, 0.3, 0.4, 0.5})
+    points.push_back({"failures", num(f), [f](FleetConfig& c) { c.faults.crash_fraction = f; }});
+  for (double r : {10.0, 20.0, 40.0, 80.0, 0.0})
+    points.push_back({"radius", r == 0 ? std::string("unlimited") : num(r), [r](FleetConfig& c) { c.network.range = r; }});
+  for (double p : {0.0, 0.1, 0.2, 0.3})
+    points.push_back({"loss", num(p), [p](FleetConfig& c) { c.network.loss = p; }});
+  for (double n : {0.25, 0.5, 1.0, 2.0}) {
+    const auto robots = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(n * static_cast<double>(base.robots))));
+    const auto tasks = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(n * static_cast<double>(base.tasks.count))));
+    const double rate = n * base.tasks.rate;
+    points.push_back({"robots", std::to_string(robots), [=](FleetConfig& c) {
+                        c.robots = robots;
+                        c.tasks.count = tasks;
+                        c.tasks.rate = rate;
+                      }});
+  }
+  for (auto kind : {hac::fleet::AllocatorKind::hacfrl, hac::fleet::AllocatorKind::greedy,
+                    hac::fleet::AllocatorKind::optimal})
+    points.push_back({"allocator (30% crashes; 10% loss; 300 ms)", std::string(hac::fleet::to_string(kind)),
+                      [kind](FleetConfig& c) {
+                        c.allocator = kind;
+                        c.faults.crash_fraction = 0.3;
+                        c.network.loss = 0.1;
+                        c.network.latency_max = 0.3;
+                      }});
+  const std::vector<Metric> metrics = {
+      {"success_rate", [](const Results& r, const WallStats&) { return r.success_rate; }},
+      {"completed_share",
+       [](const Results& r, const WallStats&) {
+         return r.tasks_created ? completed(r) / static_cast<double>(r.tasks_created) : 0.0;
+       }},
+      {"completion_time", [](const Results& r, const WallStats&) { return r.completion_time.mean; }},
+      {"conflicts", [](const Results& r, const WallStats&) { return d(r.vertex_conflicts + r.edge_conflicts); }},
+      {"conservation_holds",
+       [](const Results& r, const WallStats&) { return hac::fleet::conservation_holds(r) ? 1.0 : 0.0; }},
+      {"robots_crashed", [](const Results& r, const WallStats&) { return d(r.robots_crashed); }},
+      {"failures_detected", [](const Results& r, const WallStats&) { return d(r.failures_detected); }},
+      {"false_alarms", [](const Results& r, const WallStats&) { return d(r.false_alarms); }},
+      {"detection_time", [](const Results& r, const WallStats&) { return r.detection_time.mean; }},
+      {"recovery_time", [](const Results& r, const WallStats&) { return r.recovery_time.mean; }},
+      {"recovery_time_p95", [](const Results& r, const WallStats&) { return r.recovery_time.p95; }},
+      {"tasks_lost_with_robot", [](const Results& r, const WallStats&) { return d(r.tasks_lost_with_robot); }},
+      {"radio_messages_per_second", [](const Results& r, const WallStats&) { return r.radio_messages_per_second; }},
+      {"radio_bytes_per_second", [](const Results& r, const WallStats&) { return r.radio_bytes_per_second; }},
+      {"radio_bytes_per_robot_second",
+       [](const Results& r, const WallStats&) { return r.radio_bytes_per_robot_second; }},
+      {"radio_loss_share",
+       [](const Results& r, const WallStats&) {
+         return r.radio_messages ? d(r.radio_lost) / d(r.radio_messages) : 0.0;
+       }},
+      {"wall_seconds", [](const Results&, const WallStats& w) { return w.wall_seconds; }},
+  };
+  const auto info = map_info(base);
+  if (!info) {
+    complain(info.error());
+    return exit_input;
+  }
+  std::string head = "Phase 3 sweeps on " + info->name + " (" + std::to_string(info->free_cells) + " free cells), " +
+                     std::to_string(base.robots) + " robots, " + std::to_string(base.tasks.count) + " tasks at " +
+                     short_number(base.tasks.rate) + "/s, " + short_number(base.sim.duration) +
+                     " s each; radio on (latency 50 ms, no loss, unlimited range) unless the sweep says otherwise; "
+                     "crashes at uniform times in [" + short_number(base.faults.crash_start) + ", " +
+                     short_number(base.faults.crash_end) + "] s; " + seeds_text(seeds, base.sim.seed) + " per point\n";
+  if (!o.quiet) std::fputs(head.c_str(), stderr);
+  Runner runner{o, points.size() * seeds};
+  std::vector<Point> results;
+  const std::vector<std::string> key_names = {"sweep", "value", "robots", "seeds"};
+  for (const FaultPoint& p : points) {
+    FleetConfig cfg = base;
+    p.apply(cfg);
+    const std::string what = p.sweep + " " + p.value;
+    if (!check_run_config(cfg, what)) return exit_input;
+    Point point;
+    point.samples.resize(metrics.size());
+    for (unsigned s = 0; s < seeds; ++s) {
+      cfg.sim.seed = base.sim.seed + s;
+      auto out = runner.run(cfg, what + ", seed " + std::to_string(cfg.sim.seed));
+      if (!out) return out.error();
+      for (std::size_t m = 0; m < metrics.size(); ++m)
+        point.samples[m].push_back(metrics[m].value(out->results, out->wall));
+    }
+    point.keys = {{"sweep", p.sweep}, {"value", p.value}, {"robots", std::to_string(cfg.robots)},
+                  {"seeds", std::to_string(seeds)}};
+    results.push_back(std::move(point));
+    if (!write_csv(out_file, csv_of(results, key_names, metrics))) return exit_runtime;
+  }
+  std::vector<std::vector<std::string>> rows = {{"sweep", "value", "robots", "success %", "completed %",
+                                                 "conflicts", "failures", "false", "recovery s", "msgs/s",
+                                                 "kB/s", "B/s/robot", "lost %"}};
+  for (const Point& p : results) {
+    auto e = [&](std::string_view name) { return p.get(metrics, name); };
+    rows.push_back({p.keys[0].second, p.keys[1].second, p.keys[2].second,
+                    with_ci(e("success_rate"), [](double x) { return fixed(100 * x, 1); }),
+                    with_ci(e("completed_share"), [](double x) { return fixed(100 * x, 1); }),
+                    short_number(e("conflicts").mean), short_number(e("failures_detected").mean),
+                    short_number(e("false_alarms").mean),
+                    with_ci(e("recovery_time"), [](double x) { return fixed(x, 2); }),
+                    short_number(e("radio_messages_per_second").mean),
+                    fixed(e("radio_bytes_per_second").mean / 1000, 1),
+                    fixed(e("radio_bytes_per_robot_second").mean, 0),
+                    fixed(100 * e("radio_loss_share").mean, 1)});
+  }
+  std::string text = head + "\n" + format_table(rows, 3) + "\n" + ci_note(seeds);
+  text += "success: on time / created; completed: on time + late; recovery: crash to its last task reassigned.\n";
+  text += "CSV: " + out_file + "\n";
+  print(text);
+  return exit_ok;
+}
+
 // --- policy ----------------------------------------------------------------------------------
 
 /// The evaluation layouts: the training layout (on other seeds) and another warehouse that
@@ -865,6 +1001,21 @@ void add_experiment_options(CLI::App& sub, ExperimentOptions& o) {
 
 int run_experiment(const ExperimentOptions& o) {
   const bool density = o.kind == "density";
+  if (o.kind == "faults") {
+    std::optional<FleetConfig> base = base_config(o);
+    if (!base) return exit_input;
+    if (o.config_file.empty() && o.sets.empty()) {
+      base->robots = 200;  // a fleet whose 135 runs take minutes, not hours
+      base->tasks.count = 800;
+      base->tasks.rate = 4;
+    }
+    const std::string out_file = o.out.empty() ? "experiment-faults.csv" : o.out;
+    if (auto ok = hac::fleet::check_writable(out_file); !ok) {
+      complain("--out: " + ok.error());
+      return exit_input;
+    }
+    return run_faults(o, std::move(*base), out_file);
+  }
   if (o.kind == "policy") {
     std::optional<FleetConfig> base = base_config(o);
     if (!base) return exit_input;
@@ -877,7 +1028,7 @@ int run_experiment(const ExperimentOptions& o) {
   }
   if (!density && o.kind != "lorr") {
     complain("--kind " + (o.kind.empty() ? std::string("\"\"") : o.kind) +
-             ": expected density, lorr or policy");
+             ": expected density, lorr, faults or policy");
     return exit_input;
   }
   if (was_given(o.policies_opt)) {

@@ -425,7 +425,7 @@ TEST_F(Cli, LorrExperimentOnASmallInstance) {
 }
 
 TEST_F(Cli, ExperimentBadOptionsExitWithTwo) {
-  expect_bad_input("experiment --kind speed", "--kind speed: expected density, lorr or policy");
+  expect_bad_input("experiment --kind speed", "--kind speed: expected density, lorr, faults or policy");
   expect_bad_input("experiment --kind lorr", "--kind lorr needs --instance FILE");
   expect_bad_input("experiment --kind lorr --instance missing.json",
                    "--instance missing.json: does not exist");
@@ -479,6 +479,19 @@ TEST_F(Cli, BadPolicyFilesAreBadInputNamingTheFile) {
   expect_bad_input("experiment --kind policy --policy junk.bin", "expected NAME=FILE");
   expect_bad_input("experiment --kind density --policy x=junk.bin", "--policy is an option of --kind policy");
   expect_bad_input("train --no-mba --no-ppo", "leave nothing to train");
+}
+
+TEST_F(Cli, QuickFaultExperimentWritesEverySweep) {
+  const Outcome o = hacfrl("experiment --kind faults --quick --seeds 1 --out f.csv --quiet");
+  ASSERT_EQ(o.code, 0) << o.err;
+  const auto rows = read_csv(dir() / "f.csv");
+  ASSERT_EQ(rows.size(), 1u + 5u + 6u + 5u + 4u + 4u + 3u);  // header + the points of six sweeps
+  EXPECT_EQ(rows[0][0], "sweep");
+  for (const char* col : {"success_rate_mean", "conflicts_mean", "recovery_time_mean", "radio_bytes_per_second_mean"})
+    EXPECT_NE(std::find(rows[0].begin(), rows[0].end(), col), rows[0].end()) << col;
+  const auto conflicts = std::find(rows[0].begin(), rows[0].end(), "conflicts_mean") - rows[0].begin();
+  for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_EQ(rows[i][static_cast<std::size_t>(conflicts)], "0") << rows[i][0];
+  EXPECT_NE(o.out.find("allocator (30% crashes; 10% loss; 300 ms)"), std::string::npos);
 }
 
 }  // namespace
