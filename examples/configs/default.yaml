@@ -104,6 +104,7 @@ faults:                          # Phase 3: heartbeats, failure detection, fault
   heartbeat_period: 2            # s between a robot's heartbeats
   heartbeat_window: 6            # W: s without a heartbeat before a robot is declared failed
   adaptive_window: true          # over a lossy radio, widen W until losing all its beats has odds below 1e-6
+  delay_bound: 0                 # s late on its current job before a robot is declared failed; 0 = never
   crash_fraction: 0              # share of the robots that crash
   crash_start: 60                # s, earliest crash
   crash_end: 300                 # s, latest crash (>= crash_start)

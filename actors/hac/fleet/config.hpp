@@ -109,6 +109,7 @@ struct FaultParams {
   double heartbeat_period = 2.0;   ///< s between a robot's heartbeats (the paper: 2 s)
   double heartbeat_window = 6.0;   ///< W: s without a heartbeat after which a robot is declared failed
   bool adaptive_window = true;     ///< over a lossy radio, widen W so that losing every beat of it has odds < 1e-6
+  double delay_bound = 0;          ///< s: a robot whose current job is this late is declared failed (0 = never)
   double crash_fraction = 0;       ///< share of the robots that crash (0 to 1)
   double crash_start = 60;         ///< s: crashes happen at uniform times in [crash_start, crash_end]
   double crash_end = 300;

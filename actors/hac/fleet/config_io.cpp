@@ -308,6 +308,8 @@ void fields(V& v, P& f) {
          positive);
   v.leaf("adaptive_window", f.adaptive_window,
          "over a lossy radio, widen W until losing all its beats has odds below 1e-6");
+  v.leaf("delay_bound", f.delay_bound, "s late on its current job before a robot is declared failed; 0 = never",
+         non_negative);
   v.leaf("crash_fraction", f.crash_fraction, "share of the robots that crash", unit_fraction);
   v.leaf("crash_start", f.crash_start, "s, earliest crash", non_negative);
   v.leaf("crash_end", f.crash_end, "s, latest crash (>= crash_start)", non_negative);

@@ -170,6 +170,16 @@ void EdgeServer::on(Context& ctx, const Heartbeat& h) {
   }
   w.last = now;
   w.beat = h;
+  const double bound = world_->config().faults.delay_bound;
+  const bool movable = std::any_of(h.tasks, h.tasks + std::min(h.task_count, Heartbeat::max_tasks),
+                                   [](const HeldTask& t) { return !t.loaded; });
+  if (bound > 0 && h.delay > bound && movable) {
+    // Alive but too late: its tasks go to others, and it is told to drop them and rejoin.
+    ++world_->failure_record(h.robot).delay_verdicts;
+    declare_failed(ctx, w);
+    radio(ctx, world_->robot_ref(h.robot), DeclaredFailed{h.incarnation}, h.cell);
+    return;
+  }
   if (!ticking_) {
     ticking_ = true;
     const auto period = world_->config().faults.heartbeat_period;

@@ -285,6 +285,7 @@ struct Heartbeat {
   CellIndex cell = 0;
   bool aerial = false;
   float battery = 1;
+  float delay = 0;  ///< s the current job is behind the time estimated when it was won
   std::uint32_t task_count = 0;
   HeldTask tasks[max_tasks];
   std::uint32_t claim_count = 0;  ///< reservations beyond the body's cell

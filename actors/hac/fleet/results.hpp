@@ -91,6 +91,8 @@ struct Results {
   std::uint64_t tasks_lost_with_robot = 0;  ///< loaded on a failed robot: expire at the deadline
   Distribution detection_time;             ///< s from a crash to its verdict
   Distribution recovery_time;              ///< s from a crash to its last task reassigned
+  Distribution reassignment_time;          ///< s from a verdict to the last of its tasks reassigned
+  std::uint64_t delay_verdicts = 0;        ///< robots declared failed for being faults.delay_bound late
   // Phase 3: the simulated radio (all zero when network.enabled is false).
   bool network = false;
   std::uint64_t radio_messages = 0;        ///< messages sent over the radio

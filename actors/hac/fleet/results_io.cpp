@@ -328,6 +328,8 @@ std::ostream& write_results_json(const Results& r, std::ostream& out) {
   j.field("tasks_lost_with_robot", r.tasks_lost_with_robot);
   j.distribution("detection_time", r.detection_time);
   j.distribution("recovery_time", r.recovery_time);
+  j.distribution("reassignment_time", r.reassignment_time);
+  j.field("delay_verdicts", r.delay_verdicts);
   j.field("network", r.network);
   j.field("radio_messages", r.radio_messages);
   j.field("radio_lost", r.radio_lost);
@@ -460,6 +462,8 @@ std::string summary_table(const Results& r, const WallStats& w) {
     t.row("detection time", human(r.detection_time.mean) + " s", "mean; " + spread(r.detection_time, "s"));
     t.row("recovery time", human(r.recovery_time.mean) + " s",
           "crash to its last task reassigned; " + spread(r.recovery_time, "s"));
+    t.row("reassignment time", human(r.reassignment_time.mean) + " s",
+          "verdict to its last task reassigned; " + spread(r.reassignment_time, "s"));
     t.row("tasks reallocated", std::to_string(r.tasks_reallocated_after_failure),
           std::to_string(r.tasks_requeued_after_failure) + " back to the auction");
     t.row("tasks lost", std::to_string(r.tasks_lost_with_robot), "load on board of a failed robot");

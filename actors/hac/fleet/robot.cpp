@@ -114,6 +114,8 @@ void Robot::send_heartbeat(Context& ctx) {
   h.cell = driver_->position();
   h.aerial = class_->aerial;
   h.battery = static_cast<float>(battery_fraction());
+  if (current_ && current_->task)
+    h.delay = static_cast<float>(std::max(0.0, now_s(ctx) - (current_->awarded_at + current_->time_estimate)));
   auto add = [&](const Job& j, bool on_board) {
     if (!j.task || h.task_count >= Heartbeat::max_tasks) return;
     h.tasks[h.task_count++] = HeldTask{j.info, j.task, on_board};

@@ -370,7 +370,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   r.auction_latency = summarise(std::move(latency));
   std::uint64_t tasks_with_deadlock = 0;
   r.heartbeats = cfg.faults.heartbeats;
-  std::vector<double> detection, recovery;
+  std::vector<double> detection, recovery, reassignment;
   for (RobotId i = 0; i < cfg.robots; ++i) {
     const RobotRecord& rr = world.robot_record(i);
     const FailureRecord& fr = world.failure_record(i);
@@ -381,6 +381,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     r.tasks_reallocated_after_failure += fr.tasks_reallocated;
     r.tasks_requeued_after_failure += fr.tasks_requeued;
     r.tasks_lost_with_robot += fr.tasks_lost;
+    r.delay_verdicts += fr.delay_verdicts;
+    if (fr.detected_at >= 0 && fr.reassigned_at >= fr.detected_at) reassignment.push_back(fr.reassigned_at - fr.detected_at);
     if (rr.crashed_at >= 0 && fr.detected_at >= rr.crashed_at) {
       detection.push_back(fr.detected_at - rr.crashed_at);
       recovery.push_back(std::max(fr.reassigned_at, fr.detected_at) - rr.crashed_at);
@@ -405,6 +407,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   }
   r.detection_time = summarise(std::move(detection));
   r.recovery_time = summarise(std::move(recovery));
+  r.reassignment_time = summarise(std::move(reassignment));
   const std::uint64_t completed = r.tasks_completed_on_time + r.tasks_completed_late;
   r.energy_per_task_j = completed ? r.energy_total_j / static_cast<double>(completed) : 0;
   r.vertex_conflicts = world.vertex_conflicts();

@@ -58,6 +58,7 @@ struct FailureRecord {
   std::uint32_t tasks_reallocated = 0;
   std::uint32_t tasks_requeued = 0;  ///< nobody nearby took it: back to the auction
   std::uint32_t tasks_lost = 0;      ///< the load was on board
+  std::uint32_t delay_verdicts = 0;  ///< declared failed for being faults.delay_bound late
 };
 
 /// What a task leaves behind (written by its actor only).

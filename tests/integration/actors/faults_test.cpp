@@ -52,6 +52,27 @@ TEST(Faults, CrashedRobotsAreDetectedAndTheirTasksReallocated) {
   EXPECT_GE(r.detection_time.max, 0.0);
   EXPECT_LE(r.detection_time.max, 6.0 + 1.0 + 2.0 + 0.5);
   EXPECT_GE(r.recovery_time.mean, r.detection_time.mean);
+  // From the verdict, the failed robot's tasks are offered again and taken at once: well
+  // within 200 ms of virtual time when messages take no time.
+  ASSERT_GT(r.reassignment_time.count, 0u);
+  EXPECT_LE(r.reassignment_time.max, 0.2);
+}
+
+TEST(Faults, ARobotTooLateOnItsJobIsDeclaredFailedAndItsTasksMove) {
+  FleetConfig cfg;  // the built-in warehouse: long trips, some of them late
+  cfg.robots = 300;
+  cfg.tasks.count = 1200;
+  cfg.sim.threads = 2;
+  cfg.output.clear();
+  cfg.faults.delay_bound = 10;  // s behind its estimate
+  auto out = run_simulation(cfg);
+  ASSERT_TRUE(out.has_value());
+  const Results& r = out->results;
+  EXPECT_GT(r.delay_verdicts, 0u);
+  EXPECT_GE(r.failures_detected, r.delay_verdicts);
+  EXPECT_GT(r.tasks_reallocated_after_failure + r.tasks_requeued_after_failure, 0u);
+  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
+  EXPECT_TRUE(conservation_holds(r)) << conservation_equation(r);
 }
 
 TEST(Faults, RobotsBackFromACrashRejoinAndDeliverNewWork) {
