@@ -20,6 +20,7 @@
 
 #include "demo.hpp"
 #include "experiment.hpp"
+#include "telemetry.hpp"
 #include "train.hpp"
 
 namespace {
@@ -54,6 +55,7 @@ struct RunOptions {
   std::string config_file;
   std::string map, map_kind, robot_mix, task_file, output, trace, series;
   std::string policy;  ///< weights file of phi_theta; "" = phi = 0
+  std::string telemetry;  ///< iceoryx telemetry topic name; "" = none
   std::vector<KeyOption> keyed = {
       {"--robots", "robots", "N", "robots in the fleet", {}, nullptr},
       {"--tasks",
@@ -164,6 +166,11 @@ void add_run_options(CLI::App& run, RunOptions& o) {
       "FILE");
   add("--series", o.series, "per-tick CSV series (moving, idle, open tasks...). Default: none",
       "FILE");
+  run.add_option("--telemetry", o.telemetry,
+                 "publish one sample per tick (robot cells, task counts, deadlocks, failures) on the "
+                 "iceoryx topic {hacfrl, telemetry, NAME} for programs such as examples/fleet_monitor; "
+                 "connects to RouDi or starts one. Default: none")
+      ->type_name("NAME");
   run.add_option("--policy", o.policy,
                  "learned bid adjustment phi_theta: a weights file of `hacfrl train`. Default: "
                  "phi = 0, the plain auction")
@@ -356,11 +363,21 @@ int run_fleet(const RunOptions& o) {
   const auto mode = o.no_progress      ? hac::fleet::ProgressMode::never
                     : o.force_progress ? hac::fleet::ProgressMode::always
                                        : hac::fleet::ProgressMode::automatic;
+  std::unique_ptr<hacfrl_app::TelemetryPublisher> telemetry;
+  if (!o.telemetry.empty()) {
+    auto t = hacfrl_app::TelemetryPublisher::open(o.telemetry);
+    if (!t) {
+      complain(t.error());
+      return exit_input;
+    }
+    telemetry = std::move(*t);
+  }
   std::expected<hac::fleet::RunOutput, hac::fleet::RunError> out;
   {
     hac::fleet::ProgressBar bar(mode);
     hac::fleet::RunHooks hooks;
     hooks.phi = phi;
+    if (telemetry) hooks.on_tick = [&telemetry](const hac::fleet::TickView& v) { telemetry->publish(v); };
     if (bar.enabled())
       hooks.on_progress = [&bar](std::uint64_t done, std::uint64_t total, double sim_seconds) {
         bar.update(done, total, sim_seconds);

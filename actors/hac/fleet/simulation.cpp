@@ -320,10 +320,28 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       last_ended = ended;
       last_progress_tick = k;
     }
+    bool stop = false;
     if (cfg.sim.duration <= 0 && !round_robin) {
-      if (ended >= total_tasks) break;
-      if (static_cast<double>(k - last_progress_tick) * dt > stall_limit) break;
+      if (ended >= total_tasks) stop = true;
+      if (static_cast<double>(k - last_progress_tick) * dt > stall_limit) stop = true;
     }
+    if (hooks.on_tick) {
+      TickView v;
+      v.tick = k;
+      v.time = static_cast<double>(k) * dt;
+      v.sample = world.series().empty() ? nullptr : &world.series().back();
+      v.positions = world.positions();
+      v.map_rows = map.rows();
+      v.map_cols = map.cols();
+      v.tasks_created = world.tasks_created();
+      v.tasks_completed = world.tasks_completed();
+      v.tasks_expired = world.tasks_expired();
+      v.deadlocks = world.deadlocks();
+      for (RobotId i = 0; i < cfg.robots; ++i) v.failures += world.failure_record(i).failures;
+      v.last = stop || k == horizon_ticks;
+      hooks.on_tick(v);
+    }
+    if (stop) break;
   }
   world.close_trace();
   // Aggregate, in index order (deterministic).

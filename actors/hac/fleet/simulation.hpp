@@ -9,17 +9,33 @@
 #include <expected>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "hac/fleet/bid.hpp"
 #include "hac/fleet/config.hpp"
+#include "hac/fleet/protocol.hpp"
 #include "hac/fleet/results.hpp"
 
 namespace hac::fleet {
 
+/// What a tick callback sees (main thread, after the tick was committed and validated).
+struct TickView {
+  std::uint64_t tick = 0;
+  double time = 0;
+  const TickSample* sample = nullptr;  ///< the series row of this tick
+  std::span<const CellIndex> positions;
+  std::int32_t map_rows = 0, map_cols = 0;
+  std::uint64_t tasks_created = 0, tasks_completed = 0, tasks_expired = 0;
+  std::uint64_t deadlocks = 0, failures = 0;
+  bool last = false;  ///< the run ends after this tick
+};
+
 /// Callbacks during a run (main thread).
 struct RunHooks {
+  /// After every committed tick (e.g. a telemetry publisher).
+  std::function<void(const TickView&)> on_tick;
   std::function<void(std::uint64_t done, std::uint64_t total, double sim_seconds)> on_progress;
   /// The bid adjustment; null means phi = 0 (the plain auction).
   std::shared_ptr<const BidAdjustment> phi;

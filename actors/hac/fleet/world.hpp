@@ -128,6 +128,7 @@ class World {
   // ---- bodies (ground truth) ----
   /// Position at the last committed tick.
   CellIndex position(RobotId r) const { return pos_[r]; }
+  std::span<const CellIndex> positions() const { return pos_; }
   /// Moves robot r's body to `cell` at the coming tick boundary (its own slot only).
   void move_body(RobotId r, CellIndex cell) { next_[r] = cell; }
   CellIndex pending_position(RobotId r) const { return next_[r]; }

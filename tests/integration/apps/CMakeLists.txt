@@ -1,0 +1,12 @@
+# hacfrl with other processes over shared memory: the telemetry topic read by
+# examples/fleet_monitor (plain iceoryx). The test holds a RoudiGuard (uses the running RouDi,
+# which scripts/test.sh starts, or starts one and stops it at the end).
+hac_add_gtest(hacfrl_telemetry_tests
+  SOURCES telemetry_test.cpp
+  LIBS hac::transport_shm nlohmann_json::nlohmann_json
+  LABELS "integration;apps"
+  TIMEOUT 300)
+find_package(nlohmann_json 3 REQUIRED)
+target_compile_definitions(hacfrl_telemetry_tests PRIVATE HACFRL_BIN="$<TARGET_FILE:hacfrl>"
+                                                          FLEET_MONITOR_BIN="$<TARGET_FILE:fleet_monitor>")
+add_dependencies(hacfrl_telemetry_tests hacfrl fleet_monitor)
