@@ -77,6 +77,7 @@ struct Results {
   double robot_seconds_waiting = 0;        ///< sum over robots of time blocked on a cell
   double longest_wait = 0;                 ///< s, the longest single wait for a cell
   double deadlock_frequency = 0;           ///< % of completed tasks whose robot met a deadlock
+  std::uint64_t deadlocks_at_end = 0;      ///< wait-for cycles among the robots still blocked when the run ended
   double reservation_messages_per_robot_tick = 0;  ///< Reserve/Release/Granted/Waiting
   double detection_messages_per_robot_tick = 0;    ///< probes and verifications
 

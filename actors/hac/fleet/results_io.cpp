@@ -313,6 +313,7 @@ std::ostream& write_results_json(const Results& r, std::ostream& out) {
   j.field("robot_seconds_waiting", r.robot_seconds_waiting);
   j.field("longest_wait", r.longest_wait);
   j.field("deadlock_frequency", r.deadlock_frequency);
+  j.field("deadlocks_at_end", r.deadlocks_at_end);
   j.field("reservation_messages_per_robot_tick", r.reservation_messages_per_robot_tick);
   j.field("detection_messages_per_robot_tick", r.detection_messages_per_robot_tick);
   j.close();
@@ -447,6 +448,7 @@ std::string summary_table(const Results& r, const WallStats& w) {
     t.row("make-way requests", std::to_string(r.make_way), "idle robots asked to step aside");
     t.row("waiting", human(r.robot_seconds_waiting) + " robot-s",
           "longest single wait " + human(r.longest_wait) + " s");
+    t.row("unresolved at the end", std::to_string(r.deadlocks_at_end), "wait-for cycles among robots still blocked");
     t.row("deadlock frequency", fixed(r.deadlock_frequency, 2) + " %",
           "of completed tasks whose robot met a deadlock");
     t.row("reservation messages", human(r.reservation_messages_per_robot_tick),

@@ -772,6 +772,7 @@ void Robot::block_on(Context& ctx, RobotId holder) {
   }
   blocked_ = true;
   blocker_ = holder;
+  env_.world->robot_record(id_).blocked_on = holder;
   ++block_epoch_;  // a new wait-for edge: probes of the old one are void
   probed_ = false;
   asked_way_ = false;
@@ -783,6 +784,7 @@ void Robot::unblock(Context& ctx) {
   record_wait_end(ctx);
   blocked_ = false;
   blocker_ = no_robot;
+  env_.world->robot_record(id_).blocked_on = no_robot;
   ++block_epoch_;
 }
 

@@ -423,6 +423,23 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     r.radio_messages_per_second = static_cast<double>(r.radio_messages) / r.sim_seconds;
     r.radio_bytes_per_robot_second = r.radio_bytes_per_second / static_cast<double>(std::max<std::size_t>(1, cfg.robots));
   }
+  // Unresolved deadlocks: cycles of the wait-for edges (each robot waits for at most one)
+  // among the robots still blocked at the end. A crashed robot waits for nobody.
+  {
+    std::vector<std::uint8_t> state(cfg.robots, 0);  // 0 new, 1 on the current walk, 2 done
+    for (RobotId s = 0; s < cfg.robots; ++s) {
+      RobotId v = s;
+      std::vector<RobotId> walk;
+      while (v < cfg.robots && state[v] == 0) {
+        state[v] = 1;
+        walk.push_back(v);
+        const RobotRecord& rr = world.robot_record(v);
+        v = rr.activity == RobotActivity::dead ? no_robot : rr.blocked_on;
+      }
+      if (v < cfg.robots && state[v] == 1) ++r.deadlocks_at_end;  // closed a cycle on this walk
+      for (RobotId w : walk) state[w] = 2;
+    }
+  }
   r.detection_time = summarise(std::move(detection));
   r.recovery_time = summarise(std::move(recovery));
   r.reassignment_time = summarise(std::move(reassignment));

@@ -42,6 +42,7 @@ struct RobotRecord {
   double seconds_waiting = 0;             ///< blocked on cells held by others
   double longest_wait = 0;
   bool depleted = false;
+  RobotId blocked_on = no_robot;  ///< the robot it waits for now (its wait-for edge), if any
   double crashed_at = -1;   ///< s of its (last) injected crash, -1 if none
   std::uint32_t crashes = 0;
   RobotActivity activity = RobotActivity::idle;
