@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "hac/fleet/world.hpp"
 
@@ -22,31 +23,88 @@ void EdgeServer::send_revoke(Context& ctx, RobotId to) {
   radio(ctx, world_->robot_ref(to), Revoke{current_.task.id}, world_->position(to));
 }
 
+std::chrono::nanoseconds EdgeServer::timeout() const {
+  // With the radio off, answers are immediate unless the robot is gone (crashed): wait a
+  // little all the same, so that a stopped robot cannot keep the server busy forever.
+  const double t = world_->radio_on() ? world_->radio_timeout() : 0.5;
+  return std::chrono::nanoseconds(static_cast<std::int64_t>(t * 1e9));
+}
+
 void EdgeServer::on(Context& ctx, const EdgeTimeout& t) {
   if (!busy_ || t.round != round_) return;
-  const bool waiting_award = !t.revoke && !collecting_ && !awaiting_revoke_ && next_ < replies_.size();
+  const bool waiting_award =
+      !t.revoke && !collecting_ && !awaiting_revoke_ && next_ < replies_.size() && t.candidate == next_;
   const bool waiting_revoke = t.revoke && awaiting_revoke_;
   if (!waiting_award && !waiting_revoke) return;
   if (t.attempt + 1 >= max_attempts) {
     if (waiting_award) {  // no answer: as a decline
       ++next_;
       offer_next(ctx);
-    } else {  // the victim never answered: assume it kept the task, take it from the winner
-      on(ctx, RevokeReply{current_.task.id, false});
+    } else {
+      // The victim never answered (its replies lost, or it is gone). Assume it dropped the
+      // task: a task carried twice is delivered (once counted), one carried by nobody is not.
+      on(ctx, RevokeReply{current_.task.id, true});
     }
     return;
   }
   if (waiting_award) send_award(ctx);
   else send_revoke(ctx, revoking_);
-  ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(world_->radio_timeout() * 1e9)),
-               EdgeTimeout{round_, t.attempt + 1, t.revoke});
+  ctx.schedule(timeout(), EdgeTimeout{round_, next_, t.attempt + 1, t.revoke});
+}
+
+template <class M>
+void EdgeServer::tell_task(Context& ctx, ActorRef task, const M& m, TaskId id, CellIndex at) {
+  radio(ctx, task, m, at);
+  if (!world_->radio_on()) return;
+  ToTask t;
+  t.task = task;
+  t.id = id;
+  t.at = at;
+  if constexpr (std::is_same_v<M, Assigned>) t.assigned = m, t.kind = 0;
+  else if constexpr (std::is_same_v<M, GiveBack>) t.give_back = m, t.kind = 1;
+  else t.failed = m, t.kind = 2;
+  t.sent = static_cast<double>(ctx.now().count()) * 1e-9;
+  to_tasks_.push_back(t);
+  if (!retry_armed_) {
+    retry_armed_ = true;
+    ctx.schedule(timeout(), EdgeRetry{});
+  }
+}
+
+void EdgeServer::on(Context& ctx, const TaskAck& a) {
+  std::erase_if(to_tasks_, [&](const ToTask& t) { return t.id == a.task; });
+}
+
+void EdgeServer::on(Context& ctx, const EdgeRetry&) {
+  retry_armed_ = false;
+  const double now = static_cast<double>(ctx.now().count()) * 1e-9;
+  for (ToTask& t : to_tasks_) {
+    if (now - t.sent < world_->radio_timeout()) continue;
+    if (t.kind == 0) radio(ctx, t.task, t.assigned, t.at);
+    else if (t.kind == 1) radio(ctx, t.task, t.give_back, t.at);
+    else radio(ctx, t.task, t.failed, t.at);
+    t.sent = now;
+    ++t.attempts;
+  }
+  std::erase_if(to_tasks_, [](const ToTask& t) { return t.attempts > max_task_attempts; });
+  if (!to_tasks_.empty()) {
+    retry_armed_ = true;
+    ctx.schedule(timeout(), EdgeRetry{});
+  }
 }
 
 void EdgeServer::on(Context& ctx, const DeadlockReport& r) {
-  // The same task reported twice (two resolvers, or a stuck report after a cycle): once.
-  if (busy_ && current_.task.id == r.task.id) return;
-  for (const DeadlockReport& p : pending_)
-    if (p.task.id == r.task.id) return;
+  // The same task reported twice (two resolvers, or a stuck report after a cycle): once. If
+  // the later report says the victim is gone, the round must not wait for its answers.
+  if (busy_ && current_.task.id == r.task.id) {
+    current_.victim_failed = current_.victim_failed || r.victim_failed;
+    return;
+  }
+  for (DeadlockReport& p : pending_)
+    if (p.task.id == r.task.id) {
+      p.victim_failed = p.victim_failed || r.victim_failed;
+      return;
+    }
   pending_.push_back(r);
   if (!busy_) start(ctx);
 }
@@ -94,16 +152,15 @@ void EdgeServer::offer_next(Context& ctx) {
   if (next_ >= replies_.size()) {
     if (current_.victim_failed) {
       // Nobody nearby can take it, and its robot is gone: back to the auction (Phase 1).
-      radio(ctx, current_.task_actor, GiveBack{current_.task.id, current_.victim}, current_.task.pickup);
+      tell_task(ctx, current_.task_actor, GiveBack{current_.task.id, current_.victim}, current_.task.id,
+                current_.task.pickup);
       ++world_->failure_record(current_.victim).tasks_requeued;
     }
     finish(ctx);  // otherwise the victim keeps it
     return;
   }
   send_award(ctx);
-  if (world_->radio_on())
-    ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(world_->radio_timeout() * 1e9)),
-                 EdgeTimeout{round_, 0, false});
+  ctx.schedule(timeout(), EdgeTimeout{round_, next_, 0, false});
 }
 
 void EdgeServer::on(Context& ctx, const AwardReply& r) {
@@ -116,7 +173,8 @@ void EdgeServer::on(Context& ctx, const AwardReply& r) {
     return;
   }
   if (current_.victim_failed) {  // the victim is gone: nothing to take back
-    radio(ctx, current_.task_actor, Assigned{current_.task.id, r.robot, replies_[next_].cost}, current_.task.pickup);
+    tell_task(ctx, current_.task_actor, Assigned{current_.task.id, r.robot, replies_[next_].cost}, current_.task.id,
+              current_.task.pickup);
     ++reallocated_;
     world_->count_reallocation();
     FailureRecord& f = world_->failure_record(current_.victim);
@@ -128,9 +186,7 @@ void EdgeServer::on(Context& ctx, const AwardReply& r) {
   // Take it from the victim first; tell the task actor once the victim has dropped it.
   awaiting_revoke_ = true;
   send_revoke(ctx, current_.victim);
-  if (world_->radio_on())
-    ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(world_->radio_timeout() * 1e9)),
-                 EdgeTimeout{round_, 0, true});
+  ctx.schedule(timeout(), EdgeTimeout{round_, next_, 0, true});
 }
 
 void EdgeServer::on(Context& ctx, const RevokeReply& r) {
@@ -138,7 +194,8 @@ void EdgeServer::on(Context& ctx, const RevokeReply& r) {
   awaiting_revoke_ = false;
   const CostReply& winner = replies_[next_];
   if (r.dropped) {
-    radio(ctx, current_.task_actor, Assigned{current_.task.id, winner.robot, winner.cost}, current_.task.pickup);
+    tell_task(ctx, current_.task_actor, Assigned{current_.task.id, winner.robot, winner.cost}, current_.task.id,
+              current_.task.pickup);
     ++reallocated_;
     world_->count_reallocation();
   } else {
@@ -241,7 +298,7 @@ void EdgeServer::declare_failed(Context& ctx, Watch& w) {
     const HeldTask& t = h.tasks[i];
     if (t.loaded) {
       ++rec.tasks_lost;
-      radio(ctx, t.actor, RobotFailed{t.info.id, h.robot}, t.info.pickup);
+      tell_task(ctx, t.actor, RobotFailed{t.info.id, h.robot}, t.info.id, t.info.pickup);
       continue;
     }
     on(ctx, DeadlockReport{h.robot, t.info, t.actor, 0, true});

@@ -31,7 +31,7 @@ class World;
 class EdgeServer {
  public:
   using Handles = hac::Handles<DeadlockReport, CostReply, AwardReply, CostDeadline, RevokeReply, Heartbeat, MonitorTick,
-                               EdgeTimeout, TaskAck>;
+                               EdgeTimeout, TaskAck, EdgeRetry>;
 
   EdgeServer(World* world, std::uint32_t zone) : world_(world), zone_(zone) {}
 
@@ -49,7 +49,9 @@ class EdgeServer {
   void on(Context& ctx, const MonitorTick& t);
   /// Lossy radio: an Award or Revoke not answered within T_out is sent again.
   void on(Context& ctx, const EdgeTimeout& t);
-  void on(Context&, const TaskAck&) {}  // acks of our GiveBacks: nothing to do
+  /// Lossy radio: what the task actors acknowledged, and the resend of what they did not.
+  void on(Context& ctx, const TaskAck& a);
+  void on(Context& ctx, const EdgeRetry&);
 
   std::uint64_t reallocated() const { return reallocated_; }
   /// Reallocations undone: the victim had loaded the task before the Revoke came.
@@ -88,6 +90,24 @@ class EdgeServer {
   void send_award(Context& ctx);
   void send_revoke(Context& ctx, RobotId to);
   static constexpr std::uint32_t max_attempts = 10;
+  std::chrono::nanoseconds timeout() const;
+  /// Sends Assigned, GiveBack or RobotFailed to a task actor; over the radio, resent until TaskAck.
+  template <class M>
+  void tell_task(Context& ctx, ActorRef task, const M& m, TaskId id, CellIndex at);
+  struct ToTask {
+    ActorRef task;
+    TaskId id = 0;
+    CellIndex at = 0;
+    int kind = 0;  ///< 0 Assigned, 1 GiveBack, 2 RobotFailed
+    Assigned assigned;
+    GiveBack give_back;
+    RobotFailed failed;
+    double sent = 0;
+    std::uint32_t attempts = 1;
+  };
+  static constexpr std::uint32_t max_task_attempts = 30;
+  std::vector<ToTask> to_tasks_;
+  bool retry_armed_ = false;
   RobotId revoking_ = no_robot;
   std::map<RobotId, Watch> watched_;  ///< ordered: the check visits robots in id order
   bool ticking_ = false;

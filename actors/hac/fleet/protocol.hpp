@@ -355,9 +355,12 @@ struct Linger {};
 /// Edge server -> itself: no answer to its Award or Revoke within T_out.
 struct EdgeTimeout {
   std::uint32_t round = 0;
+  std::size_t candidate = 0;  ///< the reply (next_) the Award went to
   std::uint32_t attempt = 0;
   bool revoke = false;
 };
+/// Edge server -> itself: resend what its task actors have not acknowledged (lossy radio).
+struct EdgeRetry {};
 /// Edge server -> itself: check the robots it monitors.
 struct MonitorTick {};
 

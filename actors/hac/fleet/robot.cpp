@@ -60,8 +60,19 @@ void Robot::on(Context&, const ReleaseAck& a) {
 
 void Robot::on(Context& ctx, const RetryTick&) {
   retry_armed_ = false;
-  if (mode_ == Mode::dead) return;
   const double now = now_s(ctx), out = env_.world->radio_timeout();
+  if (mode_ == Mode::dead) {  // out of battery: still give back the cells it let go of
+    for (PendingRelease& r : releases_)
+      if (now - r.sent >= out) {
+        radio(ctx, cell_ref(r.cell), Release{id_, r.cell, r.lamport, r.ticket}, r.cell);
+        r.sent = now;
+      }
+    if (!releases_.empty()) arm_retry(ctx);
+    return;
+  }
+  if (body_reserve_pending_)
+    radio(ctx, cell_ref(driver_->position()), Reserve{id_, driver_->position(), send_stamp(), 0.0f, current_ticket_},
+          driver_->position());
   for (ToTask& t : to_tasks_)
     if (now - t.sent >= out) {
       if (t.delivered) radio(ctx, t.task, t.d, t.at);
@@ -81,11 +92,13 @@ void Robot::on(Context& ctx, const RetryTick&) {
       c.sent = now;
     }
   const bool unreplied = std::any_of(claims_.begin(), claims_.end(), [](const Claim& c) { return !c.replied; });
-  if (!to_tasks_.empty() || !releases_.empty() || unreplied) arm_retry(ctx);
+  if (!to_tasks_.empty() || !releases_.empty() || unreplied || body_reserve_pending_) arm_retry(ctx);
 }
 
 void Robot::on_start(Context& ctx) {
+  env_.world->robot_record(id_).incarnation = incarnation_;
   if (incarnation_ > 0 && reserving()) {
+    body_reserve_pending_ = true;
     // Back after a crash: the body's cell is still ours (nobody else could enter it); ask
     // for it again to get a ticket of this incarnation.
     current_ticket_ = next_ticket_++;
@@ -161,8 +174,20 @@ void Robot::on(Context& ctx, const DeclaredFailed& d) {
   // them, keep a load that is on board (its task knows and still takes the delivery), and
   // rejoin under a new incarnation.
   ++incarnation_;
+  env_.world->robot_record(id_).incarnation = incarnation_;
+  // Tell each task we drop (a task already given to another robot ignores it; one the
+  // monitor never heard of goes back to the auction instead of staying with us forever).
+  for (const Job& j : queue_)
+    if (j.task) {
+      const GiveBack g{j.info.id, id_};
+      send_to_task(ctx, j.task, j.info.pickup, nullptr, &g);
+    }
   queue_.clear();
   if (current_ && !loaded()) {
+    if (current_->task) {
+      const GiveBack g{current_->info.id, id_};
+      send_to_task(ctx, current_->task, current_->info.pickup, nullptr, &g);
+    }
     current_.reset();
     if (reserving()) {
       path_.resize(path_pos_ + 1);
@@ -174,10 +199,12 @@ void Robot::on(Context& ctx, const DeclaredFailed& d) {
     mode_ = Mode::idle;
     start_next(ctx);
   }
-  // The verdict purged our waiting requests at the cells: ask again.
+  // The verdict purged our waiting requests at the cells: ask again, with fresh tickets (a
+  // Purge still on its way must not match them).
   for (Claim& c : claims_)
     if (!c.granted) {
       c.replied = false;
+      c.ticket = next_ticket_++;
       c.lamport = send_stamp();
       c.sent = now_s(ctx);
       radio(ctx, cell_ref(c.cell), Reserve{id_, c.cell, c.lamport, priority(), c.ticket}, c.cell);
@@ -269,13 +296,18 @@ void Robot::on(Context& ctx, const Award& a) {
   // A resent Award (our reply was lost): the same answer, and the task only once.
   const bool held = (current_ && current_->info.id == a.task.id) ||
                     std::any_of(queue_.begin(), queue_.end(), [&](const Job& j) { return j.info.id == a.task.id; });
+  // The central allocators' dispatcher is on a wired link (docs/protocol.md): no radio.
+  auto reply = [&](bool yes) {
+    if (env_.dispatcher && ctx.sender() == env_.dispatcher) ctx.send(ctx.sender(), AwardReply{a.task.id, id_, yes});
+    else radio(ctx, ctx.sender(), AwardReply{a.task.id, id_, yes}, a.task.pickup);
+  };
   if (held) {
-    radio(ctx, ctx.sender(), AwardReply{a.task.id, id_, true}, a.task.pickup);
+    reply(true);
     return;
   }
   const std::optional<double> cost = evaluate(a.task, 0.0f);
   const bool accept = cost.has_value();
-  radio(ctx, ctx.sender(), AwardReply{a.task.id, id_, accept}, a.task.pickup);
+  reply(accept);
   if (!accept) return;
   const World& w = *env_.world;
   const bool air = class_->aerial;
@@ -735,7 +767,10 @@ void Robot::release_claims(Context& ctx, bool keep_path_cells) {
 
 void Robot::on(Context& ctx, const Granted& g) {
   receive_stamp(g.lamport);
-  if (g.cell == driver_->position() && g.ticket == current_ticket_) return;  // our own cell again
+  if (g.cell == driver_->position() && g.ticket == current_ticket_) {  // our own cell again
+    body_reserve_pending_ = false;
+    return;
+  }
   auto it = std::find_if(claims_.begin(), claims_.end(),
                          [&](const Claim& k) { return k.cell == g.cell && k.ticket == g.ticket; });
   if (it == claims_.end()) {

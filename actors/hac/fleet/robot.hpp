@@ -240,6 +240,7 @@ class Robot {
   std::vector<PendingRelease> releases_;     ///< unacknowledged (lossy radio)
   std::vector<TaskId> revoked_;              ///< recent Revokes obeyed (a resent one gets the same answer)
   bool retry_armed_ = false;
+  bool body_reserve_pending_ = false;  ///< back from a crash, the body's cell not confirmed yet
 };
 
 }  // namespace hac::fleet

@@ -279,7 +279,9 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
         case Fault::Kind::recover: {
           // A fresh robot actor in the old body, at the cell it stopped in, with the energy
           // it had: nothing of its former state survives.
-          const std::uint32_t inc = ++incarnation[f.robot];
+          // Above every incarnation it had (comebacks and failure verdicts both raise it).
+          const std::uint32_t inc = world.robot_record(f.robot).incarnation + 1;
+          ++incarnation[f.robot];
           const double joules = world.robot_record(f.robot).battery * world.robot_class(f.robot).battery_capacity;
           auto driver = std::make_unique<SimDriver>(world, f.robot, world.position(f.robot), joules);
           world.robot_record(f.robot).activity = RobotActivity::idle;

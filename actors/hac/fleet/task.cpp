@@ -148,6 +148,8 @@ void Task::on(Context& ctx, const Reannounce& r) {
 }
 
 void Task::on(Context& ctx, const Assigned& a) {
+  if (world_->radio_on() && ctx.sender() && ctx.sender() != dispatcher_)  // from an edge server
+    world_->radio_send(ctx, ctx.sender(), TaskAck{info_.id}, info_.pickup, world_->edge_cell(info_.pickup));
   if (done_) return;
   if (awarded_) {  // reallocated by an edge server (Phase 2): a new robot carries it now
     world_->task_record(info_.id).robot = a.robot;
@@ -196,6 +198,8 @@ void Task::on(Context& ctx, const Delivered& d) {
 }
 
 void Task::on(Context& ctx, const RobotFailed& f) {
+  if (world_->radio_on() && ctx.sender())
+    world_->radio_send(ctx, ctx.sender(), TaskAck{info_.id}, info_.pickup, world_->edge_cell(info_.pickup));
   TaskRecord& rec = world_->task_record(info_.id);
   if (done_ || !awarded_ || rec.robot != f.robot) return;
   lost_ = true;

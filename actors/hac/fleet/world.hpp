@@ -44,6 +44,7 @@ struct RobotRecord {
   bool depleted = false;
   RobotId blocked_on = no_robot;  ///< the robot it waits for now (its wait-for edge), if any
   double crashed_at = -1;   ///< s of its (last) injected crash, -1 if none
+  std::uint32_t incarnation = 0;  ///< its current incarnation (crash comebacks and failure verdicts)
   std::uint32_t crashes = 0;
   RobotActivity activity = RobotActivity::idle;
   float battery = 1;

@@ -116,7 +116,8 @@ struct Awarder {
   void on(const AwardReply& r) { replies.push_back(r); }
   void on(const Delivered& d) { delivered.push_back(d); }
   void on(const Assigned& a) { assigned.push_back(a); }
-  void on(const GiveBack&) {}
+  std::vector<GiveBack> given_back;
+  void on(const GiveBack& g) { given_back.push_back(g); }
 };
 
 RobotClass agv() {
@@ -557,6 +558,41 @@ TEST(Resend, ADuplicateRevokeGetsTheSameAnswer) {
   EXPECT_TRUE(answers[0].dropped);
   EXPECT_TRUE(answers[1].dropped);
   EXPECT_EQ(b.robot(0).queued(), 1u);
+}
+
+/// A candidate that never answers its Award (it crashed after its cost reply) must not keep
+/// the server busy: after ten timeouts it counts as a decline and the next one is offered.
+TEST(EdgeServer, ASilentCandidateIsSkippedAfterItsTimeouts) {
+  Bench b({at(0, 8), at(0, 10), at(0, 12)}, {1, 1, 1}, {false, false, false});
+  b.report(2, Bench::make_task(31, at(0, 12), at(0, 20)));
+  b.fx.run();
+  b.fx.sys.send(b.edge, CostReply{31, 0, 1, 1.0});
+  b.fx.sys.send(b.edge, CostReply{31, 1, 1, 2.0});
+  b.fx.run();
+  pass(b, std::chrono::milliseconds(100));
+  ASSERT_EQ(b.fake(0).awards.size(), 1u);
+  pass(b, std::chrono::milliseconds(6000));  // ten timeouts of 0.5 s (radio off)
+  EXPECT_EQ(b.fake(0).awards.size(), 10u);   // resent, then given up
+  ASSERT_GE(b.fake(1).awards.size(), 1u);  // and resent while it does not answer either
+  b.fx.sys.send(b.edge, AwardReply{31, 1, true});
+  b.fx.run();
+  EXPECT_EQ(b.fake(2).revokes.size(), 1u);  // the round goes on as usual
+}
+
+/// A robot told it was declared failed gives back what it drops, so that a task the monitor
+/// did not know about goes back to the auction instead of staying with it.
+TEST(Resend, ARobotDeclaredFailedGivesBackTheTasksItDrops) {
+  Bench b({at(0, 8)}, {1}, {true});
+  const ActorRef a = b.fx.spawn<Awarder>(b.robots[0], Bench::make_task(41, at(0, 12), at(0, 20)));
+  const ActorRef c = b.fx.spawn<Awarder>(b.robots[0], Bench::make_task(42, at(0, 14), at(0, 20)));
+  b.fx.run();
+  ASSERT_EQ(b.robot(0).queued(), 2u);
+  b.fx.sys.send(b.robots[0], DeclaredFailed{0});
+  b.fx.run();
+  EXPECT_EQ(b.robot(0).queued(), 0u);
+  ASSERT_EQ(b.fx.state<Awarder>(a).given_back.size(), 1u);
+  ASSERT_EQ(b.fx.state<Awarder>(c).given_back.size(), 1u);
+  EXPECT_EQ(b.world->robot_record(0).incarnation, 1u);
 }
 
 /// Everybody declines: the victim keeps the task.
