@@ -881,8 +881,9 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
   }
   // Livelock: no progress for K ticks while wanting to move. Report it (the edge server
   // may give our task to another robot), step aside if we can, and plan again around the
-  // cell that blocks us after a backoff.
-  if (!reported_stuck_ && tick - last_progress_ >= p.stuck_ticks) {
+  // cell that blocks us after a backoff. Again every K ticks while it lasts (what blocks us
+  // may be a body that will never move: a robot out of battery, or crashed).
+  if (tick - last_progress_ >= p.stuck_ticks) {
     reported_stuck_ = true;
     env_.world->count_livelock();
     if (current_ && current_->task && mode_ == Mode::to_pickup) {
