@@ -329,6 +329,19 @@ struct TaskAck {
   TaskId task = 0;
 };
 
+/// Task -> its robot, once the deadline has passed (Phase 3): do you still hold me? A task
+/// held by a robot that lost it (or is gone) would otherwise stay pending for ever.
+struct HoldQuery {
+  static constexpr std::string_view hac_type_name = "fleet.HoldQuery";
+  TaskId task = 0;
+};
+struct HoldReply {
+  static constexpr std::string_view hac_type_name = "fleet.HoldReply";
+  TaskId task = 0;
+  RobotId robot = no_robot;
+  bool held = false;
+};
+
 /// Fault injection (the simulation -> a robot, not over the radio).
 struct Crash {
   static constexpr std::string_view hac_type_name = "fleet.Crash";
@@ -352,6 +365,11 @@ struct AwardTimeout {
 };
 /// Task -> itself: stop, once duplicates of the delivery can no longer come (lossy radio).
 struct Linger {};
+/// Task -> itself: the HoldQuery number `seq` got no answer in time.
+struct HoldCheck {
+  std::uint32_t seq = 0;
+  std::uint32_t attempt = 0;
+};
 /// Edge server -> itself: no answer to its Award or Revoke within T_out.
 struct EdgeTimeout {
   std::uint32_t round = 0;

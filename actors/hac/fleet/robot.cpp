@@ -50,6 +50,13 @@ void Robot::send_to_task(Context& ctx, ActorRef task, CellIndex at, const Delive
   arm_retry(ctx);
 }
 
+void Robot::on(Context& ctx, const HoldQuery& q) {
+  const bool held = mode_ != Mode::dead &&
+                    ((current_ && current_->info.id == q.task) ||
+                     std::any_of(queue_.begin(), queue_.end(), [&](const Job& j) { return j.info.id == q.task; }));
+  radio(ctx, ctx.sender(), HoldReply{q.task, id_, held}, driver_->position());
+}
+
 void Robot::on(Context&, const TaskAck& a) {
   std::erase_if(to_tasks_, [&](const ToTask& t) { return (t.delivered ? t.d.task : t.g.task) == a.task; });
 }

@@ -53,7 +53,7 @@ class Robot {
  public:
   using Handles = hac::Handles<Announce, Award, Step, DriverEvent, Granted, Waiting, Probe, Yield, MakeWay,
                                BackoffOver, CostQuery, Revoke, HeartbeatTick, Crash, Drain,
-                               DeclaredFailed, TaskAck, ReleaseAck, RetryTick>;  // and it sends GiveBack to tasks
+                               DeclaredFailed, TaskAck, ReleaseAck, RetryTick, HoldQuery>;  // and it sends GiveBack to tasks
 
   /// `incarnation` > 0: the robot comes back after a crash, holding only its body's cell.
   Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver, std::uint32_t incarnation = 0);
@@ -68,6 +68,8 @@ class Robot {
   void on(Context& ctx, const TaskAck& a);
   void on(Context& ctx, const ReleaseAck& a);
   void on(Context& ctx, const RetryTick&);
+  /// A task past its deadline asks whether we still hold it (a dead robot does not).
+  void on(Context& ctx, const HoldQuery& q);
 
   void on(Context& ctx, const Announce& a);
   void on(Context& ctx, const Award& a);

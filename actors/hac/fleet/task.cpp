@@ -207,10 +207,55 @@ void Task::on(Context& ctx, const RobotFailed& f) {
   if (now_s(ctx) >= info_.deadline) on(ctx, DeadlineReached{});
 }
 
+void Task::ask_holder(Context& ctx, std::uint32_t attempt) {
+  const RobotId r = world_->task_record(info_.id).robot;
+  if (r == no_robot) return;
+  world_->radio_send(ctx, world_->robot_ref(r), HoldQuery{info_.id}, info_.pickup, world_->position(r));
+  const double wait = std::max(1.0, world_->radio_on() ? 2 * world_->radio_timeout() : 0.0);
+  ctx.schedule(secs(wait), HoldCheck{hold_seq_, attempt});
+}
+
+void Task::on(Context& ctx, const HoldReply& r) {
+  if (done_ || !awarded_ || r.robot != world_->task_record(info_.id).robot) return;
+  ++hold_seq_;  // answered: the pending check is void
+  if (!r.held) {
+    lost_ = true;
+    expire(ctx);
+    return;
+  }
+  ctx.schedule(secs(30), HoldCheck{hold_seq_, 0});  // held: ask again later (it may fail yet)
+}
+
+void Task::on(Context& ctx, const HoldCheck& c) {
+  if (done_ || !awarded_ || c.seq != hold_seq_) return;
+  // Enough unanswered queries that a live robot behind a lossy radio is wrongly given up
+  // with odds below 1e-6 (a query and its answer both have to pass).
+  const double loss = world_->radio_on() ? world_->config().network.loss : 0.0;
+  const double miss = 1 - (1 - loss) * (1 - loss);
+  const auto attempts = miss > 0 ? std::max<std::uint32_t>(max_hold_attempts,
+                                                           static_cast<std::uint32_t>(std::ceil(std::log(1e-6) / std::log(std::min(miss, 0.99)))))
+                                 : max_hold_attempts;
+  if (c.attempt >= attempts) {  // its robot does not answer: gone, or cut off
+    lost_ = true;
+    expire(ctx);
+    return;
+  }
+  ask_holder(ctx, c.attempt + 1);
+}
+
 void Task::on(Context& ctx, const DeadlineReached&) {
   // An awarded task is still delivered, late if need be, unless its load went down with a
-  // failed robot.
-  if (done_ || (awarded_ && !lost_)) return;
+  // failed robot; with heartbeats on, its robot is asked from now on whether it still holds it.
+  if (done_) return;
+  if (awarded_ && !lost_) {
+    if (world_->config().faults.heartbeats) ask_holder(ctx, 0);
+    return;
+  }
+  expire(ctx);
+}
+
+void Task::expire(Context& ctx) {
+  if (done_) return;
   if (lost_) world_->task_record(info_.id).lost = true;
   done_ = true;
   world_->task_record(info_.id).state = TaskRecord::State::expired;

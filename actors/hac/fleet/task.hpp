@@ -19,7 +19,7 @@ class World;
 class Task {
  public:
   using Handles = hac::Handles<Bid, AwardReply, Delivered, Assigned, GiveBack, BidDeadline, Reannounce, DeadlineReached,
-                               RobotFailed, AwardTimeout, Linger>;
+                               RobotFailed, AwardTimeout, Linger, HoldReply, HoldCheck>;
 
   /// A task of `info`. With a `dispatcher` it registers there; with a `preassigned` robot
   /// (League of Robot Runners round robin) it goes straight to that robot and tells
@@ -41,6 +41,10 @@ class Task {
   /// Lossy radio: resend an unanswered Award; stop once late duplicates cannot come.
   void on(Context& ctx, const AwardTimeout& t);
   void on(Context& ctx, const Linger&);
+  /// Past the deadline, awarded: is the task still held? No, or no answer from its robot
+  /// five times in a row: it expires (with that reason) instead of staying pending for ever.
+  void on(Context& ctx, const HoldReply& r);
+  void on(Context& ctx, const HoldCheck& c);
 
  private:
   void announce(Context& ctx);
@@ -60,6 +64,10 @@ class Task {
   bool done_ = false;
   bool lost_ = false;
   void finish(Context& ctx);
+  void ask_holder(Context& ctx, std::uint32_t attempt);
+  void expire(Context& ctx);
+  std::uint32_t hold_seq_ = 0;
+  static constexpr std::uint32_t max_hold_attempts = 5;
   static constexpr std::uint32_t max_award_attempts = 10;  ///< the load is on a robot declared failed: expire at the deadline
   double backoff_ = 0;
   std::vector<Bid> bids_;       ///< this round's bids

@@ -42,7 +42,8 @@ TEST(Faults, CrashedRobotsAreDetectedAndTheirTasksReallocated) {
   ASSERT_TRUE(out.has_value()) << out.error().message;
   const Results& r = out->results;
   EXPECT_EQ(r.robots_crashed, 18u);
-  EXPECT_EQ(r.failures_detected, 18u);
+  // Every crash is detected; so is every battery run flat (silence too); nothing else.
+  EXPECT_EQ(r.failures_detected, 18u + r.robots_depleted) << r.robots_depleted << " depleted";
   EXPECT_EQ(r.false_alarms, 0u);
   EXPECT_GT(r.tasks_reallocated_after_failure + r.tasks_requeued_after_failure, 0u);
   EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);

@@ -10,3 +10,11 @@ find_package(nlohmann_json 3 REQUIRED)
 target_compile_definitions(hacfrl_telemetry_tests PRIVATE HACFRL_BIN="$<TARGET_FILE:hacfrl>"
                                                           FLEET_MONITOR_BIN="$<TARGET_FILE:fleet_monitor>")
 add_dependencies(hacfrl_telemetry_tests hacfrl fleet_monitor)
+# Share the RouDi of the transport tests' CTest fixture (tests/integration/transport), so that
+# no test starts or stops a RouDi another test is using.
+set(_telemetry_fixture ${CMAKE_CURRENT_BINARY_DIR}/telemetry_roudi_fixture.cmake)
+file(WRITE ${_telemetry_fixture}
+  "if(hacfrl_telemetry_tests_TESTS)\n"
+  "  set_tests_properties(\${hacfrl_telemetry_tests_TESTS} PROPERTIES FIXTURES_REQUIRED hac_roudi)\n"
+  "endif()\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_telemetry_fixture})
