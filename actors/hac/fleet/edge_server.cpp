@@ -71,7 +71,7 @@ void EdgeServer::tell_task(Context& ctx, ActorRef task, const M& m, TaskId id, C
   }
 }
 
-void EdgeServer::on(Context& ctx, const TaskAck& a) {
+void EdgeServer::on(Context&, const TaskAck& a) {
   std::erase_if(to_tasks_, [&](const ToTask& t) { return t.id == a.task; });
 }
 
@@ -278,7 +278,7 @@ double EdgeServer::monitor_window() const {
       // Enough beats that all of them being lost (a false alarm) has odds below 1e-6.
       // A beat beyond R_c takes two hops, and is lost if either is.
       const double loss = n.range > 0 ? 1 - (1 - n.loss) * (1 - n.loss) : n.loss;
-      const double beats = std::ceil(std::log(1e-6) / std::log(std::min(loss, 0.99)));
+      const double beats = World::tries_for_rare_failure(loss);
       w = std::max(w, beats * f.heartbeat_period + n.latency_max);
     }
   }

@@ -51,9 +51,7 @@ void Robot::send_to_task(Context& ctx, ActorRef task, CellIndex at, const Delive
 }
 
 void Robot::on(Context& ctx, const HoldQuery& q) {
-  const bool held = mode_ != Mode::dead &&
-                    ((current_ && current_->info.id == q.task) ||
-                     std::any_of(queue_.begin(), queue_.end(), [&](const Job& j) { return j.info.id == q.task; }));
+  const bool held = mode_ != Mode::dead && holds_task(q.task);
   radio(ctx, ctx.sender(), HoldReply{q.task, id_, held}, driver_->position());
 }
 
@@ -68,12 +66,15 @@ void Robot::on(Context&, const ReleaseAck& a) {
 void Robot::on(Context& ctx, const RetryTick&) {
   retry_armed_ = false;
   const double now = now_s(ctx), out = env_.world->radio_timeout();
-  if (mode_ == Mode::dead) {  // out of battery: still give back the cells it let go of
+  auto resend_releases = [&] {
     for (PendingRelease& r : releases_)
       if (now - r.sent >= out) {
         radio(ctx, cell_ref(r.cell), Release{id_, r.cell, r.lamport, r.ticket}, r.cell);
         r.sent = now;
       }
+  };
+  if (mode_ == Mode::dead) {  // out of battery: still give back the cells it let go of
+    resend_releases();
     if (!releases_.empty()) arm_retry(ctx);
     return;
   }
@@ -88,11 +89,7 @@ void Robot::on(Context& ctx, const RetryTick&) {
       ++t.attempts;
     }
   std::erase_if(to_tasks_, [](const ToTask& t) { return t.attempts > max_task_attempts; });
-  for (PendingRelease& r : releases_)
-    if (now - r.sent >= out) {
-      radio(ctx, cell_ref(r.cell), Release{id_, r.cell, r.lamport, r.ticket}, r.cell);
-      r.sent = now;
-    }
+  resend_releases();
   for (Claim& c : claims_)
     if (!c.replied && now - c.sent >= out) {  // the Reserve or its answer was lost: ask again
       radio(ctx, cell_ref(c.cell), Reserve{id_, c.cell, c.lamport, priority(), c.ticket}, c.cell);
@@ -119,6 +116,11 @@ void Robot::on_start(Context& ctx) {
   const double period = env_.faults->heartbeat_period;
   const double offset = period * static_cast<double>(id_ % 64) / 64.0;
   ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>((period + offset) * 1e9)), HeartbeatTick{});
+}
+
+bool Robot::holds_task(TaskId t) const {
+  return (current_ && current_->info.id == t) ||
+         std::any_of(queue_.begin(), queue_.end(), [&](const Job& j) { return j.info.id == t; });
 }
 
 bool Robot::loaded() const {
@@ -184,12 +186,7 @@ void Robot::on(Context& ctx, const DeclaredFailed& d) {
   env_.world->robot_record(id_).incarnation = incarnation_;
   // Tell each task we drop (a task already given to another robot ignores it; one the
   // monitor never heard of goes back to the auction instead of staying with us forever).
-  for (const Job& j : queue_)
-    if (j.task) {
-      const GiveBack g{j.info.id, id_};
-      send_to_task(ctx, j.task, j.info.pickup, nullptr, &g);
-    }
-  queue_.clear();
+  give_back_all(ctx);
   if (current_ && !loaded()) {
     if (current_->task) {
       const GiveBack g{current_->info.id, id_};
@@ -301,8 +298,7 @@ void Robot::on(Context& ctx, const Announce& a) {
 
 void Robot::on(Context& ctx, const Award& a) {
   // A resent Award (our reply was lost): the same answer, and the task only once.
-  const bool held = (current_ && current_->info.id == a.task.id) ||
-                    std::any_of(queue_.begin(), queue_.end(), [&](const Job& j) { return j.info.id == a.task.id; });
+  const bool held = holds_task(a.task.id);
   // The central allocators' dispatcher is on a wired link (docs/protocol.md): no radio.
   auto reply = [&](bool yes) {
     if (env_.dispatcher && ctx.sender() == env_.dispatcher) ctx.send(ctx.sender(), AwardReply{a.task.id, id_, yes});

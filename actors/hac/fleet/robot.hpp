@@ -185,6 +185,8 @@ class Robot {
   bool drop_job(Context& ctx, TaskId t);
   /// The current job's load is on board.
   bool loaded() const;
+  /// Task `t` is ours: the current job or queued.
+  bool holds_task(TaskId t) const;
   void send_heartbeat(Context& ctx);
   /// Sends over the simulated radio from where the robot stands to an actor at `at`.
   template <class M>

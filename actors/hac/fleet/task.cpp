@@ -86,10 +86,14 @@ void Task::award_next(Context& ctx) {
     backoff(ctx);
     return;
   }
+  send_award(ctx, 0);
+}
+
+void Task::send_award(Context& ctx, std::uint32_t attempt) {
   const Bid& b = bids_[next_bid_];
   world_->radio_send(ctx, world_->robot_ref(b.robot), Award{info_, ctx.self(), b.cost}, info_.pickup,
                      world_->position(b.robot));
-  if (world_->radio_on()) ctx.schedule(secs(world_->radio_timeout()), AwardTimeout{round_, next_bid_, 0});
+  if (world_->radio_on()) ctx.schedule(secs(world_->radio_timeout()), AwardTimeout{round_, next_bid_, attempt});
 }
 
 void Task::on(Context& ctx, const AwardTimeout& t) {
@@ -99,10 +103,7 @@ void Task::on(Context& ctx, const AwardTimeout& t) {
     award_next(ctx);
     return;
   }
-  const Bid& b = bids_[next_bid_];
-  world_->radio_send(ctx, world_->robot_ref(b.robot), Award{info_, ctx.self(), b.cost}, info_.pickup,
-                     world_->position(b.robot));
-  ctx.schedule(secs(world_->radio_timeout()), AwardTimeout{round_, next_bid_, t.attempt + 1});
+  send_award(ctx, t.attempt + 1);
 }
 
 void Task::finish(Context& ctx) {
@@ -232,9 +233,9 @@ void Task::on(Context& ctx, const HoldCheck& c) {
   // with odds below 1e-6 (a query and its answer both have to pass).
   const double loss = world_->radio_on() ? world_->config().network.loss : 0.0;
   const double miss = 1 - (1 - loss) * (1 - loss);
-  const auto attempts = miss > 0 ? std::max<std::uint32_t>(max_hold_attempts,
-                                                           static_cast<std::uint32_t>(std::ceil(std::log(1e-6) / std::log(std::min(miss, 0.99)))))
-                                 : max_hold_attempts;
+  const auto attempts =
+      miss > 0 ? std::max(max_hold_attempts, static_cast<std::uint32_t>(World::tries_for_rare_failure(miss)))
+               : max_hold_attempts;
   if (c.attempt >= attempts) {  // its robot does not answer: gone, or cut off
     lost_ = true;
     expire(ctx);

@@ -65,6 +65,8 @@ class Task {
   bool lost_ = false;
   void finish(Context& ctx);
   void ask_holder(Context& ctx, std::uint32_t attempt);
+  /// The Award to the current bidder (over a lossy radio, with its timeout, try `attempt`).
+  void send_award(Context& ctx, std::uint32_t attempt);
   void expire(Context& ctx);
   std::uint32_t hold_seq_ = 0;
   static constexpr std::uint32_t max_hold_attempts = 5;

@@ -10,6 +10,8 @@
 /// tick. commit_tick() and the setup calls run on the main thread between runs, when no
 /// actor runs (the runtime's barrier orders them).
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <atomic>
 #include <fstream>
@@ -182,6 +184,11 @@ class World {
   /// T_out = timeout_factor * latency_max + timeout_extra (s): how long to wait for a reply.
   double radio_timeout() const {
     return cfg_.network.timeout_factor * cfg_.network.latency_max + cfg_.network.timeout_extra;
+  }
+  /// Independent tries, each failing with probability `miss` (0 < miss), needed so that all of
+  /// them fail with odds below 1e-6 (a failure verdict or a give-up that is wrong that rarely).
+  static double tries_for_rare_failure(double miss) {
+    return std::ceil(std::log(1e-6) / std::log(std::min(miss, 0.99)));
   }
   /// A window for replies to a broadcast (bids, cost replies): `base`, or over the radio at
   /// least a round trip, 2 latency_max + timeout_extra.
