@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <type_traits>
 
 #include "hac/fleet/world.hpp"
 
@@ -56,15 +55,7 @@ template <class M>
 void EdgeServer::tell_task(Context& ctx, ActorRef task, const M& m, TaskId id, CellIndex at) {
   radio(ctx, task, m, at);
   if (!world_->radio_on()) return;
-  ToTask t;
-  t.task = task;
-  t.id = id;
-  t.at = at;
-  if constexpr (std::is_same_v<M, Assigned>) t.assigned = m, t.kind = 0;
-  else if constexpr (std::is_same_v<M, GiveBack>) t.give_back = m, t.kind = 1;
-  else t.failed = m, t.kind = 2;
-  t.sent = static_cast<double>(ctx.now().count()) * 1e-9;
-  to_tasks_.push_back(t);
+  to_tasks_.add(task, id, at, m, static_cast<double>(ctx.now().count()) * 1e-9);
   if (!retry_armed_) {
     retry_armed_ = true;
     ctx.schedule(timeout(), EdgeRetry{});
@@ -72,21 +63,14 @@ void EdgeServer::tell_task(Context& ctx, ActorRef task, const M& m, TaskId id, C
 }
 
 void EdgeServer::on(Context&, const TaskAck& a) {
-  std::erase_if(to_tasks_, [&](const ToTask& t) { return t.id == a.task; });
+  to_tasks_.ack(a.task);
 }
 
 void EdgeServer::on(Context& ctx, const EdgeRetry&) {
   retry_armed_ = false;
   const double now = static_cast<double>(ctx.now().count()) * 1e-9;
-  for (ToTask& t : to_tasks_) {
-    if (now - t.sent < world_->radio_timeout()) continue;
-    if (t.kind == 0) radio(ctx, t.task, t.assigned, t.at);
-    else if (t.kind == 1) radio(ctx, t.task, t.give_back, t.at);
-    else radio(ctx, t.task, t.failed, t.at);
-    t.sent = now;
-    ++t.attempts;
-  }
-  std::erase_if(to_tasks_, [](const ToTask& t) { return t.attempts > max_task_attempts; });
+  to_tasks_.resend(now, world_->radio_timeout(),
+                   [&](ActorRef task, const auto& m, CellIndex at) { radio(ctx, task, m, at); });
   if (!to_tasks_.empty()) {
     retry_armed_ = true;
     ctx.schedule(timeout(), EdgeRetry{});

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "hac/fleet/protocol.hpp"
+#include "hac/fleet/task_outbox.hpp"
 #include "hac/runtime/actor_system.hpp"
 
 namespace hac::fleet {
@@ -94,19 +95,7 @@ class EdgeServer {
   /// Sends Assigned, GiveBack or RobotFailed to a task actor; over the radio, resent until TaskAck.
   template <class M>
   void tell_task(Context& ctx, ActorRef task, const M& m, TaskId id, CellIndex at);
-  struct ToTask {
-    ActorRef task;
-    TaskId id = 0;
-    CellIndex at = 0;
-    int kind = 0;  ///< 0 Assigned, 1 GiveBack, 2 RobotFailed
-    Assigned assigned;
-    GiveBack give_back;
-    RobotFailed failed;
-    double sent = 0;
-    std::uint32_t attempts = 1;
-  };
-  static constexpr std::uint32_t max_task_attempts = 30;
-  std::vector<ToTask> to_tasks_;
+  TaskOutbox to_tasks_;
   bool retry_armed_ = false;
   RobotId revoking_ = no_robot;
   std::map<RobotId, Watch> watched_;  ///< ordered: the check visits robots in id order

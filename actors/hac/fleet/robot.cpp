@@ -45,8 +45,8 @@ void Robot::send_to_task(Context& ctx, ActorRef task, CellIndex at, const Delive
   if (d) radio(ctx, task, *d, at);
   if (g) radio(ctx, task, *g, at);
   if (!env_.world->radio_on()) return;
-  ToTask t{task, at, d != nullptr, d ? *d : Delivered{}, g ? *g : GiveBack{}, now_s(ctx)};
-  to_tasks_.push_back(t);
+  if (d) to_tasks_.add(task, d->task, at, *d, now_s(ctx));
+  else to_tasks_.add(task, g->task, at, *g, now_s(ctx));
   arm_retry(ctx);
 }
 
@@ -56,7 +56,7 @@ void Robot::on(Context& ctx, const HoldQuery& q) {
 }
 
 void Robot::on(Context&, const TaskAck& a) {
-  std::erase_if(to_tasks_, [&](const ToTask& t) { return (t.delivered ? t.d.task : t.g.task) == a.task; });
+  to_tasks_.ack(a.task);
 }
 
 void Robot::on(Context&, const ReleaseAck& a) {
@@ -81,14 +81,7 @@ void Robot::on(Context& ctx, const RetryTick&) {
   if (body_reserve_pending_)
     radio(ctx, cell_ref(driver_->position()), Reserve{id_, driver_->position(), send_stamp(), 0.0f, current_ticket_},
           driver_->position());
-  for (ToTask& t : to_tasks_)
-    if (now - t.sent >= out) {
-      if (t.delivered) radio(ctx, t.task, t.d, t.at);
-      else radio(ctx, t.task, t.g, t.at);
-      t.sent = now;
-      ++t.attempts;
-    }
-  std::erase_if(to_tasks_, [](const ToTask& t) { return t.attempts > max_task_attempts; });
+  to_tasks_.resend(now, out, [&](ActorRef task, const auto& m, CellIndex at) { radio(ctx, task, m, at); });
   resend_releases();
   for (Claim& c : claims_)
     if (!c.replied && now - c.sent >= out) {  // the Reserve or its answer was lost: ask again

@@ -15,6 +15,7 @@
 #include "hac/fleet/bid.hpp"
 #include "hac/fleet/driver.hpp"
 #include "hac/fleet/protocol.hpp"
+#include "hac/fleet/task_outbox.hpp"
 #include "hac/planning/grid_path.hpp"
 #include "hac/runtime/actor_system.hpp"
 
@@ -115,17 +116,6 @@ class Robot {
     std::uint64_t lamport = 0;  ///< the stamp of the request (kept when it is resent)
     double sent = 0;            ///< s
   };
-  /// A message to a task actor that must arrive (Delivered, GiveBack): resent until TaskAck.
-  struct ToTask {
-    ActorRef task;
-    CellIndex at;  ///< where the task actor is (its pickup)
-    bool delivered;
-    Delivered d;
-    GiveBack g;
-    double sent;
-    std::uint32_t attempts = 1;
-  };
-  static constexpr std::uint32_t max_task_attempts = 30;  ///< the task actor lingers longer than that
   /// A Release that must arrive: resent until ReleaseAck.
   struct PendingRelease {
     CellIndex cell;
@@ -240,7 +230,7 @@ class Robot {
 
   // Phase 3.
   std::uint32_t incarnation_ = 0;
-  std::vector<ToTask> to_tasks_;             ///< unacknowledged (lossy radio)
+  TaskOutbox to_tasks_;                      ///< Delivered and GiveBack not acknowledged yet (lossy radio)
   std::vector<PendingRelease> releases_;     ///< unacknowledged (lossy radio)
   std::vector<TaskId> revoked_;              ///< recent Revokes obeyed (a resent one gets the same answer)
   bool retry_armed_ = false;
