@@ -41,12 +41,10 @@ void Robot::send_release(Context& ctx, CellIndex cell, std::uint32_t ticket) {
   arm_retry(ctx);
 }
 
-void Robot::send_to_task(Context& ctx, ActorRef task, CellIndex at, const Delivered* d, const GiveBack* g) {
-  if (d) radio(ctx, task, *d, at);
-  if (g) radio(ctx, task, *g, at);
+void Robot::send_to_task(Context& ctx, ActorRef task, CellIndex at, TaskId id, const TaskOutbox::Message& m) {
+  std::visit([&](const auto& msg) { radio(ctx, task, msg, at); }, m);
   if (!env_.world->radio_on()) return;
-  if (d) to_tasks_.add(task, d->task, at, *d, now_s(ctx));
-  else to_tasks_.add(task, g->task, at, *g, now_s(ctx));
+  to_tasks_.add(task, id, at, m, now_s(ctx));
   arm_retry(ctx);
 }
 
@@ -182,8 +180,7 @@ void Robot::on(Context& ctx, const DeclaredFailed& d) {
   give_back_all(ctx);
   if (current_ && !loaded()) {
     if (current_->task) {
-      const GiveBack g{current_->info.id, id_};
-      send_to_task(ctx, current_->task, current_->info.pickup, nullptr, &g);
+      send_to_task(ctx, current_->task, current_->info.pickup, current_->info.id, GiveBack{current_->info.id, id_});
     }
     current_.reset();
     if (reserving()) {
@@ -354,8 +351,7 @@ bool Robot::can_afford(const TaskInfo& t) const {
 void Robot::give_back_all(Context& ctx) {
   for (const Job& j : queue_)
     if (j.task) {
-      const GiveBack g{j.info.id, id_};
-      send_to_task(ctx, j.task, j.info.pickup, nullptr, &g);
+      send_to_task(ctx, j.task, j.info.pickup, j.info.id, GiveBack{j.info.id, id_});
     }
   queue_.clear();
 }
@@ -405,7 +401,6 @@ void Robot::start_leg(Context& ctx, CellIndex target, Mode moving, bool around_t
     release_claims(ctx, true);
     unblock(ctx);
     last_progress_ = now_tick(ctx);
-    reported_stuck_ = false;
   }
   if (path_.size() == 1) {
     arrive(ctx);
@@ -464,8 +459,7 @@ void Robot::on(Context& ctx, const Step& s) {
   if (check_energy) next_energy_check_ = s.tick + 8;
   if (check_energy && !can_afford(current_->info)) {
     if (current_->task) {
-      const GiveBack g{current_->info.id, id_};
-      send_to_task(ctx, current_->task, current_->info.pickup, nullptr, &g);
+      send_to_task(ctx, current_->task, current_->info.pickup, current_->info.id, GiveBack{current_->info.id, id_});
     }
     give_back_all(ctx);
     current_.reset();
@@ -519,7 +513,6 @@ void Robot::on(Context& ctx, const Step& s) {
         claims_.erase(claim);
         unblock(ctx);
         last_progress_ = s.tick;
-        reported_stuck_ = false;
         reserve_ahead(ctx);
       }
       if (path_pos_ + 1 >= path_.size()) {
@@ -628,8 +621,8 @@ void Robot::finish_job(Context& ctx) {
   if (current_->met_deadlock) ++rec.tasks_with_deadlock;
   const double energy = rec.energy_used - current_->started_energy;
   if (current_->task) {
-    const Delivered d{current_->info.id, id_, now_s(ctx), energy};
-    send_to_task(ctx, current_->task, current_->info.pickup, &d, nullptr);
+    send_to_task(ctx, current_->task, current_->info.pickup, current_->info.id,
+                 Delivered{current_->info.id, id_, now_s(ctx), energy});
   }
   if (current_->task) {
     BidOutcome o;
@@ -880,7 +873,6 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
   // cell that blocks us after a backoff. Again every K ticks while it lasts (what blocks us
   // may be a body that will never move: a robot out of battery, or crashed).
   if (tick - last_progress_ >= p.stuck_ticks) {
-    reported_stuck_ = true;
     env_.world->count_livelock();
     if (current_ && current_->task && mode_ == Mode::to_pickup) {
       DeadlockReport r{id_, current_->info, current_->task, 0};

@@ -182,7 +182,8 @@ class Robot {
   template <class M>
   void radio(Context& ctx, ActorRef to, M&& m, CellIndex at);
   void send_release(Context& ctx, CellIndex cell, std::uint32_t ticket);
-  void send_to_task(Context& ctx, ActorRef task, CellIndex at, const Delivered* d, const GiveBack* g);
+  /// A message a task actor must get: sent now and, over the radio, kept until acknowledged.
+  void send_to_task(Context& ctx, ActorRef task, CellIndex at, TaskId id, const TaskOutbox::Message& m);
   void arm_retry(Context& ctx);
   void record_wait_end(Context& ctx);
 
@@ -216,7 +217,6 @@ class Robot {
   bool probed_ = false;
   bool asked_way_ = false;
   bool rerouted_ = false;
-  bool reported_stuck_ = false;
   bool backing_off_ = false;
   double backoff_after_aside_ = 0;   ///< s to back off once a deadlock step-aside is done
   std::uint32_t backoff_epoch_ = 0;
