@@ -405,6 +405,26 @@ struct Runner {
     }
     return std::move(*out);
   }
+
+  /// Runs `cfg` at seeds first_seed, first_seed + 1, ... (`seeds` runs) and collects every
+  /// metric of each: the samples of one point. `label(seed)` names a run in the progress
+  /// lines; `hooks()`, if given, makes the hooks of each run (fresh ones: a learned phi has
+  /// per-run state).
+  std::expected<Point, int> collect(FleetConfig cfg, unsigned seeds, std::uint64_t first_seed,
+                                    const std::vector<Metric>& metrics,
+                                    const std::function<std::string(std::uint64_t)>& label,
+                                    const std::function<hac::fleet::RunHooks()>& hooks = {}) {
+    Point point;
+    point.samples.resize(metrics.size());
+    for (unsigned s = 0; s < seeds; ++s) {
+      cfg.sim.seed = first_seed + s;
+      auto out = run(cfg, label(cfg.sim.seed), hooks ? hooks() : hac::fleet::RunHooks{});
+      if (!out) return std::unexpected(out.error());
+      for (std::size_t m = 0; m < metrics.size(); ++m)
+        point.samples[m].push_back(metrics[m].value(out->results, out->wall));
+    }
+    return point;
+  }
 };
 
 bool write_csv(const std::string& file, const std::string& text) {
@@ -510,16 +530,11 @@ int run_density(const ExperimentOptions& o, FleetConfig base, const std::string&
       cfg.reservation.deadlock_handling = v.deadlock_handling;
       const std::string what = std::string(v.name) + ", " + std::to_string(plan.robots) + " robots";
       if (!check_run_config(cfg, what)) return exit_input;
-      Point point;
-      point.samples.resize(metrics.size());
-      for (unsigned s = 0; s < seeds; ++s) {
-        cfg.sim.seed = base.sim.seed + s;
-        auto out = runner.run(cfg, what + " (" + short_number(plan.per_zone) + " per zone), seed " +
-                                       std::to_string(cfg.sim.seed));
-        if (!out) return out.error();
-        for (std::size_t m = 0; m < metrics.size(); ++m)
-          point.samples[m].push_back(metrics[m].value(out->results, out->wall));
-      }
+      auto collected = runner.collect(cfg, seeds, base.sim.seed, metrics, [&](std::uint64_t seed) {
+        return what + " (" + short_number(plan.per_zone) + " per zone), seed " + std::to_string(seed);
+      });
+      if (!collected) return collected.error();
+      Point point = std::move(*collected);
       point.keys = {{"variant", std::string(v.name)},
                     {"robots", std::to_string(plan.robots)},
                     {"robots_per_zone", csv_number(plan.per_zone)},
@@ -626,16 +641,11 @@ int run_lorr(const ExperimentOptions& o, FleetConfig base, const std::string& ou
 
   const auto& metrics = lorr_metrics();
   Runner runner{o, seeds};
-  Point point;
-  point.samples.resize(metrics.size());
-  for (unsigned s = 0; s < seeds; ++s) {
-    cfg.sim.seed = base.sim.seed + s;
-    auto out = runner.run(
-        cfg, "lorr, " + std::to_string(agents) + " agents, seed " + std::to_string(cfg.sim.seed));
-    if (!out) return out.error();
-    for (std::size_t m = 0; m < metrics.size(); ++m)
-      point.samples[m].push_back(metrics[m].value(out->results, out->wall));
-  }
+  auto collected = runner.collect(cfg, seeds, base.sim.seed, metrics, [&](std::uint64_t seed) {
+    return "lorr, " + std::to_string(agents) + " agents, seed " + std::to_string(seed);
+  });
+  if (!collected) return collected.error();
+  Point point = std::move(*collected);
   point.keys = {{"instance", o.instance},
                 {"agents", std::to_string(agents)},
                 {"robots_per_free_cell", csv_number(static_cast<double>(agents) / free)},
@@ -778,15 +788,10 @@ int run_faults(const ExperimentOptions& o, FleetConfig base, const std::string& 
     p.apply(cfg);
     const std::string what = p.sweep + " " + p.value;
     if (!check_run_config(cfg, what)) return exit_input;
-    Point point;
-    point.samples.resize(metrics.size());
-    for (unsigned s = 0; s < seeds; ++s) {
-      cfg.sim.seed = base.sim.seed + s;
-      auto out = runner.run(cfg, what + ", seed " + std::to_string(cfg.sim.seed));
-      if (!out) return out.error();
-      for (std::size_t m = 0; m < metrics.size(); ++m)
-        point.samples[m].push_back(metrics[m].value(out->results, out->wall));
-    }
+    auto collected = runner.collect(cfg, seeds, base.sim.seed, metrics,
+                                    [&](std::uint64_t seed) { return what + ", seed " + std::to_string(seed); });
+    if (!collected) return collected.error();
+    Point point = std::move(*collected);
     point.keys = {{"sweep", p.sweep}, {"value", p.value}, {"robots", std::to_string(cfg.robots)},
                   {"seeds", std::to_string(seeds)}};
     results.push_back(std::move(point));
@@ -884,19 +889,18 @@ int run_policy(const ExperimentOptions& o, const FleetConfig& base, const std::s
     if (!check_run_config(cfg, layout)) return exit_input;
     for (std::size_t v = 0; v < n_variants; ++v) {
       const std::string name = v == 0 ? "phi=0" : policies_loaded[v - 1].first;
-      Point point;
-      point.samples.resize(metrics.size());
-      for (unsigned s = 0; s < seeds; ++s) {
-        cfg.sim.seed = first_seed + s;
-        hac::fleet::RunHooks hooks;
-        if (v > 0)
-          hooks.phi = std::make_shared<hac::fleet::LearnedAdjustment>(policies_loaded[v - 1].second, cfg.robots,
-                                                                      hac::fleet::LearnedAdjustment::Mode::deploy);
-        auto out = runner.run(cfg, layout + ", " + name + ", seed " + std::to_string(cfg.sim.seed), hooks);
-        if (!out) return out.error();
-        for (std::size_t m = 0; m < metrics.size(); ++m)
-          point.samples[m].push_back(metrics[m].value(out->results, out->wall));
-      }
+      auto collected = runner.collect(
+          cfg, seeds, first_seed, metrics,
+          [&](std::uint64_t seed) { return layout + ", " + name + ", seed " + std::to_string(seed); },
+          [&] {
+            hac::fleet::RunHooks hooks;
+            if (v > 0)
+              hooks.phi = std::make_shared<hac::fleet::LearnedAdjustment>(
+                  policies_loaded[v - 1].second, cfg.robots, hac::fleet::LearnedAdjustment::Mode::deploy);
+            return hooks;
+          });
+      if (!collected) return collected.error();
+      Point point = std::move(*collected);
       point.keys = {{"layout", layout},
                     {"variant", name},
                     {"robots", std::to_string(cfg.robots)},
