@@ -67,6 +67,8 @@ struct EpisodeOutcome {
   std::vector<learning::Trajectory> trajectories;
 };
 
+/// One fleet run with phi from `policy`. Its score, what MBA maximises: the mean Eq. 7 reward
+/// per created task, a task not delivered earning tc.unfinished_reward.
 std::expected<EpisodeOutcome, RunError> run_episode(FleetConfig cfg, std::uint64_t seed,
                                                     std::shared_ptr<const learning::BidPolicy> policy,
                                                     LearnedAdjustment::Mode mode, const TrainConfig& tc) {
@@ -98,17 +100,6 @@ std::string fixed(double v, int digits = 4) {
 }
 
 }  // namespace
-
-std::expected<double, RunError> episode_score(const FleetConfig& cfg, const learning::BidPolicy& policy,
-                                              const learning::RewardWeights& weights, double unfinished) {
-  TrainConfig tc;
-  tc.weights = weights;
-  tc.unfinished_reward = unfinished;
-  auto e = run_episode(cfg, cfg.sim.seed, std::make_shared<learning::BidPolicy>(policy),
-                       LearnedAdjustment::Mode::deploy, tc);
-  if (!e) return std::unexpected(e.error());
-  return e->score;
-}
 
 std::expected<TrainResult, RunError> train(const TrainConfig& tc, const std::function<void(const std::string&)>& log) {
   auto say = [&](const std::string& s) {

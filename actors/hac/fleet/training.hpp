@@ -53,11 +53,6 @@ struct TrainResult {
   double final_score = 0;                         ///< score of the final policy on the score seeds
 };
 
-/// Mean Eq. 7 reward per created task of a run with `phi`, a task not delivered earning
-/// `unfinished`: the episode score MBA maximises.
-std::expected<double, RunError> episode_score(const FleetConfig& cfg, const learning::BidPolicy& policy,
-                                              const learning::RewardWeights& weights, double unfinished);
-
 /// Runs Algorithm 2. `log` receives one line per iteration (may be empty).
 std::expected<TrainResult, RunError> train(const TrainConfig& cfg, const std::function<void(const std::string&)>& log);
 
