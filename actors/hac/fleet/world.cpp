@@ -35,7 +35,10 @@ struct World::EventBuffer {
 
 namespace {
 
-/// Per-thread cache of BFS distance fields (target -> distances), least recently used out.
+/// Per-thread cache of BFS distance fields (target -> distances), least recently used out,
+/// bounded by memory rather than by a count of fields: on a large map with thousands of
+/// robots each asking for the distance to its own pickup (the periodic energy checks), a
+/// fixed count of 256 thrashed and made a 10,000-robot tick six times slower.
 /// Exact distances: a cache hit or miss changes the speed, never the answer.
 class FieldCache {
  public:
@@ -45,12 +48,15 @@ class FieldCache {
       order_.splice(order_.begin(), order_, it->second);
       return it->second->second;
     }
-    if (index_.size() >= capacity_) {
+    const std::size_t bytes = map.size() * sizeof(std::uint32_t);
+    while (!order_.empty() && (bytes_ + bytes > max_bytes_ || index_.size() >= max_fields_)) {
+      bytes_ -= order_.back().second.size() * sizeof(std::uint32_t);
       index_.erase(order_.back().first);
       order_.pop_back();
     }
     auto f = planning::distance_field(map, target);
     order_.emplace_front(key, f ? std::move(*f) : std::vector<std::uint32_t>(map.size(), planning::unreachable_distance));
+    bytes_ += bytes;
     index_[key] = order_.begin();
     return order_.front().second;
   }
@@ -66,7 +72,9 @@ class FieldCache {
       return std::hash<const void*>{}(k.map) ^ (std::size_t{k.target} * 0x9E3779B97F4A7C15ull);
     }
   };
-  static constexpr std::size_t capacity_ = 256;
+  static constexpr std::size_t max_bytes_ = std::size_t{256} << 20;  ///< per thread
+  static constexpr std::size_t max_fields_ = 65536;
+  std::size_t bytes_ = 0;
   std::list<std::pair<Key, std::vector<std::uint32_t>>> order_;
   std::unordered_map<Key, decltype(order_)::iterator, KeyHash> index_;
 };
