@@ -12,6 +12,8 @@
 #include <hac/fleet/progress.hpp>
 #include <hac/fleet/results_io.hpp>
 #include <hac/fleet/simulation.hpp>
+#include <hac/transport/roudi_guard.hpp>
+#include <unistd.h>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -20,6 +22,7 @@
 
 #include "demo.hpp"
 #include "experiment.hpp"
+#include "procs.hpp"
 #include "telemetry.hpp"
 #include "train.hpp"
 
@@ -105,6 +108,10 @@ struct RunOptions {
   bool print_config = false;
   bool no_progress = false;
   bool force_progress = false;
+  std::uint32_t procs = 1;          ///< --procs: processes to split the fleet over
+  std::uint32_t member = 0;         ///< --member (hidden): this process's index in the group
+  std::string group;                ///< --group (hidden): the group's shared-memory name
+  std::vector<std::string> argv;    ///< the command line, to start the other members with
 
   // The text options, to ask whether each was given.
   std::map<std::string, CLI::Option*> given;
@@ -193,6 +200,14 @@ void add_run_options(CLI::App& run, RunOptions& o) {
                    "[reservation.deadlock_handling=false]");
   run.add_flag("--print-config", o.print_config,
                "print the effective configuration as YAML (the file, then the options) and exit");
+  run.add_option("--procs", o.procs,
+                 "split the fleet over N processes that share memory (iceoryx; connects to RouDi "
+                 "or starts one): zones in blocks, the task source in the first. The results are "
+                 "identical to one process. Default: 1")
+      ->type_name("N")
+      ->check(CLI::Range(1u, 64u));
+  run.add_option("--member", o.member)->group("")->check(CLI::Range(1u, 63u));
+  run.add_option("--group", o.group)->group("");
   run.add_flag("--no-progress", o.no_progress, "never draw the progress bar");
   run.add_flag("--progress", o.force_progress,
                "draw the progress bar on stderr even when it is not a terminal "
@@ -347,7 +362,16 @@ int run_fleet(const RunOptions& o) {
     std::fwrite(yaml.data(), 1, yaml.size(), stdout);
     return exit_ok;
   }
-  if (!check_inputs(*cfg)) return exit_input;
+  const bool member = !o.group.empty();  // started by member 0 of a split run
+  if (member != (o.member > 0) || (member && o.member >= o.procs)) {
+    complain("--member and --group are set by `hacfrl run --procs N` for the processes it starts");
+    return exit_input;
+  }
+  if (o.procs > 1 && !cfg->trace.empty()) {
+    complain("--trace: a trace file needs the whole fleet in one process (drop --trace, or use --procs 1)");
+    return exit_input;
+  }
+  if (!member && !check_inputs(*cfg)) return exit_input;
   std::shared_ptr<const hac::fleet::BidAdjustment> phi;
   if (!o.policy.empty()) {
     auto policy = hac::learning::load_policy(o.policy);
@@ -363,8 +387,27 @@ int run_fleet(const RunOptions& o) {
   const auto mode = o.no_progress      ? hac::fleet::ProgressMode::never
                     : o.force_progress ? hac::fleet::ProgressMode::always
                                        : hac::fleet::ProgressMode::automatic;
+  // A split run: RouDi, then the other members (they connect to this one's RouDi).
+  std::optional<hac::transport::RoudiGuard> roudi;
+  hacfrl_app::Members members;
+  std::string group = o.group;
+  if (o.procs > 1 && !member) {
+    auto g = hac::transport::RoudiGuard::acquire();
+    if (!g) {
+      complain("--procs: " + g.error().message());
+      return exit_runtime;
+    }
+    roudi.emplace(std::move(*g));
+    group = "run-" + std::to_string(::getpid());
+    auto m = hacfrl_app::Members::start(o.argv, o.procs, group);
+    if (!m) {
+      complain(m.error());
+      return exit_runtime;
+    }
+    members = std::move(*m);
+  }
   std::unique_ptr<hacfrl_app::TelemetryPublisher> telemetry;
-  if (!o.telemetry.empty()) {
+  if (!o.telemetry.empty() && !member) {
     auto t = hacfrl_app::TelemetryPublisher::open(o.telemetry);
     if (!t) {
       complain(t.error());
@@ -377,6 +420,7 @@ int run_fleet(const RunOptions& o) {
     hac::fleet::ProgressBar bar(mode);
     hac::fleet::RunHooks hooks;
     hooks.phi = phi;
+    if (o.procs > 1) hacfrl_app::join_over_shm(hooks, o.procs, o.member, group);
     if (telemetry) hooks.on_tick = [&telemetry](const hac::fleet::TickView& v) { telemetry->publish(v); };
     if (bar.enabled())
       hooks.on_progress = [&bar](std::uint64_t done, std::uint64_t total, double sim_seconds) {
@@ -389,6 +433,7 @@ int run_fleet(const RunOptions& o) {
     complain(out.error().message);
     return out.error().bad_input ? exit_input : exit_runtime;
   }
+  if (!out->complete) return exit_ok;  // another member: member 0 writes the results
 
   bool written = true;
   std::vector<std::pair<std::string, std::string>> files;  // what, path
@@ -416,6 +461,12 @@ int run_fleet(const RunOptions& o) {
   std::fwrite(summary.data(), 1, summary.size(), stdout);
   std::fflush(stdout);
 
+  // The other members sent their totals before member 0's run returned: the results are
+  // complete. A member that then fails to exit is still an error.
+  if (auto w = members.wait(); !w) {
+    complain(w.error());
+    return exit_runtime;
+  }
   if (!written) return exit_runtime;
   if (!hac::fleet::conservation_holds(out->results)) {
     complain("internal error: task conservation does not hold: " +
@@ -482,7 +533,10 @@ int hacfrl_main(int argc, char** argv) {
     const int code = app.exit(e);  // prints help, or the error and a hint
     return code == 0 ? exit_ok : exit_input;
   }
-  if (run->parsed()) return run_fleet(run_options);
+  if (run->parsed()) {
+    run_options.argv.assign(argv, argv + argc);
+    return run_fleet(run_options);
+  }
   if (experiment->parsed()) return hacfrl_app::run_experiment(experiment_options);
   if (train->parsed()) return hacfrl_app::run_train(train_options);
   return hacfrl_app::run_demo(actors, workers, seed);

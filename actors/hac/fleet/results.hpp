@@ -123,6 +123,8 @@ struct WallStats {
   double messages_per_second = 0;
   double auction_wall_us_mean = 0;  ///< wall time of a task's award decision
   unsigned threads = 0;
+  unsigned procs = 1;                 ///< processes the fleet ran in (--procs)
+  std::uint64_t lockstep_rounds = 0;  ///< epoch-time agreements between them (0 in one process)
 };
 
 /// One row of the per-tick CSV series.

@@ -369,6 +369,8 @@ std::ostream& write_wall_json(const WallStats& w, std::ostream& out) {
   j.field("messages_per_second", w.messages_per_second);
   j.field("auction_wall_us_mean", w.auction_wall_us_mean);
   j.field("threads", w.threads);
+  j.field("procs", w.procs);
+  j.field("lockstep_rounds", w.lockstep_rounds);
   j.close();
   return out;
 }
@@ -500,7 +502,10 @@ std::string summary_table(const Results& r, const WallStats& w) {
   t.row("ticks", std::to_string(r.ticks), human(r.tick_seconds) + " s each");
   t.row("simulated", human(r.sim_seconds) + " s", format_clock(r.sim_seconds));
   t.row("wall", human(w.wall_seconds) + " s",
-        std::to_string(w.threads) + (w.threads == 1 ? " thread" : " threads"));
+        std::to_string(w.threads) + (w.threads == 1 ? " thread" : " threads") +
+            (w.procs > 1 ? " in each of " + std::to_string(w.procs) + " processes (" +
+                               std::to_string(w.lockstep_rounds) + " lockstep rounds)"
+                         : std::string()));
   t.row("ms per tick", human(w.ms_per_tick_mean), "mean; p95 " + human(w.ms_per_tick_p95));
   t.row("messages per second", human(w.messages_per_second), "wall");
   return t.text();

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
+#include <type_traits>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -165,6 +167,89 @@ void compare_with_optimal(const World& world, double window, double lambda2, Res
   r.auction_over_optimal = snapshots ? ratio_sum / static_cast<double>(snapshots) : 0;
 }
 
+
+/// Plain values appended to bytes, and read back with bounds checks: what the processes of
+/// a split fleet tell each other.
+class Packer {
+ public:
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto* b = reinterpret_cast<const std::byte*>(&v);
+    buf_.insert(buf_.end(), b, b + sizeof(T));
+  }
+  std::vector<std::byte>& bytes() { return buf_; }
+
+ private:
+  std::vector<std::byte> buf_;
+};
+
+class Unpacker {
+ public:
+  explicit Unpacker(std::span<const std::byte> b) : b_(b) {}
+  template <class T>
+  bool get(T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    if (b_.size() - at_ < sizeof(T)) return false;
+    std::memcpy(&v, b_.data() + at_, sizeof(T));
+    at_ += sizeof(T);
+    return true;
+  }
+  bool done() const { return at_ == b_.size(); }
+
+ private:
+  std::span<const std::byte> b_;
+  std::size_t at_ = 0;
+};
+
+/// This process's share of a fleet split over a process group: zones in contiguous
+/// blocks (zone z belongs to member z * procs / zones), the task source and dispatcher to
+/// member 0. Messages between members are split into pieces a control message can carry.
+struct Split {
+  ProcessGroup* group = nullptr;  // null: one process runs everything
+  std::uint32_t zones = 1;
+
+  std::uint32_t me() const { return group ? group->index() : 0; }
+  std::uint32_t procs() const { return group ? group->size() : 1; }
+  std::uint32_t owner(std::uint32_t zone) const {
+    return static_cast<std::uint32_t>(std::uint64_t{zone} * procs() / zones);
+  }
+  bool mine(std::uint32_t zone) const { return owner(zone) == me(); }
+  bool leader() const { return me() == 0; }
+
+  static constexpr std::size_t piece = 512 * 1024;
+  bool send(std::uint32_t to, std::span<const std::byte> bytes) const {
+    Packer head;
+    head.put(static_cast<std::uint64_t>(bytes.size()));
+    const std::size_t first = std::min(bytes.size(), piece);
+    head.bytes().insert(head.bytes().end(), bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(first));
+    if (!group->send_control(to, head.bytes())) return false;
+    for (std::size_t at = first; at < bytes.size(); at += piece)
+      if (!group->send_control(to, bytes.subspan(at, std::min(piece, bytes.size() - at)))) return false;
+    return true;
+  }
+  std::expected<void, std::string> broadcast(std::span<const std::byte> bytes) const {
+    for (std::uint32_t q = 0; q < procs(); ++q)
+      if (q != me() && !send(q, bytes)) return std::unexpected("process group member " + std::to_string(q) + " is gone");
+    return {};
+  }
+  std::expected<std::vector<std::byte>, std::string> receive(std::uint32_t from) const {
+    auto m = group->receive_control(from);
+    if (!m) return std::unexpected(m.error());
+    std::uint64_t total = 0;
+    if (m->size() < sizeof total) return std::unexpected("process group member " + std::to_string(from) + ": short message");
+    std::memcpy(&total, m->data(), sizeof total);
+    std::vector<std::byte> out(m->begin() + sizeof total, m->end());
+    while (out.size() < total) {
+      auto more = group->receive_control(from);
+      if (!more) return std::unexpected(more.error());
+      out.insert(out.end(), more->begin(), more->end());
+    }
+    if (out.size() != total) return std::unexpected("process group member " + std::to_string(from) + ": message longer than announced");
+    return out;
+  }
+};
+
 }  // namespace
 
 std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const RunHooks& hooks) {
@@ -201,11 +286,28 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   World world(loaded->map, cfg, classes, starts);
   if (!cfg.trace.empty() && !world.open_trace(cfg.trace)) return bad(cfg.trace + ": cannot write the trace file");
 
+  const bool split_run = hooks.procs > 1;
+  if (split_run && hooks.proc_index >= hooks.procs) return bad("procs: member index out of range");
+  if (split_run && !hooks.join_group) return bad("procs: a split run needs a way to join the process group");
+  if (split_run && !cfg.trace.empty())
+    return bad("trace: a trace file needs the whole fleet in one process (drop --trace, or use --procs 1)");
   ActorSystem sys(SystemConfig{.mode = ClockMode::virtual_,
                                .workers = cfg.sim.threads,
+                               .node = static_cast<NodeId>(split_run ? hooks.proc_index + 1 : 1),
                                .seed = cfg.sim.seed,
                                .name = "fleet",
                                .count_by_type = true});
+  // The connection to the other processes: declared after the system, so it closes first.
+  std::unique_ptr<ProcessGroup> group;
+  if (split_run) {
+    auto g = hooks.join_group(sys);
+    if (!g) return std::unexpected(RunError{false, "procs: " + g.error()});
+    group = std::move(*g);
+    sys.join_group(group.get());
+  }
+  const Split split{group.get(), world.zone_count()};
+  auto failed = [&](const std::string& why) { return std::unexpected(RunError{false, "procs: " + why}); };
+  auto mine_robot = [&](RobotId r) { return split.mine(world.home_zone(r)); };
 
   // Every free cell is an actor: the reservation point of Phase 2. A robot starts holding
   // its cell. Drones reserve in their own layer, where every cell of the map is open.
@@ -218,27 +320,85 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   std::uint64_t cells = 0;
   for (std::size_t i = 0; i < map.size(); ++i) {
     const auto c = static_cast<CellIndex>(i);
-    if (map.passable(c)) {
+    if (map.passable(c)) ++cells;
+    if (!split.mine(world.zone_of(c))) continue;
+    if (map.passable(c))
       world.set_cell_ref(c, false, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c)}, c, ground_at[c], ActorRef{}, &world));
-      ++cells;
-    }
     if (any_aerial)
       world.set_cell_ref(c, true, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c) ^ 0xA1Aull}, c, air_at[c], ActorRef{}, &world));
   }
   // Edge servers: Phase 2 reallocation, and the Phase 3 monitors of the robots of their zone.
   for (std::uint32_t z = 0; z < world.zone_count(); ++z)
-    world.set_edge_ref(z, sys.spawn_with<EdgeServer>(SpawnOptions{singleton_logical(100 + z)}, &world, z));
+    if (split.mine(z)) world.set_edge_ref(z, sys.spawn_with<EdgeServer>(SpawnOptions{singleton_logical(100 + z)}, &world, z));
 
   const ZeroAdjustment zero;
   const BidAdjustment* phi = hooks.phi ? hooks.phi.get() : &zero;
   ActorRef dispatcher;
-  if (cfg.allocator == AllocatorKind::greedy || cfg.allocator == AllocatorKind::optimal)
+  if ((cfg.allocator == AllocatorKind::greedy || cfg.allocator == AllocatorKind::optimal) && split.leader())
     dispatcher = sys.spawn_with<Dispatcher>(SpawnOptions{singleton_logical(1)}, &world, cfg.allocator);
+
+  // A split run: every process learns the addresses of the others' actors (in a fixed
+  // order of cells, layers, zones and robots, so only the addresses travel).
+  auto exchange_directory = [&](bool robots) -> std::expected<void, std::string> {
+    if (!group) return {};
+    auto walk = [&](std::uint32_t owner, auto&& visit) {
+      if (!robots) {
+        for (std::size_t i = 0; i < map.size(); ++i) {
+          const auto c = static_cast<CellIndex>(i);
+          if (split.owner(world.zone_of(c)) != owner) continue;
+          if (map.passable(c)) visit([&] { return world.cell_ref(c, false); }, [&](ActorRef a) { world.set_cell_ref(c, false, a); });
+          if (any_aerial) visit([&] { return world.cell_ref(c, true); }, [&](ActorRef a) { world.set_cell_ref(c, true, a); });
+        }
+        for (std::uint32_t z = 0; z < world.zone_count(); ++z)
+          if (split.owner(z) == owner)
+            visit([&] { return world.zone_edge_ref(z); }, [&](ActorRef a) { world.set_edge_ref(z, a); });
+        if (owner == 0) visit([&] { return dispatcher; }, [&](ActorRef a) { dispatcher = a; });
+      } else {
+        for (RobotId r = 0; r < cfg.robots; ++r)
+          if (split.owner(world.home_zone(r)) == owner)
+            visit([&] { return world.robot_ref(r); }, [&](ActorRef a) { world.set_robot_ref(r, a); });
+      }
+    };
+    Packer out;
+    walk(split.me(), [&](auto get, auto) { out.put(get().bits()); });
+    if (auto b = split.broadcast(out.bytes()); !b) return b;
+    for (std::uint32_t q = 0; q < split.procs(); ++q) {
+      if (q == split.me()) continue;
+      auto in = split.receive(q);
+      if (!in) return std::unexpected(in.error());
+      Unpacker u(*in);
+      bool ok = true;
+      walk(q, [&](auto, auto set) {
+        std::uint64_t bits = 0;
+        ok = ok && u.get(bits);
+        if (ok) set(ActorRef::from_bits(bits));
+      });
+      if (!ok || !u.done())
+        return std::unexpected("member " + std::to_string(q) + " runs a different fleet (its directory does not match)");
+    }
+    return {};
+  };
+  if (auto d = exchange_directory(false); !d) return failed(d.error());
+
+  // What the other processes have of our robots' records (they start from the same
+  // defaults): a record is sent again when it changed.
+  std::vector<RobotRecord> sent_robot;
+  std::vector<FailureRecord> sent_failure;
+  if (group) {
+    sent_robot.resize(cfg.robots);
+    sent_failure.resize(cfg.robots);
+    for (RobotId r = 0; r < cfg.robots; ++r) {
+      sent_robot[r] = world.robot_record(r);
+      sent_failure[r] = world.failure_record(r);
+    }
+  }
   RobotEnv env{&world, &cfg.auction, &cfg.reservation, &cfg.sim, &cfg.tasks, phi, dispatcher, &cfg.faults};
   for (RobotId r = 0; r < cfg.robots; ++r) {
+    if (!mine_robot(r)) continue;
     auto driver = std::make_unique<SimDriver>(world, r, starts[r]);
     world.set_robot_ref(r, sys.spawn_with<Robot>(SpawnOptions{robot_logical(r)}, env, r, std::move(driver)));
   }
+  if (auto d = exchange_directory(true); !d) return failed(d.error());
   // Phase 3 fault injection, drawn up front from the seed: who crashes (or is drained) when,
   // and when a crashed robot comes back.
   struct Fault {
@@ -270,9 +430,20 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   }
   std::size_t next_fault = 0;
   std::vector<std::uint32_t> incarnation(cfg.robots, 0);
+  std::vector<RobotId> respawned;  // this tick, by this process
+  bool others_respawned = false;   // this tick, by another process
   auto inject = [&](std::uint64_t tick) {
+    respawned.clear();
+    others_respawned = false;
     for (; next_fault < faults.size() && faults[next_fault].tick <= tick; ++next_fault) {
       const Fault& f = faults[next_fault];
+      if (!mine_robot(f.robot)) {  // the process that runs it injects it
+        if (f.kind == Fault::Kind::recover) {
+          ++incarnation[f.robot];
+          others_respawned = true;
+        }
+        continue;
+      }
       switch (f.kind) {
         case Fault::Kind::crash: sys.send(world.robot_ref(f.robot), Crash{}); break;
         case Fault::Kind::drain: sys.send(world.robot_ref(f.robot), Drain{}); break;
@@ -287,6 +458,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
           world.robot_record(f.robot).activity = RobotActivity::idle;
           world.set_robot_ref(f.robot, sys.spawn_with<Robot>(SpawnOptions{robot_logical(f.robot) ^ detail::mix64(inc)},
                                                              env, f.robot, std::move(driver), inc));
+          respawned.push_back(f.robot);
           break;
         }
       }
@@ -295,8 +467,109 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
 
   const bool round_robin = cfg.allocator == AllocatorKind::roundrobin;
   const std::size_t total_tasks = round_robin ? 0 : tasks.size();  // lifelong: as many as revealed
-  sys.spawn_with<TaskSource>(SpawnOptions{singleton_logical(2)}, &world, &cfg.auction, dispatcher, std::move(tasks),
-                             round_robin);
+  if (split.leader())
+    sys.spawn_with<TaskSource>(SpawnOptions{singleton_logical(2)}, &world, &cfg.auction, dispatcher, std::move(tasks),
+                               round_robin);
+
+  // A split run, between two ticks: the addresses of robots that came back this tick (all
+  // processes know when one does: the fault plan is drawn from the seed).
+  auto exchange_respawned = [&]() -> std::expected<void, std::string> {
+    if (!group || (respawned.empty() && !others_respawned)) return {};
+    Packer out;
+    out.put(static_cast<std::uint32_t>(respawned.size()));
+    for (RobotId r : respawned) {
+      out.put(r);
+      out.put(world.robot_ref(r).bits());
+    }
+    if (auto b = split.broadcast(out.bytes()); !b) return b;
+    for (std::uint32_t q = 0; q < split.procs(); ++q) {
+      if (q == split.me()) continue;
+      auto in = split.receive(q);
+      if (!in) return std::unexpected(in.error());
+      Unpacker u(*in);
+      std::uint32_t n = 0;
+      bool ok = u.get(n);
+      for (std::uint32_t i = 0; ok && i < n; ++i) {
+        RobotId r = 0;
+        std::uint64_t bits = 0;
+        ok = u.get(r) && u.get(bits) && r < cfg.robots && split.owner(world.home_zone(r)) == q;
+        if (ok) world.set_robot_ref(r, ActorRef::from_bits(bits));
+      }
+      if (!ok || !u.done()) return std::unexpected("member " + std::to_string(q) + " sent a malformed list of robots");
+    }
+    return {};
+  };
+  // ... and after each tick's run, before it is committed: where our robots' bodies go, the
+  // records that changed, and our counters, so that every process commits the same tick.
+  auto exchange_tick = [&](std::uint64_t tick) -> std::expected<void, std::string> {
+    if (!group) return {};
+    Packer out;
+    out.put(tick);
+    out.put(world.local_counters());
+    std::vector<RobotId> moved, changed, changed_failure;
+    for (RobotId r = 0; r < cfg.robots; ++r) {
+      if (!mine_robot(r)) continue;
+      if (world.pending_position(r) != world.position(r)) moved.push_back(r);
+      if (std::memcmp(&sent_robot[r], &world.robot_record(r), sizeof(RobotRecord)) != 0) changed.push_back(r);
+      if (std::memcmp(&sent_failure[r], &world.failure_record(r), sizeof(FailureRecord)) != 0) changed_failure.push_back(r);
+    }
+    out.put(static_cast<std::uint32_t>(moved.size()));
+    for (RobotId r : moved) {
+      out.put(r);
+      out.put(world.pending_position(r));
+    }
+    out.put(static_cast<std::uint32_t>(changed.size()));
+    for (RobotId r : changed) {
+      out.put(r);
+      out.put(world.robot_record(r));
+      sent_robot[r] = world.robot_record(r);
+    }
+    out.put(static_cast<std::uint32_t>(changed_failure.size()));
+    for (RobotId r : changed_failure) {
+      out.put(r);
+      out.put(world.failure_record(r));
+      sent_failure[r] = world.failure_record(r);
+    }
+    if (auto b = split.broadcast(out.bytes()); !b) return b;
+    World::Counters others{};
+    for (std::uint32_t q = 0; q < split.procs(); ++q) {
+      if (q == split.me()) continue;
+      auto in = split.receive(q);
+      if (!in) return std::unexpected(in.error());
+      Unpacker u(*in);
+      std::uint64_t their_tick = 0;
+      World::Counters theirs{};
+      bool ok = u.get(their_tick) && their_tick == tick && u.get(theirs);
+      for (std::size_t i = 0; i < others.size(); ++i) others[i] += theirs[i];
+      auto owned = [&](RobotId r) { return r < cfg.robots && split.owner(world.home_zone(r)) == q; };
+      std::uint32_t n = 0;
+      ok = ok && u.get(n);
+      for (std::uint32_t i = 0; ok && i < n; ++i) {
+        RobotId r = 0;
+        CellIndex c = 0;
+        ok = u.get(r) && u.get(c) && owned(r) && c < map.size();
+        if (ok) world.move_body(r, c);
+      }
+      ok = ok && u.get(n);
+      for (std::uint32_t i = 0; ok && i < n; ++i) {
+        RobotId r = 0;
+        RobotRecord rec;
+        ok = u.get(r) && u.get(rec) && owned(r);
+        if (ok) world.set_robot_record(r, rec);
+      }
+      ok = ok && u.get(n);
+      for (std::uint32_t i = 0; ok && i < n; ++i) {
+        RobotId r = 0;
+        FailureRecord rec;
+        ok = u.get(r) && u.get(rec) && owned(r);
+        if (ok) world.set_failure_record(r, rec);
+      }
+      if (!ok || !u.done())
+        return std::unexpected("member " + std::to_string(q) + " sent a malformed tick " + std::to_string(tick));
+    }
+    world.set_other_counters(others);
+    return {};
+  };
 
   // Advance tick by tick; every tick is committed and validated.
   const double dt = world.tick_seconds();
@@ -313,11 +586,14 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     ++k;
     const auto t0 = std::chrono::steady_clock::now();
     inject(k);
-    sys.run(Time{static_cast<std::int64_t>(std::llround(static_cast<double>(k) * dt * 1e9))});
+    if (auto e = exchange_respawned(); !e) return failed(e.error());
+    const RunSummary ran = sys.run(Time{static_cast<std::int64_t>(std::llround(static_cast<double>(k) * dt * 1e9))});
+    if (ran.group_failed) return failed(group->error());
+    if (auto e = exchange_tick(k); !e) return failed(e.error());
     world.commit_tick(k);
     tick_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     const std::uint64_t ended = world.tasks_completed() + world.tasks_expired();
-    if (hooks.on_progress) hooks.on_progress(ended, total_tasks, static_cast<double>(k) * dt);
+    if (hooks.on_progress && split.leader()) hooks.on_progress(ended, total_tasks, static_cast<double>(k) * dt);
     if (ended != last_ended) {
       last_ended = ended;
       last_progress_tick = k;
@@ -327,7 +603,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       if (ended >= total_tasks) stop = true;
       if (static_cast<double>(k - last_progress_tick) * dt > stall_limit) stop = true;
     }
-    if (hooks.on_tick) {
+    if (hooks.on_tick && split.leader()) {
       TickView v;
       v.tick = k;
       v.time = static_cast<double>(k) * dt;
@@ -346,6 +622,56 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     if (stop) break;
   }
   world.close_trace();
+  // A split run: the other members send their message counts to member 0 and are done.
+  struct TypeCount {
+    std::uint64_t count = 0, bytes = 0;
+  };
+  std::map<std::string, TypeCount> remote_types;
+  std::uint64_t remote_dead = 0, remote_delivered = 0, remote_hash = 0;
+  if (group) {
+    const SystemStats st = sys.stats();
+    if (!split.leader()) {
+      Packer out;
+      out.put(st.dead_letters);
+      out.put(st.delivered);
+      out.put(sys.trace_hash());
+      out.put(static_cast<std::uint32_t>(st.by_type.size()));
+      for (const TypeStats& t : st.by_type) {
+        out.put(static_cast<std::uint32_t>(t.name.size()));
+        for (char ch : t.name) out.put(ch);
+        out.put(t.count);
+        out.put(t.payload_bytes);
+      }
+      if (!split.send(0, out.bytes())) return failed("member 0 is gone");
+      RunOutput partial;
+      partial.complete = false;
+      return partial;
+    }
+    for (std::uint32_t q = 1; q < split.procs(); ++q) {
+      auto in = split.receive(q);
+      if (!in) return failed(in.error());
+      Unpacker u(*in);
+      std::uint64_t dead = 0, delivered = 0, hash = 0;
+      std::uint32_t n = 0;
+      bool ok = u.get(dead) && u.get(delivered) && u.get(hash) && u.get(n);
+      for (std::uint32_t i = 0; ok && i < n; ++i) {
+        std::uint32_t len = 0;
+        ok = u.get(len) && len < 256;
+        std::string name(ok ? len : 0, ' ');
+        for (std::uint32_t j = 0; ok && j < len; ++j) ok = u.get(name[j]);
+        TypeCount tc;
+        ok = ok && u.get(tc.count) && u.get(tc.bytes);
+        if (ok) {
+          remote_types[name].count += tc.count;
+          remote_types[name].bytes += tc.bytes;
+        }
+      }
+      if (!ok || !u.done()) return failed("member " + std::to_string(q) + " sent malformed totals");
+      remote_dead += dead;
+      remote_delivered += delivered;
+      remote_hash += hash;
+    }
+  }
   // Aggregate, in index order (deterministic).
   RunOutput out;
   Results& r = out.results;
@@ -459,14 +785,21 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   r.make_way = world.make_ways();
   r.deadlock_frequency =
       completed ? 100.0 * static_cast<double>(tasks_with_deadlock) / static_cast<double>(completed) : 0;
-  const SystemStats st = sys.stats();
+  SystemStats st = sys.stats();
   for (const TypeStats& t : st.by_type) {
     MessageCount& m = r.messages[std::string(t.name)];
     m.count = t.count;
     m.bytes = t.payload_bytes + 64 * t.count;
     r.messages_total += t.count;
   }
-  r.dead_letters = st.dead_letters;
+  for (const auto& [name, t] : remote_types) {
+    MessageCount& m = r.messages[name];
+    m.count += t.count;
+    m.bytes += t.bytes + 64 * t.count;
+    r.messages_total += t.count;
+  }
+  st.delivered += remote_delivered;
+  r.dead_letters = st.dead_letters + remote_dead;
   {
     std::uint64_t reservation_msgs = 0, detection_msgs = 0;
     for (const auto& [name, m] : r.messages) {
@@ -478,7 +811,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     r.reservation_messages_per_robot_tick = static_cast<double>(reservation_msgs) / robot_ticks;
     r.detection_messages_per_robot_tick = static_cast<double>(detection_msgs) / robot_ticks;
   }
-  r.trace_hash = sys.trace_hash();
+  r.trace_hash = sys.trace_hash() + remote_hash;
   if (cfg.allocator == AllocatorKind::hacfrl)
     compare_with_optimal(world, 1.0, cfg.auction.lambda2, r);
 
@@ -489,6 +822,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   w.ms_per_tick_p95 = ticks.p95;
   w.messages_per_second = w.wall_seconds > 0 ? static_cast<double>(st.delivered) / w.wall_seconds : 0;
   w.threads = sys.worker_count();
+  w.procs = split.procs();
+  w.lockstep_rounds = group ? group->rounds() : 0;
   w.auction_wall_us_mean = summarise(std::move(wall_latency_us)).mean;
   out.series = world.series();
   return out;

@@ -16,6 +16,8 @@
 #include "hac/fleet/bid.hpp"
 #include "hac/fleet/config.hpp"
 #include "hac/fleet/protocol.hpp"
+#include "hac/runtime/actor_system.hpp"
+#include "hac/runtime/process_group.hpp"
 #include "hac/fleet/results.hpp"
 
 namespace hac::fleet {
@@ -39,9 +41,20 @@ struct RunHooks {
   std::function<void(std::uint64_t done, std::uint64_t total, double sim_seconds)> on_progress;
   /// The bid adjustment; null means phi = 0 (the plain auction).
   std::shared_ptr<const BidAdjustment> phi;
+  /// Split the fleet over `procs` processes; this one is member `proc_index` (node
+  /// proc_index + 1). Every member runs run_simulation with the same configuration; robots,
+  /// cells and edge servers go to the process that owns their zone, the task source and
+  /// dispatcher to member 0, which also collects the results. docs/multiprocess.md.
+  std::uint32_t procs = 1, proc_index = 0;
+  /// With procs > 1: joins the run's actor system to the group (for example over shared
+  /// memory). The returned object owns the connection and is destroyed before the system.
+  std::function<std::expected<std::unique_ptr<ProcessGroup>, std::string>(ActorSystem&)> join_group;
 };
 
 struct RunOutput {
+  /// False on the members of a process group other than 0: their results are partial
+  /// (member 0 has the whole run's).
+  bool complete = true;
   Results results;
   WallStats wall;
   std::vector<TickSample> series;

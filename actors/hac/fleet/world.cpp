@@ -389,6 +389,13 @@ void World::flush_events() {
   }
 }
 
+World::Counters World::local_counters() const {
+  auto v = [](const std::atomic<std::uint64_t>& a) { return a.load(std::memory_order_relaxed); };
+  return {v(created_),  v(completed_), v(expired_),       v(reservations_),   v(probes_),
+          v(livelocks_), v(make_way_), v(deadlocks_),      v(by_yield_),       v(by_edge_),
+          v(reallocations_), v(radio_messages_), v(radio_lost_), v(radio_relayed_), v(radio_bytes_)};
+}
+
 void World::commit_tick(std::uint64_t k) {
   tick_ = k;
   // The validator: after this tick's moves, no two bodies of one layer share a cell (vertex

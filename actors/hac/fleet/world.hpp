@@ -11,6 +11,7 @@
 /// actor runs (the runtime's barrier orders them).
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <atomic>
@@ -178,6 +179,7 @@ class World {
   std::uint32_t zone_count() const { return zone_rows_ * zone_cols_; }
   void set_edge_ref(std::uint32_t zone, ActorRef ref) { edges_[zone] = ref; }
   ActorRef edge_ref(CellIndex c) const { return edges_[zone_of(c)]; }
+  ActorRef zone_edge_ref(std::uint32_t zone) const { return edges_[zone]; }
 
   // ---- the simulated radio (Phase 3) ----
   bool radio_on() const { return cfg_.network.enabled; }
@@ -231,10 +233,10 @@ class World {
     ctx.send_after(std::chrono::nanoseconds(std::max<std::int64_t>(1, static_cast<std::int64_t>(latency * 1e9))), to,
                    std::forward<M>(m));
   }
-  std::uint64_t radio_messages() const { return radio_messages_.load(std::memory_order_relaxed); }
-  std::uint64_t radio_lost() const { return radio_lost_.load(std::memory_order_relaxed); }
-  std::uint64_t radio_relayed() const { return radio_relayed_.load(std::memory_order_relaxed); }
-  std::uint64_t radio_bytes() const { return radio_bytes_.load(std::memory_order_relaxed); }
+  std::uint64_t radio_messages() const { return radio_messages_.load(std::memory_order_relaxed) + others_[11]; }
+  std::uint64_t radio_lost() const { return radio_lost_.load(std::memory_order_relaxed) + others_[12]; }
+  std::uint64_t radio_relayed() const { return radio_relayed_.load(std::memory_order_relaxed) + others_[13]; }
+  std::uint64_t radio_bytes() const { return radio_bytes_.load(std::memory_order_relaxed) + others_[14]; }
   /// Euclidean distance between two cells of the map, in cells.
   double cell_distance(CellIndex a, CellIndex b) const;
   /// Is `c` inside the partitioned zone at time `t` (s)?
@@ -254,14 +256,14 @@ class World {
     (long_cycle ? by_edge_ : by_yield_).fetch_add(1, std::memory_order_relaxed);
   }
   void count_reallocation() { reallocations_.fetch_add(1, std::memory_order_relaxed); }
-  std::uint64_t reservations() const { return reservations_.load(std::memory_order_relaxed); }
-  std::uint64_t probes() const { return probes_.load(std::memory_order_relaxed); }
-  std::uint64_t livelocks() const { return livelocks_.load(std::memory_order_relaxed); }
-  std::uint64_t make_ways() const { return make_way_.load(std::memory_order_relaxed); }
-  std::uint64_t deadlocks() const { return deadlocks_.load(std::memory_order_relaxed); }
-  std::uint64_t resolved_by_yield() const { return by_yield_.load(std::memory_order_relaxed); }
-  std::uint64_t resolved_by_edge() const { return by_edge_.load(std::memory_order_relaxed); }
-  std::uint64_t reallocations() const { return reallocations_.load(std::memory_order_relaxed); }
+  std::uint64_t reservations() const { return reservations_.load(std::memory_order_relaxed) + others_[3]; }
+  std::uint64_t probes() const { return probes_.load(std::memory_order_relaxed) + others_[4]; }
+  std::uint64_t livelocks() const { return livelocks_.load(std::memory_order_relaxed) + others_[5]; }
+  std::uint64_t make_ways() const { return make_way_.load(std::memory_order_relaxed) + others_[6]; }
+  std::uint64_t deadlocks() const { return deadlocks_.load(std::memory_order_relaxed) + others_[7]; }
+  std::uint64_t resolved_by_yield() const { return by_yield_.load(std::memory_order_relaxed) + others_[8]; }
+  std::uint64_t resolved_by_edge() const { return by_edge_.load(std::memory_order_relaxed) + others_[9]; }
+  std::uint64_t reallocations() const { return reallocations_.load(std::memory_order_relaxed) + others_[10]; }
 
   // ---- records ----
   RobotRecord& robot_record(RobotId r) { return robot_records_[r]; }
@@ -280,11 +282,25 @@ class World {
   void count_created() { created_.fetch_add(1, std::memory_order_relaxed); }
   void count_completed() { completed_.fetch_add(1, std::memory_order_relaxed); }
   void count_expired() { expired_.fetch_add(1, std::memory_order_relaxed); }
-  std::uint64_t tasks_created() const { return created_.load(std::memory_order_relaxed); }
-  std::uint64_t tasks_completed() const { return completed_.load(std::memory_order_relaxed); }
-  std::uint64_t tasks_expired() const { return expired_.load(std::memory_order_relaxed); }
+  std::uint64_t tasks_created() const { return created_.load(std::memory_order_relaxed) + others_[0]; }
+  std::uint64_t tasks_completed() const { return completed_.load(std::memory_order_relaxed) + others_[1]; }
+  std::uint64_t tasks_expired() const { return expired_.load(std::memory_order_relaxed) + others_[2]; }
   /// Appends an event (thread-safe; merged in a deterministic order at commit).
   void record(const WorldEvent& e);
+
+  // ---- a fleet split over processes (main thread, between runs) ----
+  /// The counters above, in declaration order: created, completed, expired, reservations,
+  /// probes, livelocks, make_ways, deadlocks, by_yield, by_edge, reallocations,
+  /// radio_messages, radio_lost, radio_relayed, radio_bytes.
+  static constexpr std::size_t counter_count = 15;
+  using Counters = std::array<std::uint64_t, counter_count>;
+  /// This process's own counts (without the other processes').
+  Counters local_counters() const;
+  /// The other processes' counts, summed; every counter getter adds them.
+  void set_other_counters(const Counters& sum) { others_ = sum; }
+  /// Records of robot r from the process that runs it.
+  void set_robot_record(RobotId r, const RobotRecord& rec) { robot_records_[r] = rec; }
+  void set_failure_record(RobotId r, const FailureRecord& rec) { failure_records_[r] = rec; }
 
   // ---- tick commit (main thread, between runs) ----
   /// Applies the pending moves of tick k, checks them (vertex and edge conflicts, per
@@ -335,6 +351,7 @@ class World {
   std::atomic<std::uint64_t> reservations_{0}, probes_{0}, livelocks_{0}, make_way_{0}, deadlocks_{0},
       by_yield_{0}, by_edge_{0}, reallocations_{0};
   std::atomic<std::uint64_t> radio_messages_{0}, radio_lost_{0}, radio_relayed_{0}, radio_bytes_{0};
+  Counters others_{};  // the other processes' (set_other_counters)
   std::vector<ActorRef> cells_, air_cells_, edges_;
   std::uint32_t zone_size_ = 32, zone_rows_ = 1, zone_cols_ = 1;
   std::vector<std::uint32_t> home_zone_;

@@ -8,6 +8,7 @@
 #include <map>
 #include <queue>
 #include <thread>
+#include <unordered_map>
 #include <unordered_set>
 
 #include <sys/mman.h>
@@ -363,6 +364,8 @@ struct ActorSystem::Impl {
   std::atomic<std::uint64_t> spawned{0}, alive{0}, failed_ext{0}, dead_ext{0}, stale_ext{0};
   std::atomic<std::uint64_t> env_in{0}, env_out{0}, env_rejected{0}, epochs{0};
   std::atomic<std::uint64_t> ext_seq{0}, ext_spawn_seq{0};
+  std::mutex ext_seq_mutex;
+  std::unordered_map<std::uint64_t, std::uint64_t> ext_seq_by_receiver;  // virtual time, by logical id
 
   // Wall-time scheduling.
   detail::InjectionQueue<ActorCell, &ActorCell::next_ready> injection;
@@ -395,6 +398,11 @@ struct ActorSystem::Impl {
   std::atomic<std::uint64_t> epoch_seq{0};
   std::atomic<std::uint32_t> helpers_busy{0};
   std::atomic<bool> running{false};  ///< inside run(): read by senders on any thread
+  /// Lockstep with other processes (join_group), and the earliest delivery time of the
+  /// envelopes sent to them since the last agreement.
+  ProcessGroup* group = nullptr;
+  std::atomic<std::int64_t> remote_min{INT64_MAX};
+  bool group_failed = false;
 
   // Manual time.
   struct Timed {
@@ -526,8 +534,14 @@ ActorSystem::~ActorSystem() {
 
 void ActorSystem::register_type(const MessageMeta* meta) { detail::TypeRegistry::get().insert(meta); }
 
-std::uint64_t ActorSystem::external_seq() {
-  // relaxed: uniqueness is all that is needed; in virtual time only one thread sends.
+std::uint64_t ActorSystem::external_seq(ActorRef to) {
+  if (config_.mode == ClockMode::virtual_ && to.node() == config_.node && to.valid()) {
+    if (ActorCell* c = impl_->find(to.index())) {
+      std::lock_guard lock(impl_->ext_seq_mutex);
+      return ++impl_->ext_seq_by_receiver[c->logical_id];
+    }
+  }
+  // relaxed: uniqueness is all that is needed.
   return impl_->ext_seq.fetch_add(1, std::memory_order_relaxed) + 1;
 }
 
@@ -1187,7 +1201,7 @@ void ActorSystem::register_due(ActorCell* c, std::int64_t t) {
   }
 }
 
-void ActorSystem::coordinate() noexcept {
+void ActorSystem::merge_registrations() {
   Impl& im = *impl_;
   for (auto& w : workers_) {
     for (auto [t, c] : w->due_buf) im.calendar[t].push_back(c);
@@ -1210,7 +1224,16 @@ void ActorSystem::coordinate() noexcept {
     }
     im.external_mail.clear();
   }
+}
+
+void ActorSystem::coordinate() noexcept {
+  Impl& im = *impl_;
+  merge_registrations();
   im.due.clear();
+  if (im.group) {
+    coordinate_group();
+    return;
+  }
   while (im.due.empty()) {
     if (im.calendar.empty()) {
       im.epoch_done = true;
@@ -1239,6 +1262,62 @@ void ActorSystem::coordinate() noexcept {
   im.due_next.store(0, std::memory_order_relaxed);
   im.due_chunk = std::max<std::size_t>(1, im.due.size() / (workers_.size() * 8));
 }
+
+void ActorSystem::coordinate_group() {
+  Impl& im = *impl_;
+  // The earliest time with live work: calendar entries whose cells were claimed or lowered
+  // since are stale and would make the group stop at a time nobody has mail for.
+  auto front = [&im]() -> std::int64_t {
+    while (!im.calendar.empty()) {
+      auto it = im.calendar.begin();
+      for (ActorCell* c : it->second)
+        if (c->next_due.load(std::memory_order_relaxed) == it->first) return it->first;
+      im.calendar.erase(it);
+    }
+    return INT64_MAX;
+  };
+  // acq_rel: the workers' min updates happened before the epoch's join.
+  const std::int64_t proposal = std::min(front(), im.remote_min.exchange(INT64_MAX, std::memory_order_acq_rel));
+  const std::optional<std::int64_t> agreed = im.group->agree_next(proposal);
+  im.epoch_done = true;
+  im.quiescent = false;
+  if (!agreed) {
+    im.group_failed = true;
+    return;
+  }
+  // Every envelope the others sent before their proposals has arrived (control messages
+  // travel behind them): it is registered now, and none is earlier than the agreed time.
+  merge_registrations();
+  const std::int64_t t = *agreed;
+  if (t == INT64_MAX) {
+    im.quiescent = true;
+    return;
+  }
+  if (Time{t} > im.run_until) return;
+  const std::int64_t local = front();
+  if (local < t) {
+    spdlog::critical("{}: lockstep broken: local mail at {} ns before the agreed epoch {} ns", config_.name, local, t);
+    std::abort();
+  }
+  if (local == t) {
+    auto it = im.calendar.begin();
+    for (ActorCell* c : it->second) {
+      std::int64_t expected = t;
+      if (c->next_due.compare_exchange_strong(expected, INT64_MAX, std::memory_order_acq_rel)) im.due.push_back(c);
+    }
+    im.calendar.erase(it);
+  }
+  // Possibly an empty epoch here: some other member has mail at t.
+  im.epoch_done = false;
+  im.epoch_time.store(t, std::memory_order_relaxed);
+  im.virtual_clock.advance_to(Time{t});
+  im.epochs.fetch_add(1, std::memory_order_relaxed);
+  ++im.run_epochs;
+  im.due_next.store(0, std::memory_order_relaxed);
+  im.due_chunk = std::max<std::size_t>(1, im.due.size() / (workers_.size() * 8));
+}
+
+void ActorSystem::join_group(ProcessGroup* group) { impl_->group = group; }
 
 void ActorSystem::virtual_work(Worker& w) {
   Impl& im = *impl_;
@@ -1359,6 +1438,7 @@ RunSummary ActorSystem::run(Time until) {
   summary.end_time = now();
   summary.epochs = im.run_epochs;
   summary.quiescent = im.quiescent;
+  summary.group_failed = im.group_failed;
   return summary;
 }
 
@@ -1447,7 +1527,15 @@ void ActorSystem::send_remote(MailNode* n, Duration delay) {
     dead_letter(n);
     return;
   }
-  if (config_.mode == ClockMode::virtual_) n->time = (now() + std::max(delay, config_.min_delay)).count();
+  if (config_.mode == ClockMode::virtual_) {
+    n->time = (now() + std::max(delay, config_.min_delay)).count();
+    if (impl_->group) {
+      // relaxed: read by the coordinator after the epoch's join (which orders it).
+      std::int64_t cur = impl_->remote_min.load(std::memory_order_relaxed);
+      while (n->time < cur && !impl_->remote_min.compare_exchange_weak(cur, n->time, std::memory_order_relaxed)) {
+      }
+    }
+  }
   thread_local std::vector<std::byte> buf(sizeof(EnvelopeHeader) + EnvelopeHeader::max_payload);
   ByteWriter payload(std::span<std::byte>(buf).subspan(sizeof(EnvelopeHeader)));
   if (!n->meta->encode(n->payload(), payload)) {
@@ -1518,7 +1606,9 @@ std::expected<void, RuntimeErrc> ActorSystem::deliver_envelope(std::span<const s
   if (config_.mode == ClockMode::virtual_) {
     // The sender chose the delivery time; it must not lie in this system's past.
     std::lock_guard lock(impl_->external_mutex);
-    if (impl_->running.load(std::memory_order_relaxed)) {
+    // In a process group the epochs are agreed, so the sender's time is exact here and
+    // never in this system's past: register it as it is, even during a run.
+    if (impl_->running.load(std::memory_order_relaxed) && impl_->group == nullptr) {
       n->time = std::max<std::int64_t>(h.time - impl_->epoch_time.load(std::memory_order_relaxed), 0);
       impl_->external_mail.push_back(n);
     } else {

@@ -39,6 +39,7 @@
 #include "hac/runtime/detail/actor_cell.hpp"
 #include "hac/runtime/errors.hpp"
 #include "hac/runtime/message.hpp"
+#include "hac/runtime/process_group.hpp"
 #include "hac/runtime/message_pool.hpp"
 #include "hac/runtime/time.hpp"
 
@@ -217,6 +218,7 @@ struct RunSummary {
   Time end_time{};          ///< virtual time when the run returned
   std::uint64_t epochs = 0; ///< distinct delivery times processed
   bool quiescent = false;   ///< true if no mail is left at all
+  bool group_failed = false;  ///< a member of the process group broke (ProcessGroup::error())
 };
 
 /// Spawn options for the rare cases that need them.
@@ -271,6 +273,10 @@ class ActorSystem {
   /// Virtual time: processes epochs until no mail is left or the next delivery is later
   /// than `until`. Owner-only; not reentrant.
   RunSummary run(Time until = Time::max());
+  /// Virtual time: runs in lockstep with the other members of `group` (one system per
+  /// process): every epoch time is agreed with them (see process_group.hpp). Owner-only,
+  /// before the first run(); `group` must outlive the runs. Null leaves the group.
+  void join_group(ProcessGroup* group);
 
   /// Current time of this system's clock.
   Time now() const;
@@ -326,7 +332,10 @@ class ActorSystem {
   ActorRef publish_actor(const Reservation& r, const detail::ActorVTable* vt, std::uint64_t logical);
   void* alloc_state_locked(std::size_t size, std::size_t align);
   void free_state(void* p, std::size_t size, std::size_t align) noexcept;
-  std::uint64_t external_seq();
+  /// The sequence number of mail sent from outside any actor. In virtual time, to a local
+  /// actor: counted per receiver, so it does not depend on what else this process runs (a
+  /// fleet split over processes sends each robot the same numbers).
+  std::uint64_t external_seq(ActorRef to);
   std::uint64_t external_spawn_logical();
 
   // Delivery (actor_system.cpp).
@@ -355,6 +364,8 @@ class ActorSystem {
   // Virtual time.
   void register_due(detail::ActorCell* c, std::int64_t t);
   void coordinate() noexcept;
+  void merge_registrations();
+  void coordinate_group();
   void virtual_work(detail::Worker& w);
   void run_virtual(detail::Worker& w, detail::ActorCell* c, std::int64_t t);
   void virtual_helper_loop(detail::Worker& w);
@@ -536,7 +547,7 @@ void ActorSystem::send_after(Duration delay, ActorRef to, M&& m) {
   MailNode* node = make_node<T>(std::forward<M>(m));
   node->to = to;
   node->from_logical = 0;
-  node->seq = external_seq();
+  node->seq = external_seq(to);
   post(node, delay);
 }
 

@@ -18,3 +18,19 @@ file(WRITE ${_telemetry_fixture}
   "  set_tests_properties(\${hacfrl_telemetry_tests_TESTS} PROPERTIES FIXTURES_REQUIRED hac_roudi)\n"
   "endif()\n")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_telemetry_fixture})
+
+# `hacfrl run --procs N`: one fleet over N processes, identical results (starts its members
+# and, through RoudiGuard, shares the fixture's RouDi).
+hac_add_gtest(hacfrl_procs_tests
+  SOURCES procs_test.cpp
+  LIBS hac::transport_shm
+  LABELS "integration;apps"
+  TIMEOUT 600)
+target_compile_definitions(hacfrl_procs_tests PRIVATE HACFRL_BIN="$<TARGET_FILE:hacfrl>")
+add_dependencies(hacfrl_procs_tests hacfrl)
+set(_procs_fixture ${CMAKE_CURRENT_BINARY_DIR}/procs_roudi_fixture.cmake)
+file(WRITE ${_procs_fixture}
+  "if(hacfrl_procs_tests_TESTS)\n"
+  "  set_tests_properties(\${hacfrl_procs_tests_TESTS} PROPERTIES FIXTURES_REQUIRED hac_roudi)\n"
+  "endif()\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_procs_fixture})

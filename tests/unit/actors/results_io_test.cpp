@@ -239,7 +239,9 @@ TEST(WallJson, ExactText) {
             "  \"ms_per_tick_p95\": 4,\n"
             "  \"messages_per_second\": 1500000,\n"
             "  \"auction_wall_us_mean\": 17.125,\n"
-            "  \"threads\": 2\n"
+            "  \"threads\": 2,\n"
+            "  \"procs\": 1,\n"
+            "  \"lockstep_rounds\": 0\n"
             "}\n");
 }
 

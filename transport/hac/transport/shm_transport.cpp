@@ -107,6 +107,8 @@ class ShmLink final : public hac::Transport, public std::enable_shared_from_this
   PeerState peer_state(NodeId peer) const;
   ShmStats stats() const;
   void close();
+  bool send_control(NodeId peer, std::span<const std::byte> bytes);
+  std::expected<std::vector<std::byte>, TransportError> receive_control(NodeId peer, Duration timeout);
 
   NodeId node() const { return self_; }
   const ShmOptions& options() const { return opt_; }
@@ -155,7 +157,19 @@ class ShmLink final : public hac::Transport, public std::enable_shared_from_this
   std::atomic<std::uint64_t> send_refused_{0};
   std::array<std::uint64_t, max_node_id + 1> next_sequence_{};  // receive thread only
   std::vector<std::span<const std::byte>> envelopes_;           // receive thread only
+
+  // The inbox is drained by the receive thread, or by a thread waiting for a control
+  // message (it polls the inbox itself for a while: a lockstep round then costs no thread
+  // hand-over). One drainer at a time.
+  std::mutex inbox_mutex_;
+  // Control messages received, per source node (drainers push, receive_control pops).
+  std::mutex control_mutex_;
+  std::array<std::deque<std::vector<std::byte>>, max_node_id + 1> control_{};
 };
+
+/// Envelope kind that marks a control message (above every MailKind).
+constexpr std::uint8_t control_kind = 0xC0;
+constexpr std::uint32_t control_type = 0x314C5443;  // "CTL1"
 
 // ---------------------------------------------------------------------------------------
 // Set-up and tear-down.
@@ -170,7 +184,8 @@ std::expected<void, TransportError> ShmLink::start() {
   inbox_ = std::make_unique<iox::popo::UntypedSubscriber>(service_of(opt_.fleet, self_), so);
   stop_receiver_ = std::make_unique<iox::popo::UserTrigger>();
   waitset_ = std::make_unique<iox::popo::WaitSet<2>>();
-  if (waitset_->attachState(*inbox_, iox::popo::SubscriberState::HAS_DATA).has_error() ||
+  if ((opt_.receive_poll == Duration::zero() &&
+       waitset_->attachState(*inbox_, iox::popo::SubscriberState::HAS_DATA).has_error()) ||
       waitset_->attachEvent(*stop_receiver_).has_error()) {
     return std::unexpected(TransportError{TransportErrc::io_error, "cannot attach the inbox to a WaitSet"});
   }
@@ -539,11 +554,16 @@ void ShmLink::receive_loop() {
   pthread_setname_np(pthread_self(), "hac-shm-rx");
   // acquire: pairs with close()'s release store.
   while (!stop_rx_.load(std::memory_order_acquire)) {
-    bool got = drain_inbox();
+    bool got = false;
+    {
+      std::lock_guard lock(inbox_mutex_);
+      got = drain_inbox();
+    }
     if (got && opt_.receive_spin > Duration::zero()) {
       auto until = Clock::now() + opt_.receive_spin;
       while (Clock::now() < until && !stop_rx_.load(std::memory_order_relaxed)) {  // relaxed: a poll
         if (inbox_->hasData()) {
+          std::lock_guard lock(inbox_mutex_);
           drain_inbox();
           until = Clock::now() + opt_.receive_spin;
         }
@@ -552,7 +572,11 @@ void ShmLink::receive_loop() {
     if (stop_rx_.load(std::memory_order_acquire)) break;  // acquire: as above
     // HAS_DATA is a state: wait() returns at once while chunks are queued, so none is missed
     // when several arrive during one drain.
-    waitset_->wait();
+    if (opt_.receive_poll == Duration::zero()) {
+      waitset_->wait();
+    } else {
+      waitset_->timedWait(iox::units::Duration::fromNanoseconds(static_cast<unsigned long long>(opt_.receive_poll.count())));
+    }
   }
 }
 
@@ -590,6 +614,18 @@ void ShmLink::handle_chunk(std::span<const std::byte> chunk) {
   expected = h->sequence + 1;
   std::uint64_t ok = 0, bad = 0;
   for (const auto& e : envelopes_) {
+    EnvelopeHeader eh;
+    if (e.size() >= sizeof eh) std::memcpy(&eh, e.data(), sizeof eh);
+    if (e.size() >= sizeof eh && eh.magic == EnvelopeHeader::magic_value && eh.kind == control_kind) {
+      if (eh.version != EnvelopeHeader::current_version || eh.type_id != control_type ||
+          eh.payload_size != e.size() - sizeof eh) {
+        ++bad;
+        continue;
+      }
+      std::lock_guard lock(control_mutex_);
+      control_[h->source_node].emplace_back(e.begin() + sizeof eh, e.end());
+      continue;
+    }
     if (sys_.deliver_envelope(e)) {
       ++ok;
     } else {
@@ -598,6 +634,79 @@ void ShmLink::handle_chunk(std::span<const std::byte> chunk) {
   }
   envelopes_received_.fetch_add(ok, std::memory_order_relaxed);  // relaxed: a counter
   if (bad) envelopes_rejected_.fetch_add(bad, std::memory_order_relaxed);  // relaxed: a counter
+}
+
+// ---------------------------------------------------------------------------------------
+// Control messages.
+
+bool ShmLink::send_control(NodeId peer, std::span<const std::byte> bytes) {
+  if (bytes.size() > EnvelopeHeader::max_payload) return false;
+  thread_local std::vector<std::byte> buf;
+  buf.resize(sizeof(EnvelopeHeader) + bytes.size());
+  EnvelopeHeader h;
+  h.kind = control_kind;
+  h.type_id = control_type;
+  h.payload_size = static_cast<std::uint32_t>(bytes.size());
+  std::memcpy(buf.data(), &h, sizeof h);
+  if (!bytes.empty()) std::memcpy(buf.data() + sizeof h, bytes.data(), bytes.size());
+  if (!send(peer, buf)) return false;
+  Peer* p = find(peer);
+  std::lock_guard lock(p->mutex);
+  publish_pending_locked(*p, Reason::flush);
+  return p->state == PeerState::connected || p->state == PeerState::connecting;
+}
+
+std::expected<std::vector<std::byte>, TransportError> ShmLink::receive_control(NodeId peer, Duration timeout) {
+  if (peer > max_node_id)
+    return std::unexpected(TransportError{TransportErrc::invalid_node, "node " + std::to_string(peer)});
+  const auto start = Clock::now();
+  const auto deadline = start + timeout;
+  auto next_check = start + 100ms;
+  // This thread takes the inbox itself while it waits: first yielding between looks (in
+  // lockstep the other side usually answers within microseconds), after 200 us sleeping
+  // 20 us between them. The receive thread may take chunks meanwhile.
+  for (;;) {
+    {
+      std::lock_guard lock(control_mutex_);
+      auto& q = control_[peer];
+      if (!q.empty()) {
+        std::vector<std::byte> out = std::move(q.front());
+        q.pop_front();
+        return out;
+      }
+    }
+    if (inbox_mutex_.try_lock()) {
+      const bool got = drain_inbox();
+      inbox_mutex_.unlock();
+      if (got) continue;
+    }
+    if (closed_.load(std::memory_order_acquire))
+      return std::unexpected(TransportError{TransportErrc::closed, "the transport is closed"});
+    const auto now = Clock::now();
+    if (now >= deadline)
+      return std::unexpected(TransportError{
+          TransportErrc::not_connected,
+          "node " + std::to_string(peer) + " sent nothing for " +
+              std::to_string(std::chrono::duration_cast<std::chrono::seconds>(timeout).count()) + " s"});
+    if (now >= next_check) {  // is the peer still there? (its inbox goes when its process ends)
+      next_check = now + 100ms;
+      bool gone = false;
+      if (Peer* p = find(peer)) {
+        std::lock_guard pl(p->mutex);
+        gone = p->state == PeerState::gone ||
+               (p->state == PeerState::connected && p->publisher && !p->publisher->hasSubscribers());
+      }
+      std::lock_guard lock(control_mutex_);
+      if (gone && control_[peer].empty())
+        return std::unexpected(TransportError{TransportErrc::not_connected,
+                                              "node " + std::to_string(peer) + "'s inbox is gone (its process ended)"});
+    }
+    if (now - start < 200us) {
+      std::this_thread::yield();
+    } else {
+      std::this_thread::sleep_for(20us);
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -660,7 +769,7 @@ std::expected<void, TransportError> validate(const ShmOptions& o) {
     return bad("inbox_capacity " + std::to_string(o.inbox_capacity) + ": 1 .. 256");
   if (o.linger <= Duration::zero() || o.linger > std::chrono::seconds(1))
     return bad("linger: more than 0, at most 1 s");
-  if (o.eager_gap < Duration::zero() || o.receive_spin < Duration::zero() ||
+  if (o.eager_gap < Duration::zero() || o.receive_spin < Duration::zero() || o.receive_poll < Duration::zero() ||
       o.connect_timeout < Duration::zero() || o.loan_timeout < Duration::zero())
     return bad("durations must not be negative");
   return {};
@@ -709,6 +818,105 @@ std::expected<void, TransportError> ShmTransport::wait_connected(Duration timeou
 }
 
 bool ShmTransport::flush() { return link_ ? link_->flush() : true; }
+bool ShmTransport::send_control(NodeId peer, std::span<const std::byte> bytes) {
+  return link_ ? link_->send_control(peer, bytes) : false;
+}
+std::expected<std::vector<std::byte>, TransportError> ShmTransport::receive_control(NodeId peer, Duration timeout) {
+  if (!link_) return std::unexpected(TransportError{TransportErrc::closed, "moved-from transport"});
+  return link_->receive_control(peer, timeout);
+}
+
+// ---------------------------------------------------------------------------------------
+// The process group.
+
+std::expected<std::unique_ptr<ShmProcessGroup>, TransportError> ShmProcessGroup::join(
+    ShmTransport& transport, std::uint32_t index, std::uint32_t size, NodeId first_node, Duration connect_timeout,
+    Duration silence) {
+  if (size == 0 || index >= size || first_node == 0 || std::uint64_t{first_node} + size - 1 > max_node_id)
+    return std::unexpected(TransportError{TransportErrc::bad_option,
+                                          "process group: member " + std::to_string(index) + " of " +
+                                              std::to_string(size) + " from node " + std::to_string(first_node)});
+  if (transport.node() != first_node + index)
+    return std::unexpected(TransportError{TransportErrc::invalid_node, "process group: the transport is node " +
+                                                                           std::to_string(transport.node()) + ", member " +
+                                                                           std::to_string(index) + " must be node " +
+                                                                           std::to_string(first_node + index)});
+  std::unique_ptr<ShmProcessGroup> g(new ShmProcessGroup(transport, index, size, first_node, silence));
+  for (std::uint32_t i = 0; i < size; ++i) {
+    if (i == index) continue;
+    if (auto c = transport.connect(g->node_of(i)); !c) return std::unexpected(c.error());
+  }
+  if (auto w = transport.wait_connected(connect_timeout); !w) return std::unexpected(w.error());
+  // A hello from everyone: the others' inboxes exist and their routes to us are made.
+  const std::byte hello[4] = {std::byte{'H'}, std::byte{'E'}, std::byte{'L'}, std::byte{'O'}};
+  for (std::uint32_t i = 0; i < size; ++i)
+    if (i != index && !g->send_control(i, hello))
+      return std::unexpected(TransportError{TransportErrc::not_connected, "process group: member " + std::to_string(i) + " is gone"});
+  for (std::uint32_t i = 0; i < size; ++i) {
+    if (i == index) continue;
+    auto m = transport.receive_control(g->node_of(i), connect_timeout);
+    if (!m) return std::unexpected(m.error());
+    if (m->size() != 4 || std::memcmp(m->data(), hello, 4) != 0)
+      return std::unexpected(TransportError{TransportErrc::io_error, "process group: member " + std::to_string(i) +
+                                                                         " did not say hello first"});
+  }
+  return g;
+}
+
+bool ShmProcessGroup::send_control(std::uint32_t to, std::span<const std::byte> bytes) {
+  return to < size_ && to != index_ && transport_.send_control(node_of(to), bytes);
+}
+
+std::expected<std::vector<std::byte>, std::string> ShmProcessGroup::receive_control(std::uint32_t from) {
+  if (from >= size_ || from == index_) return std::unexpected("process group: no member " + std::to_string(from));
+  auto m = transport_.receive_control(node_of(from), silence_);
+  if (!m) return std::unexpected("process group member " + std::to_string(from) + ": " + m.error().message());
+  return std::move(*m);
+}
+
+std::optional<std::int64_t> ShmProcessGroup::agree_next(std::int64_t proposal) {
+  if (!error_.empty()) return std::nullopt;
+  struct Sync {
+    std::uint32_t tag = 0x434E5953;  // "SYNC"
+    std::uint32_t pad = 0;
+    std::uint64_t round = 0;
+    std::int64_t proposal = 0;
+  };
+  Sync mine;
+  mine.round = round_;
+  mine.proposal = proposal;
+  const auto bytes = std::as_bytes(std::span(&mine, 1));
+  for (std::uint32_t i = 0; i < size_; ++i) {
+    if (i != index_ && !send_control(i, bytes)) {
+      error_ = "process group member " + std::to_string(i) + " is gone";
+      return std::nullopt;
+    }
+  }
+  std::int64_t best = proposal;
+  for (std::uint32_t i = 0; i < size_; ++i) {
+    if (i == index_) continue;
+    auto m = receive_control(i);
+    if (!m) {
+      error_ = m.error();
+      return std::nullopt;
+    }
+    Sync theirs;
+    if (m->size() != sizeof theirs) {
+      error_ = "process group member " + std::to_string(i) + ": expected a time agreement, got " +
+               std::to_string(m->size()) + " bytes (the members disagree on the run)";
+      return std::nullopt;
+    }
+    std::memcpy(&theirs, m->data(), sizeof theirs);
+    if (theirs.tag != mine.tag || theirs.round != round_) {
+      error_ = "process group member " + std::to_string(i) + ": agreement round " + std::to_string(theirs.round) +
+               ", expected " + std::to_string(round_) + " (the members disagree on the run)";
+      return std::nullopt;
+    }
+    best = std::min(best, theirs.proposal);
+  }
+  ++round_;
+  return best;
+}
 PeerState ShmTransport::peer_state(NodeId peer) const { return link_ ? link_->peer_state(peer) : PeerState::closed; }
 ShmStats ShmTransport::stats() const { return link_ ? link_->stats() : ShmStats{}; }
 

@@ -29,10 +29,13 @@
 #include <cstdint>
 #include <expected>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "hac/runtime/actor_id.hpp"
+#include "hac/runtime/process_group.hpp"
 #include "hac/runtime/time.hpp"
 #include "hac/transport/transport_error.hpp"
 
@@ -76,6 +79,11 @@ struct ShmOptions {
   std::size_t max_chunk_bytes = 1114112;
   /// The receive thread polls this long for more chunks before it sleeps (0: sleep at once).
   Duration receive_spin = Duration::zero();
+  /// Zero: the receive thread sleeps until a chunk arrives (an iceoryx WaitSet: every
+  /// publish to this inbox then wakes it). Above zero: it looks every `receive_poll`
+  /// instead, and publishes cost the senders no wake-up. For a process group in lockstep,
+  /// whose members take the inbox themselves while they wait (receive_control).
+  Duration receive_poll = Duration::zero();
 };
 
 /// Counters of one endpoint (approximate while traffic flows).
@@ -144,6 +152,16 @@ class ShmTransport {
   /// yet keeps its envelopes). Thread-safe.
   bool flush();
 
+  /// Control messages: bytes for the program on `peer`, not for an actor. They travel in
+  /// the same ordered stream as the envelopes (after every envelope sent to `peer` before)
+  /// and are published at once. At most EnvelopeHeader::max_payload bytes. False if the
+  /// peer is unknown, gone or closed. Thread-safe.
+  bool send_control(NodeId peer, std::span<const std::byte> bytes);
+  /// The oldest control message from `peer` not yet taken; waits up to `timeout`. Errors:
+  /// not_connected (timeout, or the peer's inbox is gone: its process ended), closed.
+  /// Thread-safe (one taker per peer).
+  std::expected<std::vector<std::byte>, TransportError> receive_control(NodeId peer, Duration timeout);
+
   /// Where the endpoint stands with `peer`. Thread-safe.
   PeerState peer_state(NodeId peer) const;
   /// The counters. Thread-safe (takes each peer's lock briefly).
@@ -157,6 +175,38 @@ class ShmTransport {
  private:
   explicit ShmTransport(std::shared_ptr<detail::ShmLink> link);
   std::shared_ptr<detail::ShmLink> link_;
+};
+
+/// hac::ProcessGroup over shared memory: member i of the group is node `first_node + i`,
+/// each a process with its own ShmTransport. Thread contract: owner-only (the coordinator
+/// of the member's system and the program's main thread, which take turns).
+class ShmProcessGroup final : public hac::ProcessGroup {
+ public:
+  /// Connects `transport` to the other members' nodes and waits up to `connect_timeout`
+  /// for their inboxes. `silence` bounds how long one wait for another member may take
+  /// (a member that stops answering breaks the group instead of hanging it).
+  static std::expected<std::unique_ptr<ShmProcessGroup>, TransportError> join(
+      ShmTransport& transport, std::uint32_t index, std::uint32_t size, NodeId first_node,
+      Duration connect_timeout = std::chrono::seconds(30), Duration silence = std::chrono::seconds(120));
+
+  std::uint32_t index() const override { return index_; }
+  std::uint32_t size() const override { return size_; }
+  NodeId node_of(std::uint32_t i) const override { return static_cast<NodeId>(first_ + i); }
+  bool send_control(std::uint32_t to, std::span<const std::byte> bytes) override;
+  std::expected<std::vector<std::byte>, std::string> receive_control(std::uint32_t from) override;
+  std::optional<std::int64_t> agree_next(std::int64_t proposal) override;
+  std::string error() const override { return error_; }
+  std::uint64_t rounds() const override { return round_; }
+
+ private:
+  ShmProcessGroup(ShmTransport& t, std::uint32_t index, std::uint32_t size, NodeId first, Duration silence)
+      : transport_(t), index_(index), size_(size), first_(first), silence_(silence) {}
+  ShmTransport& transport_;
+  std::uint32_t index_, size_;
+  NodeId first_;
+  Duration silence_;
+  std::uint64_t round_ = 0;
+  std::string error_;
 };
 
 /// The name of a node's inbox service, as {service, instance, event}: {"hacfrl", fleet,

@@ -1,0 +1,125 @@
+#include "procs.hpp"
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <optional>
+#include <thread>
+
+#include <hac/transport/shm_transport.hpp>
+
+extern char** environ;
+
+namespace hacfrl_app {
+
+namespace {
+
+/// A member's connection: its transport and the group over it. The transport closes
+/// (its receive thread stops) when this is destroyed, before the actor system.
+class ShmMember final : public hac::ProcessGroup {
+ public:
+  std::optional<hac::transport::ShmTransport> transport;
+  std::unique_ptr<hac::transport::ShmProcessGroup> group;
+
+  ~ShmMember() override {
+    group.reset();
+    if (transport) transport->close();
+  }
+  std::uint32_t index() const override { return group->index(); }
+  std::uint32_t size() const override { return group->size(); }
+  hac::NodeId node_of(std::uint32_t i) const override { return group->node_of(i); }
+  bool send_control(std::uint32_t to, std::span<const std::byte> bytes) override { return group->send_control(to, bytes); }
+  std::expected<std::vector<std::byte>, std::string> receive_control(std::uint32_t from) override {
+    return group->receive_control(from);
+  }
+  std::optional<std::int64_t> agree_next(std::int64_t proposal) override { return group->agree_next(proposal); }
+  std::string error() const override { return group->error(); }
+  std::uint64_t rounds() const override { return group->rounds(); }
+};
+
+}  // namespace
+
+std::expected<Members, std::string> Members::start(const std::vector<std::string>& argv, std::uint32_t procs,
+                                                   const std::string& group) {
+  Members m;
+  // The program itself, by its real path (so that the members run the same build, and
+  // show as hacfrl in ps, not as exe).
+  std::error_code ec;
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe", ec).string();
+  if (ec) return std::unexpected("--procs: cannot find this program's path: " + ec.message());
+  for (std::uint32_t i = 1; i < procs; ++i) {
+    std::vector<std::string> args = argv;
+    args.insert(args.end(), {"--member", std::to_string(i), "--group", group, "--no-progress"});
+    std::vector<char*> cargs;
+    for (std::string& a : args) cargs.push_back(a.data());
+    cargs.push_back(nullptr);
+    pid_t pid = 0;
+    const int rc = posix_spawn(&pid, self.c_str(), nullptr, nullptr, cargs.data(), environ);
+    if (rc != 0) return std::unexpected("--procs: cannot start member " + std::to_string(i) + ": " + std::strerror(rc));
+    m.pids_.push_back(pid);
+  }
+  return m;
+}
+
+Members::Members(Members&& o) noexcept : pids_(std::move(o.pids_)) { o.pids_.clear(); }
+Members& Members::operator=(Members&& o) noexcept {
+  std::swap(pids_, o.pids_);
+  return *this;
+}
+
+Members::~Members() {
+  for (pid_t p : pids_) kill(p, SIGTERM);
+  for (pid_t p : pids_) waitpid(p, nullptr, 0);
+}
+
+std::expected<void, std::string> Members::wait(std::chrono::seconds timeout) {
+  std::string first;
+  for (std::size_t i = 0; i < pids_.size(); ++i) {
+    int status = 0;
+    // Poll: a member that hangs (for example on a RouDi that dropped it) must not hang us.
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    pid_t r = 0;
+    while ((r = waitpid(pids_[i], &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (r == 0) {
+      kill(pids_[i], SIGKILL);
+      waitpid(pids_[i], &status, 0);
+      if (first.empty())
+        first = "--procs: member " + std::to_string(i + 1) + " did not exit within " + std::to_string(timeout.count()) +
+                " s of the run's end; killed";
+      continue;
+    }
+    if (r < 0) continue;
+    std::string why;
+    if (WIFEXITED(status) && WEXITSTATUS(status) != 0) why = "exited with status " + std::to_string(WEXITSTATUS(status));
+    if (WIFSIGNALED(status)) why = std::string("was killed by signal ") + strsignal(WTERMSIG(status));
+    if (!why.empty() && first.empty()) first = "--procs: member " + std::to_string(i + 1) + " " + why;
+  }
+  pids_.clear();
+  if (!first.empty()) return std::unexpected(first);
+  return {};
+}
+
+void join_over_shm(hac::fleet::RunHooks& hooks, std::uint32_t procs, std::uint32_t index, const std::string& group) {
+  hooks.procs = procs;
+  hooks.proc_index = index;
+  hooks.join_group = [procs, index, group](hac::ActorSystem& sys)
+      -> std::expected<std::unique_ptr<hac::ProcessGroup>, std::string> {
+    auto member = std::make_unique<ShmMember>();
+    // The members take their inbox themselves while they wait for each other; the receive
+    // thread only looks every millisecond (so publishes wake nobody).
+    auto t = hac::transport::ShmTransport::open(sys, {.fleet = group, .receive_poll = std::chrono::milliseconds(1)});
+    if (!t) return std::unexpected(t.error().message());
+    member->transport.emplace(std::move(*t));
+    auto g = hac::transport::ShmProcessGroup::join(*member->transport, index, procs, 1);
+    if (!g) return std::unexpected(g.error().message());
+    member->group = std::move(*g);
+    return member;
+  };
+}
+
+}  // namespace hacfrl_app

@@ -1,0 +1,43 @@
+#pragma once
+/// \file
+/// `hacfrl run --procs N`: one fleet in N processes over shared memory. The process the
+/// user started is member 0: it makes sure RouDi runs, starts members 1..N-1 as copies of
+/// itself (`--member I --group NAME`, hidden options), runs its share, collects the
+/// results and waits for the others. docs/multiprocess.md.
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <cstdint>
+#include <expected>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <hac/fleet/simulation.hpp>
+
+namespace hacfrl_app {
+
+/// The other members, started by member 0. Killed (SIGTERM) and reaped on destruction if
+/// still running.
+class Members {
+ public:
+  /// Starts `procs - 1` copies of this program with `argv` plus `--member I --group NAME`.
+  static std::expected<Members, std::string> start(const std::vector<std::string>& argv, std::uint32_t procs,
+                                                   const std::string& group);
+  Members() = default;
+  Members(Members&&) noexcept;
+  Members& operator=(Members&&) noexcept;
+  ~Members();
+  /// Waits for every member, each for at most `timeout` (then it is killed); an error
+  /// names the first that failed and how.
+  std::expected<void, std::string> wait(std::chrono::seconds timeout = std::chrono::seconds(30));
+
+ private:
+  std::vector<pid_t> pids_;
+};
+
+/// Sets `hooks` up for member `index` of `procs` in the shared-memory group `group`.
+void join_over_shm(hac::fleet::RunHooks& hooks, std::uint32_t procs, std::uint32_t index, const std::string& group);
+
+}  // namespace hacfrl_app

@@ -1,0 +1,128 @@
+// `hacfrl run --procs N` splits one fleet over N processes in lockstep virtual time: the
+// results file is byte for byte the one process's (test at N = 1, 2, 4, with and without
+// faults, radio and drones). A member that dies ends the run with an error, not a hang
+// (opt-in test, see below).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "hac/transport/roudi_guard.hpp"
+
+namespace {
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+class Procs : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto g = hac::transport::RoudiGuard::acquire();
+    ASSERT_TRUE(g.has_value()) << "no RouDi: " << g.error().message();
+    guard_.emplace(std::move(*g));
+    dir_ = std::filesystem::temp_directory_path() / ("hacfrl_procs_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  /// Runs hacfrl with `args` in `procs` processes; returns the exit status.
+  int run(const std::string& args, unsigned procs, const std::string& out) {
+    const std::string cmd = "cd '" + dir_.string() + "' && timeout 300 '" + HACFRL_BIN + "' run " + args +
+                            " --procs " + std::to_string(procs) + " --no-progress --output " + out + " > " + out +
+                            ".txt 2>&1";
+    return std::system(cmd.c_str());
+  }
+  std::string file(const std::string& name) const { return slurp(dir_ / name); }
+
+  std::optional<hac::transport::RoudiGuard> guard_;
+  std::filesystem::path dir_;
+};
+
+TEST_F(Procs, SameResultsInOneTwoAndFourProcesses) {
+  const std::string args = "--robots 150 --tasks 400 --rate 4 --threads 1 --seed 7";
+  ASSERT_EQ(run(args, 1, "r1.json"), 0) << file("r1.json.txt");
+  ASSERT_EQ(run(args, 2, "r2.json"), 0) << file("r2.json.txt");
+  ASSERT_EQ(run(args, 4, "r4.json"), 0) << file("r4.json.txt");
+  const std::string one = file("r1.json");
+  ASSERT_NE(one.find("\"tasks_created\": 400"), std::string::npos) << one;
+  EXPECT_EQ(one, file("r2.json"));
+  EXPECT_EQ(one, file("r4.json"));
+  // The split really happened: the wall stats say so.
+  EXPECT_NE(file("r4.wall.json").find("\"procs\": 4"), std::string::npos);
+  EXPECT_EQ(file("r4.wall.json").find("\"lockstep_rounds\": 0"), std::string::npos);
+}
+
+TEST_F(Procs, SameResultsWithCrashesComebacksRadioAndDrones) {
+  // Crashed robots come back as new actors (their addresses travel between the processes),
+  // batteries drain, the radio loses and delays messages, drones fly in their own layer.
+  const std::string args =
+      "--robots 80 --tasks 200 --rate 3 --seed 3 --robot-mix agv:0.6,fast:0.15,heavy:0.1,drone:0.15 "
+      "--set faults.crash_fraction=0.3 --set faults.recover_after=15 --set faults.crash_start=5 "
+      "--set faults.crash_end=40 --set faults.drain_fraction=0.1 --set network.enabled=true "
+      "--set network.loss=0.05 --set network.latency_max=0.2";
+  ASSERT_EQ(run(args + " --threads 1", 1, "f1.json"), 0) << file("f1.json.txt");
+  ASSERT_EQ(run(args + " --threads 2", 2, "f2.json"), 0) << file("f2.json.txt");
+  ASSERT_EQ(run(args + " --threads 1", 4, "f4.json"), 0) << file("f4.json.txt");
+  const std::string one = file("f1.json");
+  ASSERT_EQ(one.find("\"robots_crashed\": 0,"), std::string::npos) << "no crash was injected: " << one;
+  EXPECT_EQ(one, file("f2.json"));
+  EXPECT_EQ(one, file("f4.json"));
+}
+
+// Not in the default run (opt in: --gtest_also_run_disabled_tests). A member killed while it
+// publishes can die holding iceoryx's ChunkDistributor lock, and RouDi then deadlocks when it
+// cleans up (iceoryx issue 1711, open in 2.0.x): seen once in about ten runs here, and every
+// later shared-memory test on the machine then fails. docs/multiprocess.md, "Failures".
+TEST_F(Procs, DISABLED_AKilledMemberEndsTheRunWithAnErrorNotAHang) {
+  // A long run; once member 1 is up, kill -9 it. Member 0 must notice (its inbox is gone)
+  // and exit 1 naming the member, well within the test's timeout.
+  const std::string cmd = "cd '" + dir_.string() + "' && ('" + std::string(HACFRL_BIN) +
+                          "' run --robots 400 --tasks 100000 --rate 50 --threads 1 --procs 2 --no-progress "
+                          "--output k.json > k.txt 2>&1; echo $? > k.rc) & echo $! > '" + (dir_ / "k.pid").string() + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  // Member 0 is the subshell's child; member 1 is member 0's child (ours only: other runs
+  // may be going on).
+  std::string member_pid;
+  for (int i = 0; i < 200 && member_pid.empty(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    const std::string find = "cd '" + dir_.string() + "' && leader=$(pgrep -P $(cat k.pid) -x hacfrl) && " +
+                             "pgrep -P $leader -x hacfrl > m.pid";
+    if (std::system(find.c_str()) == 0) member_pid = file("m.pid");
+  }
+  if (member_pid.empty()) std::system(("pkill -P " + file("k.pid")).c_str());
+  ASSERT_FALSE(member_pid.empty()) << "member 1 never started: " << file("k.txt");
+  std::this_thread::sleep_for(std::chrono::seconds(2));  // into the run
+  ASSERT_EQ(std::system(("kill -9 " + member_pid.substr(0, member_pid.find('\n'))).c_str()), 0);
+  std::string rc;
+  for (int i = 0; i < 600 && rc.empty(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    rc = file("k.rc");
+  }
+  if (rc.empty()) std::system(("pkill -P " + file("k.pid")).c_str());  // do not leave it running
+  ASSERT_FALSE(rc.empty()) << "member 0 did not end within 60 s of the kill: " << file("k.txt");
+  EXPECT_EQ(std::stoi(rc), 1) << file("k.txt");
+  EXPECT_NE(file("k.txt").find("member 1"), std::string::npos) << file("k.txt");
+}
+
+TEST_F(Procs, OptionsThatCannotWorkAreBadInput) {
+  EXPECT_EQ(WEXITSTATUS(run("--robots 10 --tasks 10 --trace t.jsonl", 2, "t.json")), 2) << file("t.json.txt");
+  EXPECT_NE(file("t.json.txt").find("--trace"), std::string::npos);
+  const std::string member = "cd '" + dir_.string() + "' && '" + HACFRL_BIN +
+                             "' run --robots 10 --tasks 10 --member 1 --output '' > m.txt 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(member.c_str())), 2);
+  EXPECT_NE(file("m.txt").find("--member"), std::string::npos) << file("m.txt");
+  EXPECT_EQ(WEXITSTATUS(run("--robots 10 --tasks 10", 65, "p.json")), 2);
+}
+
+}  // namespace
