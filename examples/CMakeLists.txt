@@ -7,3 +7,8 @@ find_package(iceoryx_posh CONFIG REQUIRED)
 add_executable(fleet_monitor fleet_monitor/main.cpp)
 target_include_directories(fleet_monitor PRIVATE ${PROJECT_SOURCE_DIR}/actors)
 target_link_libraries(fleet_monitor PRIVATE iceoryx_posh::iceoryx_posh)
+# One robot's control software as a separate process that joins a fleet run over shared
+# memory (hacfrl run --embed R); docs/multiprocess.md.
+find_package(CLI11 CONFIG REQUIRED)
+add_executable(embedded_robot embedded_robot/main.cpp)
+target_link_libraries(embedded_robot PRIVATE hac::fleet hac::transport_shm CLI11::CLI11)

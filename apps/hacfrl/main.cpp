@@ -110,7 +110,8 @@ struct RunOptions {
   bool force_progress = false;
   std::uint32_t procs = 1;          ///< --procs: processes to split the fleet over
   std::uint32_t member = 0;         ///< --member (hidden): this process's index in the group
-  std::string group;                ///< --group (hidden): the group's shared-memory name
+  std::string group;                ///< --group: the group's shared-memory name
+  std::vector<std::uint32_t> embed;  ///< --embed: robots run by embedded-robot processes
   std::vector<std::string> argv;    ///< the command line, to start the other members with
 
   // The text options, to ask whether each was given.
@@ -206,8 +207,16 @@ void add_run_options(CLI::App& run, RunOptions& o) {
                  "identical to one process. Default: 1")
       ->type_name("N")
       ->check(CLI::Range(1u, 64u));
+  run.add_option("--embed", o.embed,
+                 "robot R runs in a separate process that joins the run over shared memory "
+                 "(examples/embedded_robot, started by you with the command hacfrl prints); the "
+                 "run waits up to 60 s for it. Repeatable; needs --group")
+      ->type_name("R");
+  run.add_option("--group", o.group,
+                 "name of the run's shared-memory group (letters, digits, -_.) for --procs and "
+                 "--embed. Default: run-<pid>")
+      ->type_name("NAME");
   run.add_option("--member", o.member)->group("")->check(CLI::Range(1u, 63u));
-  run.add_option("--group", o.group)->group("");
   run.add_flag("--no-progress", o.no_progress, "never draw the progress bar");
   run.add_flag("--progress", o.force_progress,
                "draw the progress bar on stderr even when it is not a terminal "
@@ -362,12 +371,21 @@ int run_fleet(const RunOptions& o) {
     std::fwrite(yaml.data(), 1, yaml.size(), stdout);
     return exit_ok;
   }
-  const bool member = !o.group.empty();  // started by member 0 of a split run
-  if (member != (o.member > 0) || (member && o.member >= o.procs)) {
-    complain("--member and --group are set by `hacfrl run --procs N` for the processes it starts");
+  const bool member = o.member > 0;  // started by member 0 of a split run
+  const auto members_total = static_cast<std::uint32_t>(o.procs + o.embed.size());
+  if ((member && o.group.empty()) || (member && o.member >= o.procs)) {
+    complain("--member is set by `hacfrl run --procs N` for the processes it starts");
     return exit_input;
   }
-  if (o.procs > 1 && !cfg->trace.empty()) {
+  if (!o.embed.empty() && o.group.empty()) {
+    complain("--embed: name the group with --group NAME, so that the embedded robot can join it");
+    return exit_input;
+  }
+  if (members_total > 64) {
+    complain("--procs and --embed: at most 64 processes in all");
+    return exit_input;
+  }
+  if (members_total > 1 && !cfg->trace.empty()) {
     complain("--trace: a trace file needs the whole fleet in one process (drop --trace, or use --procs 1)");
     return exit_input;
   }
@@ -391,14 +409,21 @@ int run_fleet(const RunOptions& o) {
   std::optional<hac::transport::RoudiGuard> roudi;
   hacfrl_app::Members members;
   std::string group = o.group;
-  if (o.procs > 1 && !member) {
+  if (members_total > 1 && !member) {
     auto g = hac::transport::RoudiGuard::acquire();
     if (!g) {
       complain("--procs: " + g.error().message());
       return exit_runtime;
     }
     roudi.emplace(std::move(*g));
-    group = "run-" + std::to_string(::getpid());
+    if (group.empty()) group = "run-" + std::to_string(::getpid());
+    std::string embeds;
+    for (std::uint32_t r : o.embed) embeds += " --embed " + std::to_string(r);
+    for (std::size_t i = 0; i < o.embed.size(); ++i)
+      std::fprintf(stderr,
+                   "hacfrl: waiting for embedded robot %u: start examples/embedded_robot --group %s --member %zu "
+                   "--procs %u%s and this run's --config/--set\n",
+                   o.embed[i], group.c_str(), o.procs + i, o.procs, embeds.c_str());
     auto m = hacfrl_app::Members::start(o.argv, o.procs, group);
     if (!m) {
       complain(m.error());
@@ -420,7 +445,10 @@ int run_fleet(const RunOptions& o) {
     hac::fleet::ProgressBar bar(mode);
     hac::fleet::RunHooks hooks;
     hooks.phi = phi;
-    if (o.procs > 1) hacfrl_app::join_over_shm(hooks, o.procs, o.member, group);
+    if (members_total > 1) {
+      hacfrl_app::join_over_shm(hooks, members_total, o.member, group);
+      hooks.embedded.assign(o.embed.begin(), o.embed.end());
+    }
     if (telemetry) hooks.on_tick = [&telemetry](const hac::fleet::TickView& v) { telemetry->publish(v); };
     if (bar.enabled())
       hooks.on_progress = [&bar](std::uint64_t done, std::uint64_t total, double sim_seconds) {

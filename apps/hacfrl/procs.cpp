@@ -16,32 +16,6 @@ extern char** environ;
 
 namespace hacfrl_app {
 
-namespace {
-
-/// A member's connection: its transport and the group over it. The transport closes
-/// (its receive thread stops) when this is destroyed, before the actor system.
-class ShmMember final : public hac::ProcessGroup {
- public:
-  std::optional<hac::transport::ShmTransport> transport;
-  std::unique_ptr<hac::transport::ShmProcessGroup> group;
-
-  ~ShmMember() override {
-    group.reset();
-    if (transport) transport->close();
-  }
-  std::uint32_t index() const override { return group->index(); }
-  std::uint32_t size() const override { return group->size(); }
-  hac::NodeId node_of(std::uint32_t i) const override { return group->node_of(i); }
-  bool send_control(std::uint32_t to, std::span<const std::byte> bytes) override { return group->send_control(to, bytes); }
-  std::expected<std::vector<std::byte>, std::string> receive_control(std::uint32_t from) override {
-    return group->receive_control(from);
-  }
-  std::optional<std::int64_t> agree_next(std::int64_t proposal) override { return group->agree_next(proposal); }
-  std::string error() const override { return group->error(); }
-  std::uint64_t rounds() const override { return group->rounds(); }
-};
-
-}  // namespace
 
 std::expected<Members, std::string> Members::start(const std::vector<std::string>& argv, std::uint32_t procs,
                                                    const std::string& group) {
@@ -52,7 +26,15 @@ std::expected<Members, std::string> Members::start(const std::vector<std::string
   const std::string self = std::filesystem::read_symlink("/proc/self/exe", ec).string();
   if (ec) return std::unexpected("--procs: cannot find this program's path: " + ec.message());
   for (std::uint32_t i = 1; i < procs; ++i) {
-    std::vector<std::string> args = argv;
+    std::vector<std::string> args;
+    for (std::size_t k = 0; k < argv.size(); ++k) {  // without the user's --group, set below
+      if (argv[k] == "--group" && k + 1 < argv.size()) {
+        ++k;
+        continue;
+      }
+      if (argv[k].rfind("--group=", 0) == 0) continue;
+      args.push_back(argv[k]);
+    }
     args.insert(args.end(), {"--member", std::to_string(i), "--group", group, "--no-progress"});
     std::vector<char*> cargs;
     for (std::string& a : args) cargs.push_back(a.data());
@@ -109,16 +91,12 @@ void join_over_shm(hac::fleet::RunHooks& hooks, std::uint32_t procs, std::uint32
   hooks.proc_index = index;
   hooks.join_group = [procs, index, group](hac::ActorSystem& sys)
       -> std::expected<std::unique_ptr<hac::ProcessGroup>, std::string> {
-    auto member = std::make_unique<ShmMember>();
     // The members take their inbox themselves while they wait for each other; the receive
     // thread only looks every millisecond (so publishes wake nobody).
-    auto t = hac::transport::ShmTransport::open(sys, {.fleet = group, .receive_poll = std::chrono::milliseconds(1)});
-    if (!t) return std::unexpected(t.error().message());
-    member->transport.emplace(std::move(*t));
-    auto g = hac::transport::ShmProcessGroup::join(*member->transport, index, procs, 1);
+    auto g = hac::transport::open_process_group(
+        sys, {.fleet = group, .receive_poll = std::chrono::milliseconds(1)}, index, procs);
     if (!g) return std::unexpected(g.error().message());
-    member->group = std::move(*g);
-    return member;
+    return std::move(*g);
   };
 }
 

@@ -203,18 +203,31 @@ class Unpacker {
 };
 
 /// This process's share of a fleet split over a process group: zones in contiguous
-/// blocks (zone z belongs to member z * procs / zones), the task source and dispatcher to
-/// member 0. Messages between members are split into pieces a control message can carry.
+/// blocks over the zone members (zone z belongs to member z * zone_members / zones), each
+/// embedded robot on its own member after them, the task source and dispatcher to member 0.
+/// Messages between members are split into pieces a control message can carry.
 struct Split {
   ProcessGroup* group = nullptr;  // null: one process runs everything
   std::uint32_t zones = 1;
+  const World* world = nullptr;
+  std::vector<std::int32_t> robot_member;  // embedded robots: their member; -1 = by zone
 
   std::uint32_t me() const { return group ? group->index() : 0; }
   std::uint32_t procs() const { return group ? group->size() : 1; }
+  std::uint32_t zone_members() const {
+    std::uint32_t embedded = 0;
+    for (std::int32_t m : robot_member) embedded += m >= 0 ? 1 : 0;
+    return procs() - embedded;
+  }
   std::uint32_t owner(std::uint32_t zone) const {
-    return static_cast<std::uint32_t>(std::uint64_t{zone} * procs() / zones);
+    return static_cast<std::uint32_t>(std::uint64_t{zone} * zone_members() / zones);
   }
   bool mine(std::uint32_t zone) const { return owner(zone) == me(); }
+  /// The member that runs robot r (its home zone's, unless it is embedded).
+  std::uint32_t robot_owner(RobotId r) const {
+    return r < robot_member.size() && robot_member[r] >= 0 ? static_cast<std::uint32_t>(robot_member[r])
+                                                            : owner(world->home_zone(r));
+  }
   bool leader() const { return me() == 0; }
 
   static constexpr std::size_t piece = 512 * 1024;
@@ -305,9 +318,24 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     group = std::move(*g);
     sys.join_group(group.get());
   }
-  const Split split{group.get(), world.zone_count()};
+  Split split{group.get(), world.zone_count(), &world, {}};
+  if (!hooks.embedded.empty()) {
+    if (!split_run || hooks.embedded.size() >= hooks.procs)
+      return bad("embedded robots need a split run with at least one zone member besides them");
+    split.robot_member.assign(cfg.robots, -1);
+    for (std::size_t i = 0; i < hooks.embedded.size(); ++i) {
+      const RobotId r = hooks.embedded[i];
+      if (r >= cfg.robots || split.robot_member[r] >= 0)
+        return bad("embedded robot " + std::to_string(r) + ": not a robot of this fleet, or given twice");
+      split.robot_member[r] = static_cast<std::int32_t>(hooks.procs - hooks.embedded.size() + i);
+    }
+  }
   auto failed = [&](const std::string& why) { return std::unexpected(RunError{false, "procs: " + why}); };
-  auto mine_robot = [&](RobotId r) { return split.mine(world.home_zone(r)); };
+  auto mine_robot = [&](RobotId r) { return split.robot_owner(r) == split.me(); };
+  auto make_driver = [&](RobotId r, CellIndex at, double joules) -> std::unique_ptr<Driver> {
+    if (hooks.make_driver) return hooks.make_driver(world, r, at, joules);
+    return std::make_unique<SimDriver>(world, r, at, joules);
+  };
 
   // Every free cell is an actor: the reservation point of Phase 2. A robot starts holding
   // its cell. Drones reserve in their own layer, where every cell of the map is open.
@@ -355,7 +383,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
         if (owner == 0) visit([&] { return dispatcher; }, [&](ActorRef a) { dispatcher = a; });
       } else {
         for (RobotId r = 0; r < cfg.robots; ++r)
-          if (split.owner(world.home_zone(r)) == owner)
+          if (split.robot_owner(r) == owner)
             visit([&] { return world.robot_ref(r); }, [&](ActorRef a) { world.set_robot_ref(r, a); });
       }
     };
@@ -395,7 +423,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   RobotEnv env{&world, &cfg.auction, &cfg.reservation, &cfg.sim, &cfg.tasks, phi, dispatcher, &cfg.faults};
   for (RobotId r = 0; r < cfg.robots; ++r) {
     if (!mine_robot(r)) continue;
-    auto driver = std::make_unique<SimDriver>(world, r, starts[r]);
+    auto driver = make_driver(r, starts[r], -1);
     world.set_robot_ref(r, sys.spawn_with<Robot>(SpawnOptions{robot_logical(r)}, env, r, std::move(driver)));
   }
   if (auto d = exchange_directory(true); !d) return failed(d.error());
@@ -454,7 +482,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
           const std::uint32_t inc = world.robot_record(f.robot).incarnation + 1;
           ++incarnation[f.robot];
           const double joules = world.robot_record(f.robot).battery * world.robot_class(f.robot).battery_capacity;
-          auto driver = std::make_unique<SimDriver>(world, f.robot, world.position(f.robot), joules);
+          auto driver = make_driver(f.robot, world.position(f.robot), joules);
           world.robot_record(f.robot).activity = RobotActivity::idle;
           world.set_robot_ref(f.robot, sys.spawn_with<Robot>(SpawnOptions{robot_logical(f.robot) ^ detail::mix64(inc)},
                                                              env, f.robot, std::move(driver), inc));
@@ -492,7 +520,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       for (std::uint32_t i = 0; ok && i < n; ++i) {
         RobotId r = 0;
         std::uint64_t bits = 0;
-        ok = u.get(r) && u.get(bits) && r < cfg.robots && split.owner(world.home_zone(r)) == q;
+        ok = u.get(r) && u.get(bits) && r < cfg.robots && split.robot_owner(r) == q;
         if (ok) world.set_robot_ref(r, ActorRef::from_bits(bits));
       }
       if (!ok || !u.done()) return std::unexpected("member " + std::to_string(q) + " sent a malformed list of robots");
@@ -508,10 +536,13 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     out.put(world.local_counters());
     std::vector<RobotId> moved, changed, changed_failure;
     for (RobotId r = 0; r < cfg.robots; ++r) {
+      // Failure records are written by the robot's monitor, its home zone's edge server.
+      if (split.mine(world.home_zone(r)) &&
+          std::memcmp(&sent_failure[r], &world.failure_record(r), sizeof(FailureRecord)) != 0)
+        changed_failure.push_back(r);
       if (!mine_robot(r)) continue;
       if (world.pending_position(r) != world.position(r)) moved.push_back(r);
       if (std::memcmp(&sent_robot[r], &world.robot_record(r), sizeof(RobotRecord)) != 0) changed.push_back(r);
-      if (std::memcmp(&sent_failure[r], &world.failure_record(r), sizeof(FailureRecord)) != 0) changed_failure.push_back(r);
     }
     out.put(static_cast<std::uint32_t>(moved.size()));
     for (RobotId r : moved) {
@@ -541,7 +572,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       World::Counters theirs{};
       bool ok = u.get(their_tick) && their_tick == tick && u.get(theirs);
       for (std::size_t i = 0; i < others.size(); ++i) others[i] += theirs[i];
-      auto owned = [&](RobotId r) { return r < cfg.robots && split.owner(world.home_zone(r)) == q; };
+      auto owned = [&](RobotId r) { return r < cfg.robots && split.robot_owner(r) == q; };
+      auto monitored = [&](RobotId r) { return r < cfg.robots && split.owner(world.home_zone(r)) == q; };
       std::uint32_t n = 0;
       ok = ok && u.get(n);
       for (std::uint32_t i = 0; ok && i < n; ++i) {
@@ -561,7 +593,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       for (std::uint32_t i = 0; ok && i < n; ++i) {
         RobotId r = 0;
         FailureRecord rec;
-        ok = u.get(r) && u.get(rec) && owned(r);
+        ok = u.get(r) && u.get(rec) && monitored(r);
         if (ok) world.set_failure_record(r, rec);
       }
       if (!ok || !u.done())

@@ -15,6 +15,7 @@
 
 #include "hac/fleet/bid.hpp"
 #include "hac/fleet/config.hpp"
+#include "hac/fleet/driver.hpp"
 #include "hac/fleet/protocol.hpp"
 #include "hac/runtime/actor_system.hpp"
 #include "hac/runtime/process_group.hpp"
@@ -49,6 +50,13 @@ struct RunHooks {
   /// With procs > 1: joins the run's actor system to the group (for example over shared
   /// memory). The returned object owns the connection and is destroyed before the system.
   std::function<std::expected<std::unique_ptr<ProcessGroup>, std::string>(ActorSystem&)> join_group;
+  /// Embedded robots: each runs alone on its own member, after the zone members (robot
+  /// embedded[i] on member procs - embedded.size() + i), which own no zone. The same list on
+  /// every member.
+  std::vector<RobotId> embedded;
+  /// The body of each robot this process runs (`battery` < 0: full); null: the built-in
+  /// SimDriver. An embedded robot's process passes its own.
+  std::function<std::unique_ptr<Driver>(World&, RobotId, CellIndex start, double battery)> make_driver;
 };
 
 struct RunOutput {

@@ -26,8 +26,9 @@ hac_add_gtest(hacfrl_procs_tests
   LIBS hac::transport_shm
   LABELS "integration;apps"
   TIMEOUT 600)
-target_compile_definitions(hacfrl_procs_tests PRIVATE HACFRL_BIN="$<TARGET_FILE:hacfrl>")
-add_dependencies(hacfrl_procs_tests hacfrl)
+target_compile_definitions(hacfrl_procs_tests PRIVATE HACFRL_BIN="$<TARGET_FILE:hacfrl>"
+                                                       EMBEDDED_ROBOT_BIN="$<TARGET_FILE:embedded_robot>")
+add_dependencies(hacfrl_procs_tests hacfrl embedded_robot)
 set(_procs_fixture ${CMAKE_CURRENT_BINARY_DIR}/procs_roudi_fixture.cmake)
 file(WRITE ${_procs_fixture}
   "if(hacfrl_procs_tests_TESTS)\n"

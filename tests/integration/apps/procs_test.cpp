@@ -115,6 +115,36 @@ TEST_F(Procs, DISABLED_AKilledMemberEndsTheRunWithAnErrorNotAHang) {
   EXPECT_NE(file("k.txt").find("member 1"), std::string::npos) << file("k.txt");
 }
 
+TEST_F(Procs, AnEmbeddedRobotJoinsTheRunAndTheResultsAreTheSame) {
+  // Robot 5 runs in examples/embedded_robot, a separate program with its own driver, started
+  // by hand after hacfrl (which waits for it); the fleet must treat it like any robot: the
+  // results file is the one-process run's.
+  const std::string sets = "--set robots=60 --set tasks.count=150 --set tasks.rate=3 --set sim.seed=11 "
+                           "--set sim.threads=1";
+  ASSERT_EQ(run(sets, 1, "e1.json"), 0) << file("e1.json.txt");
+  const std::string group = "embed-test-" + std::to_string(::getpid());
+  const std::string leader = "cd '" + dir_.string() + "' && timeout 300 '" + HACFRL_BIN + "' run " + sets +
+                             " --procs 2 --embed 5 --group " + group +
+                             " --no-progress --output e3.json > e3.txt 2>&1; echo $? > e3.rc";
+  ASSERT_EQ(std::system(("(" + leader + ") &").c_str()), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const std::string robot = "cd '" + dir_.string() + "' && timeout 300 '" + EMBEDDED_ROBOT_BIN + "' --group " +
+                            group + " --member 2 --procs 2 --embed 5 " + sets + " > robot.txt 2>&1";
+  EXPECT_EQ(std::system(robot.c_str()), 0) << file("robot.txt");
+  std::string rc;
+  for (int i = 0; i < 600 && rc.empty(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    rc = file("e3.rc");
+  }
+  ASSERT_EQ(rc, "0\n") << file("e3.txt");
+  EXPECT_EQ(file("e1.json"), file("e3.json"));
+  // The robot's software saw the work: loads handled through its own driver.
+  const std::string log = file("robot.txt");
+  EXPECT_NE(log.find("robot 5: handle a load"), std::string::npos) << log;
+  EXPECT_NE(log.find("robot 5 done:"), std::string::npos) << log;
+  EXPECT_NE(file("e3.txt").find("waiting for embedded robot 5"), std::string::npos) << file("e3.txt");
+}
+
 TEST_F(Procs, OptionsThatCannotWorkAreBadInput) {
   EXPECT_EQ(WEXITSTATUS(run("--robots 10 --tasks 10 --trace t.jsonl", 2, "t.json")), 2) << file("t.json.txt");
   EXPECT_NE(file("t.json.txt").find("--trace"), std::string::npos);
@@ -123,6 +153,8 @@ TEST_F(Procs, OptionsThatCannotWorkAreBadInput) {
   EXPECT_EQ(WEXITSTATUS(std::system(member.c_str())), 2);
   EXPECT_NE(file("m.txt").find("--member"), std::string::npos) << file("m.txt");
   EXPECT_EQ(WEXITSTATUS(run("--robots 10 --tasks 10", 65, "p.json")), 2);
+  EXPECT_EQ(WEXITSTATUS(run("--robots 10 --tasks 10 --embed 3", 1, "g.json")), 2) << "--embed without --group";
+  EXPECT_NE(file("g.json.txt").find("--group"), std::string::npos) << file("g.json.txt");
 }
 
 }  // namespace

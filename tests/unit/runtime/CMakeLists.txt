@@ -5,6 +5,7 @@ hac_add_gtest(runtime_unit_tests
     message_pool_test.cpp
     actor_system_test.cpp
     virtual_time_test.cpp
+    process_group_test.cpp
     fixture_test.cpp
     transport_test.cpp
     supervisor_test.cpp

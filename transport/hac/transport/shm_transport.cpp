@@ -863,6 +863,45 @@ std::expected<std::unique_ptr<ShmProcessGroup>, TransportError> ShmProcessGroup:
   return g;
 }
 
+namespace {
+
+/// A member's connection: its transport and the group over it (the transport closes when
+/// this is destroyed).
+class OwnedGroup final : public hac::ProcessGroup {
+ public:
+  std::optional<ShmTransport> transport;
+  std::unique_ptr<ShmProcessGroup> group;
+
+  ~OwnedGroup() override {
+    group.reset();
+    if (transport) transport->close();
+  }
+  std::uint32_t index() const override { return group->index(); }
+  std::uint32_t size() const override { return group->size(); }
+  NodeId node_of(std::uint32_t i) const override { return group->node_of(i); }
+  bool send_control(std::uint32_t to, std::span<const std::byte> bytes) override { return group->send_control(to, bytes); }
+  std::expected<std::vector<std::byte>, std::string> receive_control(std::uint32_t from) override {
+    return group->receive_control(from);
+  }
+  std::optional<std::int64_t> agree_next(std::int64_t proposal) override { return group->agree_next(proposal); }
+  std::string error() const override { return group->error(); }
+  std::uint64_t rounds() const override { return group->rounds(); }
+};
+
+}  // namespace
+
+std::expected<std::unique_ptr<hac::ProcessGroup>, TransportError> open_process_group(
+    ActorSystem& system, ShmOptions options, std::uint32_t index, std::uint32_t size, Duration connect_timeout) {
+  auto owned = std::make_unique<OwnedGroup>();
+  auto t = ShmTransport::open(system, std::move(options));
+  if (!t) return std::unexpected(t.error());
+  owned->transport.emplace(std::move(*t));
+  auto g = ShmProcessGroup::join(*owned->transport, index, size, 1, connect_timeout);
+  if (!g) return std::unexpected(g.error());
+  owned->group = std::move(*g);
+  return owned;
+}
+
 bool ShmProcessGroup::send_control(std::uint32_t to, std::span<const std::byte> bytes) {
   return to < size_ && to != index_ && transport_.send_control(node_of(to), bytes);
 }

@@ -209,6 +209,15 @@ class ShmProcessGroup final : public hac::ProcessGroup {
   std::string error_;
 };
 
+/// Member `index` of a group of `size` over shared memory, in one call: opens a
+/// ShmTransport on `system` (node index + 1) with `options` and joins the group over it. The
+/// returned object owns both and closes the transport when destroyed: destroy it before
+/// `system`. What a process that hosts part of a fleet (hacfrl run --procs, an embedded
+/// robot) needs. Errors as open() and ShmProcessGroup::join().
+std::expected<std::unique_ptr<hac::ProcessGroup>, TransportError> open_process_group(
+    ActorSystem& system, ShmOptions options, std::uint32_t index, std::uint32_t size,
+    Duration connect_timeout = std::chrono::seconds(60));
+
 /// The name of a node's inbox service, as {service, instance, event}: {"hacfrl", fleet,
 /// "node-<id>"}. For tools and tests that publish to an inbox directly. Thread-safe.
 struct InboxName {

@@ -1,0 +1,206 @@
+// Lockstep virtual time across actor systems (ActorSystem::join_group): actors spread over
+// two or three systems, each run on its own thread and agreeing on every epoch through an
+// in-memory ProcessGroup, with envelopes over the LoopbackNetwork, see exactly what they see
+// when all of them live in one system.
+#include "hac/runtime/process_group.hpp"
+
+#include <gtest/gtest.h>
+
+#include <condition_variable>
+#include <cstring>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "hac/runtime/actor_system.hpp"
+#include "hac/runtime/transport.hpp"
+
+namespace hac {
+namespace {
+
+using namespace std::chrono_literals;
+
+struct Hop {
+  static constexpr std::string_view hac_type_name = "test.lockstep.Hop";
+  std::uint32_t hops_left;
+  std::uint64_t value;
+};
+
+/// Forwards each hop to a peer chosen by ctx.rng(), after a random delay (0 to 3 ms, and
+/// sometimes none: the 1 us minimum); keeps a digest of what it saw and when.
+struct Walker {
+  using Handles = hac::Handles<Hop>;
+  const std::vector<ActorRef>* peers;
+  std::uint64_t* digest;
+  void on(Context& ctx, const Hop& h) {
+    *digest = *digest * 1099511628211ull + h.value + static_cast<std::uint64_t>(ctx.now().count());
+    if (h.hops_left == 0) return;
+    SplitMix64 rng = ctx.rng();
+    const ActorRef to = (*peers)[rng.below(peers->size())];
+    const auto delay = rng.below(4) == 0 ? Duration::zero() : Duration{static_cast<std::int64_t>(rng.below(3000)) * 1000};
+    ctx.send_after(delay, to, Hop{h.hops_left - 1, h.value * 7 + rng.below(100)});
+  }
+};
+
+/// The members' shared mailboxes of control messages.
+struct Hub {
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::deque<std::vector<std::byte>>> queues;
+  bool broken = false;  // a member left: everyone's waits fail
+};
+
+class MemoryGroup final : public ProcessGroup {
+ public:
+  MemoryGroup(Hub& hub, std::uint32_t index, std::uint32_t size) : hub_(hub), index_(index), size_(size) {}
+  std::uint32_t index() const override { return index_; }
+  std::uint32_t size() const override { return size_; }
+  NodeId node_of(std::uint32_t i) const override { return static_cast<NodeId>(i + 1); }
+  bool send_control(std::uint32_t to, std::span<const std::byte> bytes) override {
+    std::lock_guard lock(hub_.mutex);
+    hub_.queues[{index_, to}].emplace_back(bytes.begin(), bytes.end());
+    hub_.cv.notify_all();
+    return true;
+  }
+  std::expected<std::vector<std::byte>, std::string> receive_control(std::uint32_t from) override {
+    std::unique_lock lock(hub_.mutex);
+    auto& q = hub_.queues[{from, index_}];
+    if (!hub_.cv.wait_for(lock, 20s, [&] { return !q.empty() || hub_.broken; }) || q.empty())
+      return std::unexpected("member " + std::to_string(from) + " is gone");
+    auto m = std::move(q.front());
+    q.pop_front();
+    return m;
+  }
+  std::optional<std::int64_t> agree_next(std::int64_t proposal) override {
+    if (fail_at_round_ == round_) {
+      error_ = "told to fail";
+      std::lock_guard lock(hub_.mutex);
+      hub_.broken = true;
+      hub_.cv.notify_all();
+      return std::nullopt;
+    }
+    const auto bytes = std::as_bytes(std::span(&proposal, 1));
+    for (std::uint32_t i = 0; i < size_; ++i)
+      if (i != index_) send_control(i, bytes);
+    std::int64_t best = proposal;
+    for (std::uint32_t i = 0; i < size_; ++i) {
+      if (i == index_) continue;
+      auto m = receive_control(i);
+      if (!m) {
+        error_ = m.error();
+        return std::nullopt;
+      }
+      std::int64_t theirs = 0;
+      std::memcpy(&theirs, m->data(), sizeof theirs);
+      best = std::min(best, theirs);
+    }
+    ++round_;
+    return best;
+  }
+  std::string error() const override { return error_; }
+  std::uint64_t rounds() const override { return round_; }
+  std::uint64_t fail_at_round_ = UINT64_MAX;
+
+ private:
+  Hub& hub_;
+  std::uint32_t index_, size_;
+  std::uint64_t round_ = 0;
+  std::string error_;
+};
+
+constexpr std::uint32_t actors = 60;
+
+struct Outcome {
+  std::vector<std::uint64_t> digests;  // per actor
+  std::uint64_t trace_hash = 0;        // summed over the systems
+  std::uint64_t delivered = 0;
+};
+
+/// Runs the walkers on `members` systems (walker i on system i % members) with
+/// `workers` threads each, until 200 ms in steps of `step`.
+Outcome run_walkers(std::uint32_t members, unsigned workers, Duration step) {
+  std::vector<std::unique_ptr<ActorSystem>> systems;
+  for (std::uint32_t m = 0; m < members; ++m)
+    systems.push_back(std::make_unique<ActorSystem>(SystemConfig{.mode = ClockMode::virtual_,
+                                                                 .workers = workers,
+                                                                 .node = static_cast<NodeId>(m + 1),
+                                                                 .seed = 42,
+                                                                 .parallel_threshold = 4}));
+  LoopbackNetwork net;
+  Hub hub;
+  std::vector<std::unique_ptr<MemoryGroup>> groups;
+  if (members > 1) {
+    for (std::uint32_t m = 0; m < members; ++m) {
+      net.join(*systems[m]);
+      groups.push_back(std::make_unique<MemoryGroup>(hub, m, members));
+      systems[m]->join_group(groups[m].get());
+    }
+  }
+  Outcome out;
+  out.digests.assign(actors, 0);
+  std::vector<ActorRef> refs(actors);
+  for (std::uint32_t i = 0; i < actors; ++i)
+    refs[i] = systems[i % members]->spawn_with<Walker>(SpawnOptions{1000 + i}, &refs, &out.digests[i]);
+  // Tokens from outside, each to a local actor.
+  for (std::uint32_t i = 0; i < actors; ++i) systems[i % members]->send(refs[i], Hop{60, i});
+  std::vector<std::thread> threads;
+  std::vector<bool> failed(members, false);
+  for (std::uint32_t m = 0; m < members; ++m) {
+    threads.emplace_back([&, m] {
+      for (Duration t = step; t <= 200ms; t += step)
+        if (systems[m]->run(Time{t}).group_failed) {
+          failed[m] = true;
+          return;
+        }
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (std::uint32_t m = 0; m < members; ++m) {
+    EXPECT_FALSE(failed[m]) << "member " << m;
+    out.trace_hash += systems[m]->trace_hash();
+    out.delivered += systems[m]->stats().delivered;
+  }
+  for (auto& s : systems) s->join_group(nullptr);
+  return out;
+}
+
+TEST(Lockstep, TwoAndThreeSystemsSeeWhatOneSystemSees) {
+  const Outcome one = run_walkers(1, 1, 200ms);
+  ASSERT_EQ(one.delivered, actors * 61u);  // every hop delivered, none lost
+  for (std::uint32_t members : {2u, 3u}) {
+    const Outcome split = run_walkers(members, 1, 200ms);
+    EXPECT_EQ(split.digests, one.digests) << members << " systems";
+    EXPECT_EQ(split.trace_hash, one.trace_hash) << members << " systems";
+    EXPECT_EQ(split.delivered, one.delivered) << members << " systems";
+  }
+}
+
+TEST(Lockstep, SameWithSeveralWorkersAndManyShortRuns) {
+  const Outcome one = run_walkers(1, 1, 200ms);
+  const Outcome split = run_walkers(2, 2, 7ms);  // runs end between epochs, threads race
+  EXPECT_EQ(split.digests, one.digests);
+  EXPECT_EQ(split.trace_hash, one.trace_hash);
+}
+
+TEST(Lockstep, ABrokenGroupEndsTheRunAndSaysSo) {
+  ActorSystem a(SystemConfig{.mode = ClockMode::virtual_, .workers = 1, .node = 1});
+  Hub hub;
+  MemoryGroup g(hub, 0, 2);
+  g.fail_at_round_ = 0;
+  a.join_group(&g);
+  std::vector<ActorRef> refs(1);
+  std::uint64_t digest = 0;
+  refs[0] = a.spawn<Walker>(&refs, &digest);
+  a.send(refs[0], Hop{5, 1});
+  const RunSummary r = a.run(Time{1s});
+  EXPECT_TRUE(r.group_failed);
+  EXPECT_FALSE(r.quiescent);
+  EXPECT_EQ(g.error(), "told to fail");
+  EXPECT_EQ(digest, 0u);  // nothing ran
+  a.join_group(nullptr);
+}
+
+}  // namespace
+}  // namespace hac
