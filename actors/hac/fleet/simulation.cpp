@@ -316,7 +316,13 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     auto g = hooks.join_group(sys);
     if (!g) return std::unexpected(RunError{false, "procs: " + g.error()});
     group = std::move(*g);
-    sys.join_group(group.get());
+    // Over the radio every message between actors takes at least latency_min (the greedy
+    // and optimal dispatchers talk to robots directly): the members need not agree on every
+    // epoch, only every latency_min (less 2 ns for the rounding of delays to ns).
+    const bool radio_only = cfg.network.enabled && cfg.allocator == AllocatorKind::hacfrl;
+    const auto lookahead = std::chrono::nanoseconds(
+        radio_only ? std::max<std::int64_t>(0, static_cast<std::int64_t>(std::floor(cfg.network.latency_min * 1e9)) - 2) : 0);
+    sys.join_group(group.get(), lookahead);
   }
   Split split{group.get(), world.zone_count(), &world, {}};
   if (!hooks.embedded.empty()) {

@@ -401,6 +401,8 @@ struct ActorSystem::Impl {
   /// Lockstep with other processes (join_group), and the earliest delivery time of the
   /// envelopes sent to them since the last agreement.
   ProcessGroup* group = nullptr;
+  std::int64_t lookahead = 0;            // ns (join_group)
+  std::int64_t window_end = INT64_MIN;   // epochs before it need no agreement
   std::atomic<std::int64_t> remote_min{INT64_MAX};
   bool group_failed = false;
 
@@ -1276,8 +1278,34 @@ void ActorSystem::coordinate_group() {
     }
     return INT64_MAX;
   };
+  // Inside the window of this run's last agreement nothing from another member can arrive
+  // (everything they send is due `lookahead` later): run on without agreeing.
+  const std::int64_t next = front();
+  if (next < im.window_end && Time{next} <= im.run_until) {
+    im.epoch_done = false;
+    auto it = im.calendar.begin();
+    for (ActorCell* c : it->second) {
+      std::int64_t expected = next;
+      if (c->next_due.compare_exchange_strong(expected, INT64_MAX, std::memory_order_acq_rel)) im.due.push_back(c);
+    }
+    im.calendar.erase(it);
+    im.epoch_time.store(next, std::memory_order_relaxed);
+    im.virtual_clock.advance_to(Time{next});
+    im.epochs.fetch_add(1, std::memory_order_relaxed);
+    ++im.run_epochs;
+    im.due_next.store(0, std::memory_order_relaxed);
+    im.due_chunk = std::max<std::size_t>(1, im.due.size() / (workers_.size() * 8));
+    return;
+  }
+  // The window reaches past this run and nothing local is left in the run: every member is in
+  // the same position (the window and `until` are the same for all), so all return.
+  if (Time{im.window_end} > im.run_until && Time{next} > im.run_until) {
+    im.epoch_done = true;
+    im.quiescent = false;
+    return;
+  }
   // acq_rel: the workers' min updates happened before the epoch's join.
-  const std::int64_t proposal = std::min(front(), im.remote_min.exchange(INT64_MAX, std::memory_order_acq_rel));
+  const std::int64_t proposal = std::min(next, im.remote_min.exchange(INT64_MAX, std::memory_order_acq_rel));
   const std::optional<std::int64_t> agreed = im.group->agree_next(proposal);
   im.epoch_done = true;
   im.quiescent = false;
@@ -1293,6 +1321,7 @@ void ActorSystem::coordinate_group() {
     im.quiescent = true;
     return;
   }
+  im.window_end = t > INT64_MAX - im.lookahead ? INT64_MAX : t + im.lookahead;
   if (Time{t} > im.run_until) return;
   const std::int64_t local = front();
   if (local < t) {
@@ -1317,7 +1346,11 @@ void ActorSystem::coordinate_group() {
   im.due_chunk = std::max<std::size_t>(1, im.due.size() / (workers_.size() * 8));
 }
 
-void ActorSystem::join_group(ProcessGroup* group) { impl_->group = group; }
+void ActorSystem::join_group(ProcessGroup* group, Duration lookahead) {
+  impl_->group = group;
+  impl_->lookahead = std::max<std::int64_t>(0, lookahead.count());
+  impl_->window_end = INT64_MIN;
+}
 
 void ActorSystem::virtual_work(Worker& w) {
   Impl& im = *impl_;
@@ -1408,6 +1441,9 @@ RunSummary ActorSystem::run(Time until) {
   Impl& im = *impl_;
   im.run_until = until;
   im.run_epochs = 0;
+  // A window ends with its run: between runs the owner may send mail from outside (due at
+  // once) that the last agreement did not know of.
+  im.window_end = INT64_MIN;
   im.epoch_done = false;
   im.running.store(true, std::memory_order_relaxed);
   Worker& w0 = *workers_[0];
@@ -1530,6 +1566,11 @@ void ActorSystem::send_remote(MailNode* n, Duration delay) {
   if (config_.mode == ClockMode::virtual_) {
     n->time = (now() + std::max(delay, config_.min_delay)).count();
     if (impl_->group) {
+      if (n->time < now().count() + impl_->lookahead) {
+        spdlog::critical("{}: {} to node {} is due {} ns after it is sent, less than the group's lookahead of {} ns",
+                         config_.name, n->meta->name, n->to.node(), n->time - now().count(), impl_->lookahead);
+        std::abort();
+      }
       // relaxed: read by the coordinator after the epoch's join (which orders it).
       std::int64_t cur = impl_->remote_min.load(std::memory_order_relaxed);
       while (n->time < cur && !impl_->remote_min.compare_exchange_weak(cur, n->time, std::memory_order_relaxed)) {

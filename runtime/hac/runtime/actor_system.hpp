@@ -274,9 +274,12 @@ class ActorSystem {
   /// than `until`. Owner-only; not reentrant.
   RunSummary run(Time until = Time::max());
   /// Virtual time: runs in lockstep with the other members of `group` (one system per
-  /// process): every epoch time is agreed with them (see process_group.hpp). Owner-only,
-  /// before the first run(); `group` must outlive the runs. Null leaves the group.
-  void join_group(ProcessGroup* group);
+  /// process): epoch times are agreed with them (see process_group.hpp). With a
+  /// `lookahead` L, every message to another member must be due at least L after it is sent
+  /// (a program error, and the process aborts, if not); then after an agreement on time t
+  /// each member runs its epochs before t + L without agreeing again. Owner-only, before the
+  /// first run(); `group` must outlive the runs. Null leaves the group.
+  void join_group(ProcessGroup* group, Duration lookahead = Duration::zero());
 
   /// Current time of this system's clock.
   Time now() const;

@@ -34,12 +34,14 @@ struct Walker {
   using Handles = hac::Handles<Hop>;
   const std::vector<ActorRef>* peers;
   std::uint64_t* digest;
+  Duration floor{};  ///< every delay at least this (a lookahead for the group)
   void on(Context& ctx, const Hop& h) {
     *digest = *digest * 1099511628211ull + h.value + static_cast<std::uint64_t>(ctx.now().count());
     if (h.hops_left == 0) return;
     SplitMix64 rng = ctx.rng();
     const ActorRef to = (*peers)[rng.below(peers->size())];
-    const auto delay = rng.below(4) == 0 ? Duration::zero() : Duration{static_cast<std::int64_t>(rng.below(3000)) * 1000};
+    const auto delay =
+        floor + (rng.below(4) == 0 ? Duration::zero() : Duration{static_cast<std::int64_t>(rng.below(3000)) * 1000});
     ctx.send_after(delay, to, Hop{h.hops_left - 1, h.value * 7 + rng.below(100)});
   }
 };
@@ -116,11 +118,13 @@ struct Outcome {
   std::vector<std::uint64_t> digests;  // per actor
   std::uint64_t trace_hash = 0;        // summed over the systems
   std::uint64_t delivered = 0;
+  std::uint64_t rounds = 0;            // agreements of member 0
 };
 
 /// Runs the walkers on `members` systems (walker i on system i % members) with
 /// `workers` threads each, until 200 ms in steps of `step`.
-Outcome run_walkers(std::uint32_t members, unsigned workers, Duration step) {
+Outcome run_walkers(std::uint32_t members, unsigned workers, Duration step, Duration floor = Duration::zero(),
+                    Duration lookahead = Duration::zero()) {
   std::vector<std::unique_ptr<ActorSystem>> systems;
   for (std::uint32_t m = 0; m < members; ++m)
     systems.push_back(std::make_unique<ActorSystem>(SystemConfig{.mode = ClockMode::virtual_,
@@ -135,21 +139,21 @@ Outcome run_walkers(std::uint32_t members, unsigned workers, Duration step) {
     for (std::uint32_t m = 0; m < members; ++m) {
       net.join(*systems[m]);
       groups.push_back(std::make_unique<MemoryGroup>(hub, m, members));
-      systems[m]->join_group(groups[m].get());
+      systems[m]->join_group(groups[m].get(), lookahead);
     }
   }
   Outcome out;
   out.digests.assign(actors, 0);
   std::vector<ActorRef> refs(actors);
   for (std::uint32_t i = 0; i < actors; ++i)
-    refs[i] = systems[i % members]->spawn_with<Walker>(SpawnOptions{1000 + i}, &refs, &out.digests[i]);
+    refs[i] = systems[i % members]->spawn_with<Walker>(SpawnOptions{1000 + i}, &refs, &out.digests[i], floor);
   // Tokens from outside, each to a local actor.
   for (std::uint32_t i = 0; i < actors; ++i) systems[i % members]->send(refs[i], Hop{60, i});
   std::vector<std::thread> threads;
   std::vector<bool> failed(members, false);
   for (std::uint32_t m = 0; m < members; ++m) {
     threads.emplace_back([&, m] {
-      for (Duration t = step; t <= 200ms; t += step)
+      for (Duration t = step; t <= 400ms; t += step)
         if (systems[m]->run(Time{t}).group_failed) {
           failed[m] = true;
           return;
@@ -162,6 +166,7 @@ Outcome run_walkers(std::uint32_t members, unsigned workers, Duration step) {
     out.trace_hash += systems[m]->trace_hash();
     out.delivered += systems[m]->stats().delivered;
   }
+  if (!groups.empty()) out.rounds = groups[0]->rounds();
   for (auto& s : systems) s->join_group(nullptr);
   return out;
 }
@@ -182,6 +187,18 @@ TEST(Lockstep, SameWithSeveralWorkersAndManyShortRuns) {
   const Outcome split = run_walkers(2, 2, 7ms);  // runs end between epochs, threads race
   EXPECT_EQ(split.digests, one.digests);
   EXPECT_EQ(split.trace_hash, one.trace_hash);
+}
+
+TEST(Lockstep, ALookaheadSkipsMostAgreementsAndChangesNothing) {
+  // Every hop takes at least 2 ms, so the members may run 2 ms ahead of an agreement.
+  const Outcome one = run_walkers(1, 1, 400ms, 2ms);
+  const Outcome plain = run_walkers(2, 1, 10ms, 2ms);
+  const Outcome ahead = run_walkers(2, 1, 10ms, 2ms, 2ms);
+  ASSERT_EQ(one.delivered, actors * 61u);
+  EXPECT_EQ(plain.digests, one.digests);
+  EXPECT_EQ(ahead.digests, one.digests);
+  EXPECT_EQ(ahead.trace_hash, one.trace_hash);
+  EXPECT_LT(ahead.rounds * 5, plain.rounds) << ahead.rounds << " rounds against " << plain.rounds;
 }
 
 TEST(Lockstep, ABrokenGroupEndsTheRunAndSaysSo) {
