@@ -431,6 +431,9 @@ int run_fleet(const RunOptions& o) {
     }
     members = std::move(*m);
   }
+  // With shared memory in use, SIGINT and SIGTERM stop the run after the current tick: a
+  // process killed inside an iceoryx call can leave RouDi deadlocked (iceoryx issue 1711).
+  if (members_total > 1 || !o.telemetry.empty()) hacfrl_app::stop_at_a_safe_point_on_signals();
   std::unique_ptr<hacfrl_app::TelemetryPublisher> telemetry;
   if (!o.telemetry.empty() && !member) {
     auto t = hacfrl_app::TelemetryPublisher::open(o.telemetry);
@@ -445,6 +448,7 @@ int run_fleet(const RunOptions& o) {
     hac::fleet::ProgressBar bar(mode);
     hac::fleet::RunHooks hooks;
     hooks.phi = phi;
+    hooks.stop_requested = &hacfrl_app::stop_requested();
     if (members_total > 1) {
       hacfrl_app::join_over_shm(hooks, members_total, o.member, group);
       hooks.embedded.assign(o.embed.begin(), o.embed.end());

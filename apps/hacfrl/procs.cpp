@@ -54,8 +54,10 @@ Members& Members::operator=(Members&& o) noexcept {
 }
 
 Members::~Members() {
+  // SIGTERM: each stops after its current tick (or when it finds us gone); wait() kills
+  // those still there after 10 s.
   for (pid_t p : pids_) kill(p, SIGTERM);
-  for (pid_t p : pids_) waitpid(p, nullptr, 0);
+  (void)wait(std::chrono::seconds(10));
 }
 
 std::expected<void, std::string> Members::wait(std::chrono::seconds timeout) {
@@ -84,6 +86,27 @@ std::expected<void, std::string> Members::wait(std::chrono::seconds timeout) {
   pids_.clear();
   if (!first.empty()) return std::unexpected(first);
   return {};
+}
+
+namespace {
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free);  // set from a signal handler
+extern "C" void on_stop_signal(int sig) {
+  if (g_stop.exchange(true)) {  // the second one: do as the default would
+    signal(sig, SIG_DFL);
+    raise(sig);
+  }
+}
+}  // namespace
+
+const std::atomic<bool>& stop_requested() { return g_stop; }
+
+void stop_at_a_safe_point_on_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
 }
 
 void join_over_shm(hac::fleet::RunHooks& hooks, std::uint32_t procs, std::uint32_t index, const std::string& group) {

@@ -7,6 +7,7 @@
 
 #include <sys/types.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <expected>
@@ -36,6 +37,12 @@ class Members {
  private:
   std::vector<pid_t> pids_;
 };
+
+/// Set by SIGINT or SIGTERM once stop_at_a_safe_point_on_signals() ran.
+const std::atomic<bool>& stop_requested();
+/// Installs handlers for SIGINT and SIGTERM that set stop_requested() (the run then ends
+/// after its current tick, closing its shared memory properly); a second signal kills.
+void stop_at_a_safe_point_on_signals();
 
 /// Sets `hooks` up for member `index` of `procs` in the shared-memory group `group`.
 void join_over_shm(hac::fleet::RunHooks& hooks, std::uint32_t procs, std::uint32_t index, const std::string& group);

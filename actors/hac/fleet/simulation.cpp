@@ -629,6 +629,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     if (ran.group_failed) return failed(group->error());
     if (auto e = exchange_tick(k); !e) return failed(e.error());
     world.commit_tick(k);
+    if (hooks.stop_requested && hooks.stop_requested->load(std::memory_order_relaxed))
+      return std::unexpected(RunError{false, "interrupted at tick " + std::to_string(k) + " (signal)"});
     tick_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     const std::uint64_t ended = world.tasks_completed() + world.tasks_expired();
     if (hooks.on_progress && split.leader()) hooks.on_progress(ended, total_tasks, static_cast<double>(k) * dt);

@@ -5,6 +5,7 @@
 /// virtual time tick by tick, committing and validating every tick, until every task has
 /// ended or the configured duration is reached; finally aggregate the results.
 
+#include <atomic>
 #include <cstdint>
 #include <expected>
 #include <functional>
@@ -57,6 +58,9 @@ struct RunHooks {
   /// The body of each robot this process runs (`battery` < 0: full); null: the built-in
   /// SimDriver. An embedded robot's process passes its own.
   std::function<std::unique_ptr<Driver>(World&, RobotId, CellIndex start, double battery)> make_driver;
+  /// Checked after every committed tick: once true, the run stops there with an error (a
+  /// signal handler sets it, so that a process leaves its shared memory at a safe point).
+  const std::atomic<bool>* stop_requested = nullptr;
 };
 
 struct RunOutput {

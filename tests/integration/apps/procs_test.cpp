@@ -44,6 +44,7 @@ class Procs : public ::testing::Test {
     return std::system(cmd.c_str());
   }
   std::string file(const std::string& name) const { return slurp(dir_ / name); }
+  void end_a_member_during_a_run(const char* signal);
 
   std::optional<hac::transport::RoudiGuard> guard_;
   std::filesystem::path dir_;
@@ -80,13 +81,10 @@ TEST_F(Procs, SameResultsWithCrashesComebacksRadioAndDrones) {
   EXPECT_EQ(one, file("f4.json"));
 }
 
-// Not in the default run (opt in: --gtest_also_run_disabled_tests). A member killed while it
-// publishes can die holding iceoryx's ChunkDistributor lock, and RouDi then deadlocks when it
-// cleans up (iceoryx issue 1711, open in 2.0.x): seen once in about ten runs here, and every
-// later shared-memory test on the machine then fails. docs/multiprocess.md, "Failures".
-TEST_F(Procs, DISABLED_AKilledMemberEndsTheRunWithAnErrorNotAHang) {
-  // A long run; once member 1 is up, kill -9 it. Member 0 must notice (its inbox is gone)
-  // and exit 1 naming the member, well within the test's timeout.
+// A member that ends during a run: the others end with an error naming it, not a hang.
+void Procs::end_a_member_during_a_run(const char* signal) {
+  // A long run; once member 1 is up, send it `signal`. Member 0 must notice (its inbox is
+  // gone) and exit 1 naming the member, well within the test's timeout.
   const std::string cmd = "cd '" + dir_.string() + "' && ('" + std::string(HACFRL_BIN) +
                           "' run --robots 400 --tasks 100000 --rate 50 --threads 1 --procs 2 --no-progress "
                           "--output k.json > k.txt 2>&1; echo $? > k.rc) & echo $! > '" + (dir_ / "k.pid").string() + "'";
@@ -103,7 +101,7 @@ TEST_F(Procs, DISABLED_AKilledMemberEndsTheRunWithAnErrorNotAHang) {
   if (member_pid.empty()) std::system(("pkill -P " + file("k.pid")).c_str());
   ASSERT_FALSE(member_pid.empty()) << "member 1 never started: " << file("k.txt");
   std::this_thread::sleep_for(std::chrono::seconds(2));  // into the run
-  ASSERT_EQ(std::system(("kill -9 " + member_pid.substr(0, member_pid.find('\n'))).c_str()), 0);
+  ASSERT_EQ(std::system(("kill -" + std::string(signal) + " " + member_pid.substr(0, member_pid.find('\n'))).c_str()), 0);
   std::string rc;
   for (int i = 0; i < 600 && rc.empty(); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -114,6 +112,17 @@ TEST_F(Procs, DISABLED_AKilledMemberEndsTheRunWithAnErrorNotAHang) {
   EXPECT_EQ(std::stoi(rc), 1) << file("k.txt");
   EXPECT_NE(file("k.txt").find("member 1"), std::string::npos) << file("k.txt");
 }
+
+TEST_F(Procs, ATerminatedMemberEndsTheRunWithAnErrorNotAHang) {
+  // SIGTERM: the member stops after its tick and leaves its shared memory properly.
+  end_a_member_during_a_run("TERM");
+}
+
+// Not in the default run (opt in: --gtest_also_run_disabled_tests). A member killed while it
+// publishes can die holding iceoryx's ChunkDistributor lock, and RouDi then deadlocks when it
+// cleans up (iceoryx issue 1711, open in 2.0.x): seen once in about ten runs here, and every
+// later shared-memory test on the machine then fails. docs/multiprocess.md, "Failures".
+TEST_F(Procs, DISABLED_AKilledMemberEndsTheRunWithAnErrorNotAHang) { end_a_member_during_a_run("KILL"); }
 
 TEST_F(Procs, AnEmbeddedRobotJoinsTheRunAndTheResultsAreTheSame) {
   // Robot 5 runs in examples/embedded_robot, a separate program with its own driver, started
