@@ -338,8 +338,8 @@ bool Robot::can_afford(const TaskInfo& t) const {
   const bool air = class_->aerial;
   const double here = driver_->position();
   (void)here;
-  const std::uint32_t a = w.distance(driver_->position(), t.pickup, air);
-  const std::uint32_t b = w.distance(t.pickup, t.drop, air);
+  const std::uint32_t a = w.distance_once(driver_->position(), t.pickup, air);
+  const std::uint32_t b = w.distance_once(t.pickup, t.drop, air);
   const std::uint32_t c = w.charger_distance(t.drop, air);
   constexpr std::uint32_t far = planning::unreachable_distance;
   if (a == far || b == far || c == far) return false;
@@ -438,7 +438,7 @@ void Robot::on(Context& ctx, const Step& s) {
   if (carrying && current_ && s.tick >= next_energy_check_) {
     next_energy_check_ = s.tick + 8;
     const World& w = *env_.world;
-    const std::uint32_t a = w.distance(driver_->position(), current_->info.drop, class_->aerial);
+    const std::uint32_t a = w.distance_once(driver_->position(), current_->info.drop, class_->aerial);
     const std::uint32_t c = w.charger_distance(current_->info.drop, class_->aerial);
     const double need = move_energy(*class_, a, load_kg_) + class_->energy_per_load + move_energy(*class_, c, 0.0) +
                         env_.auction->battery_reserve * class_->battery_capacity;

@@ -42,6 +42,13 @@ namespace {
 /// Exact distances: a cache hit or miss changes the speed, never the answer.
 class FieldCache {
  public:
+  /// The cached field of `target`, or null.
+  const std::vector<std::uint32_t>* find(const mapping::GridMap& map, CellIndex target) {
+    const auto it = index_.find(Key{&map, target});
+    if (it == index_.end()) return nullptr;
+    order_.splice(order_.begin(), order_, it->second);
+    return &it->second->second;
+  }
   const std::vector<std::uint32_t>& field(const mapping::GridMap& map, CellIndex target) {
     const Key key{&map, target};
     if (auto it = index_.find(key); it != index_.end()) {
@@ -257,6 +264,20 @@ std::uint32_t World::distance(CellIndex from, CellIndex to, bool aerial) const {
   const mapping::GridMap& m = aerial ? *air_map_ : *map_;
   if (from == to) return 0;
   return cache().fields.field(m, to)[from];
+}
+
+std::uint32_t World::distance_once(CellIndex from, CellIndex to, bool aerial) const {
+  const auto& m = aerial ? air_map_ : map_;
+  if (from == to) return 0;
+  ThreadCache& tc = cache();
+  if (const auto* f = tc.fields.find(*m, to)) return (*f)[from];
+  auto& slot = tc.planners[aerial ? 1 : 0];
+  if (!slot) slot = std::make_unique<planning::GridPlanner>(m);
+  // Unit move costs: A*'s shortest path has the length a field would give.
+  const auto d = slot->distance(from, to);
+  if (d) return *d;
+  if (d.error() == planning::PlanError::unreachable) return planning::unreachable_distance;
+  return tc.fields.field(*m, to)[from];  // anything else (not expected): the field decides
 }
 
 std::uint32_t World::charger_distance(CellIndex cell, bool aerial) const {

@@ -155,6 +155,10 @@ class World {
   /// Shortest 4-connected path length from `from` to `to` for a ground (or aerial) robot;
   /// UINT32_MAX if unreachable. Exact (BFS fields cached per thread).
   std::uint32_t distance(CellIndex from, CellIndex to, bool aerial) const;
+  /// The same distance for a query about one robot's own job (its periodic energy checks):
+  /// from the cached field of `to` if there is one, else by one A* search, without building
+  /// a field that nobody else would use (10,000 robots' own targets thrash any field cache).
+  std::uint32_t distance_once(CellIndex from, CellIndex to, bool aerial) const;
   /// Distance to the nearest charger from `cell` (0 on a map without any: robots there never
   /// charge, and planning for it would only refuse every task), and that charger.
   std::uint32_t charger_distance(CellIndex cell, bool aerial) const;
