@@ -7,7 +7,6 @@
 
 #include <cstring>
 #include <filesystem>
-#include <optional>
 #include <thread>
 
 #include <hac/transport/shm_transport.hpp>
@@ -114,10 +113,7 @@ void join_over_shm(hac::fleet::RunHooks& hooks, std::uint32_t procs, std::uint32
   hooks.proc_index = index;
   hooks.join_group = [procs, index, group](hac::ActorSystem& sys)
       -> std::expected<std::unique_ptr<hac::ProcessGroup>, std::string> {
-    // The members take their inbox themselves while they wait for each other; the receive
-    // thread only looks every millisecond (so publishes wake nobody).
-    auto g = hac::transport::open_process_group(
-        sys, {.fleet = group, .receive_poll = std::chrono::milliseconds(1)}, index, procs);
+    auto g = hac::transport::open_process_group(sys, group, index, procs);
     if (!g) return std::unexpected(g.error().message());
     return std::move(*g);
   };

@@ -119,8 +119,7 @@ int main(int argc, char** argv) {
   hooks.proc_index = member;
   hooks.embedded.assign(embed.begin(), embed.end());
   hooks.join_group = [&](hac::ActorSystem& sys) -> std::expected<std::unique_ptr<hac::ProcessGroup>, std::string> {
-    auto g = hac::transport::open_process_group(sys, {.fleet = group, .receive_poll = std::chrono::milliseconds(1)},
-                                                member, total);
+    auto g = hac::transport::open_process_group(sys, group, member, total);
     if (!g) return std::unexpected(g.error().message());
     return std::move(*g);
   };

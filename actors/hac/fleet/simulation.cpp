@@ -178,6 +178,15 @@ class Packer {
     const auto* b = reinterpret_cast<const std::byte*>(&v);
     buf_.insert(buf_.end(), b, b + sizeof(T));
   }
+  /// A count, then (robot, value(robot)) for each of `robots`.
+  template <class F>
+  void put_robots(const std::vector<RobotId>& robots, F&& value) {
+    put(static_cast<std::uint32_t>(robots.size()));
+    for (RobotId r : robots) {
+      put(r);
+      put(value(r));
+    }
+  }
   std::vector<std::byte>& bytes() { return buf_; }
 
  private:
@@ -193,6 +202,20 @@ class Unpacker {
     if (b_.size() - at_ < sizeof(T)) return false;
     std::memcpy(&v, b_.data() + at_, sizeof(T));
     at_ += sizeof(T);
+    return true;
+  }
+  /// Reads what Packer::put_robots wrote, values of type T: each entry that `accept(robot,
+  /// value)` goes to `apply(robot, value)`; false at the first malformed or refused one.
+  template <class T, class Accept, class Apply>
+  bool get_robots(Accept&& accept, Apply&& apply) {
+    std::uint32_t n = 0;
+    if (!get(n)) return false;
+    for (std::uint32_t i = 0; i < n; ++i) {
+      RobotId r = 0;
+      T v{};
+      if (!get(r) || !get(v) || !accept(r, v)) return false;
+      apply(r, v);
+    }
     return true;
   }
   bool done() const { return at_ == b_.size(); }
@@ -240,6 +263,21 @@ struct Split {
     for (std::size_t at = first; at < bytes.size(); at += piece)
       if (!group->send_control(to, bytes.subspan(at, std::min(piece, bytes.size() - at)))) return false;
     return true;
+  }
+  /// Sends `bytes` to every other member, then hands each one's message (in member order) to
+  /// `read(member, unpacker)`: an error if a member is gone, or if `read` refuses its
+  /// message or leaves part of it unread ("member q " + `what`).
+  template <class Read>
+  std::expected<void, std::string> exchange(std::span<const std::byte> bytes, const std::string& what, Read&& read) const {
+    if (auto b = broadcast(bytes); !b) return b;
+    for (std::uint32_t q = 0; q < procs(); ++q) {
+      if (q == me()) continue;
+      auto in = receive(q);
+      if (!in) return std::unexpected(in.error());
+      Unpacker u(*in);
+      if (!read(q, u) || !u.done()) return std::unexpected("member " + std::to_string(q) + " " + what);
+    }
+    return {};
   }
   std::expected<void, std::string> broadcast(std::span<const std::byte> bytes) const {
     for (std::uint32_t q = 0; q < procs(); ++q)
@@ -395,22 +433,16 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     };
     Packer out;
     walk(split.me(), [&](auto get, auto) { out.put(get().bits()); });
-    if (auto b = split.broadcast(out.bytes()); !b) return b;
-    for (std::uint32_t q = 0; q < split.procs(); ++q) {
-      if (q == split.me()) continue;
-      auto in = split.receive(q);
-      if (!in) return std::unexpected(in.error());
-      Unpacker u(*in);
-      bool ok = true;
-      walk(q, [&](auto, auto set) {
-        std::uint64_t bits = 0;
-        ok = ok && u.get(bits);
-        if (ok) set(ActorRef::from_bits(bits));
-      });
-      if (!ok || !u.done())
-        return std::unexpected("member " + std::to_string(q) + " runs a different fleet (its directory does not match)");
-    }
-    return {};
+    return split.exchange(out.bytes(), "runs a different fleet (its directory does not match)",
+                          [&](std::uint32_t q, Unpacker& u) {
+                            bool ok = true;
+                            walk(q, [&](auto, auto set) {
+                              std::uint64_t bits = 0;
+                              ok = ok && u.get(bits);
+                              if (ok) set(ActorRef::from_bits(bits));
+                            });
+                            return ok;
+                          });
   };
   if (auto d = exchange_directory(false); !d) return failed(d.error());
 
@@ -510,36 +542,17 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   auto exchange_respawned = [&]() -> std::expected<void, std::string> {
     if (!group || (respawned.empty() && !others_respawned)) return {};
     Packer out;
-    out.put(static_cast<std::uint32_t>(respawned.size()));
-    for (RobotId r : respawned) {
-      out.put(r);
-      out.put(world.robot_ref(r).bits());
-    }
-    if (auto b = split.broadcast(out.bytes()); !b) return b;
-    for (std::uint32_t q = 0; q < split.procs(); ++q) {
-      if (q == split.me()) continue;
-      auto in = split.receive(q);
-      if (!in) return std::unexpected(in.error());
-      Unpacker u(*in);
-      std::uint32_t n = 0;
-      bool ok = u.get(n);
-      for (std::uint32_t i = 0; ok && i < n; ++i) {
-        RobotId r = 0;
-        std::uint64_t bits = 0;
-        ok = u.get(r) && u.get(bits) && r < cfg.robots && split.robot_owner(r) == q;
-        if (ok) world.set_robot_ref(r, ActorRef::from_bits(bits));
-      }
-      if (!ok || !u.done()) return std::unexpected("member " + std::to_string(q) + " sent a malformed list of robots");
-    }
-    return {};
+    out.put_robots(respawned, [&](RobotId r) { return world.robot_ref(r).bits(); });
+    return split.exchange(out.bytes(), "sent a malformed list of robots", [&](std::uint32_t q, Unpacker& u) {
+      return u.get_robots<std::uint64_t>(
+          [&](RobotId r, std::uint64_t) { return r < cfg.robots && split.robot_owner(r) == q; },
+          [&](RobotId r, std::uint64_t bits) { world.set_robot_ref(r, ActorRef::from_bits(bits)); });
+    });
   };
   // ... and after each tick's run, before it is committed: where our robots' bodies go, the
   // records that changed, and our counters, so that every process commits the same tick.
   auto exchange_tick = [&](std::uint64_t tick) -> std::expected<void, std::string> {
     if (!group) return {};
-    Packer out;
-    out.put(tick);
-    out.put(world.local_counters());
     std::vector<RobotId> moved, changed, changed_failure;
     for (RobotId r = 0; r < cfg.robots; ++r) {
       // Failure records are written by the robot's monitor, its home zone's edge server.
@@ -550,61 +563,27 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       if (world.pending_position(r) != world.position(r)) moved.push_back(r);
       if (std::memcmp(&sent_robot[r], &world.robot_record(r), sizeof(RobotRecord)) != 0) changed.push_back(r);
     }
-    out.put(static_cast<std::uint32_t>(moved.size()));
-    for (RobotId r : moved) {
-      out.put(r);
-      out.put(world.pending_position(r));
-    }
-    out.put(static_cast<std::uint32_t>(changed.size()));
-    for (RobotId r : changed) {
-      out.put(r);
-      out.put(world.robot_record(r));
-      sent_robot[r] = world.robot_record(r);
-    }
-    out.put(static_cast<std::uint32_t>(changed_failure.size()));
-    for (RobotId r : changed_failure) {
-      out.put(r);
-      out.put(world.failure_record(r));
-      sent_failure[r] = world.failure_record(r);
-    }
-    if (auto b = split.broadcast(out.bytes()); !b) return b;
+    Packer out;
+    out.put(tick);
+    out.put(world.local_counters());
+    out.put_robots(moved, [&](RobotId r) { return world.pending_position(r); });
+    out.put_robots(changed, [&](RobotId r) { return sent_robot[r] = world.robot_record(r); });
+    out.put_robots(changed_failure, [&](RobotId r) { return sent_failure[r] = world.failure_record(r); });
     World::Counters others{};
-    for (std::uint32_t q = 0; q < split.procs(); ++q) {
-      if (q == split.me()) continue;
-      auto in = split.receive(q);
-      if (!in) return std::unexpected(in.error());
-      Unpacker u(*in);
+    auto read = [&](std::uint32_t q, Unpacker& u) {
       std::uint64_t their_tick = 0;
       World::Counters theirs{};
-      bool ok = u.get(their_tick) && their_tick == tick && u.get(theirs);
+      if (!u.get(their_tick) || their_tick != tick || !u.get(theirs)) return false;
       for (std::size_t i = 0; i < others.size(); ++i) others[i] += theirs[i];
-      auto owned = [&](RobotId r) { return r < cfg.robots && split.robot_owner(r) == q; };
-      auto monitored = [&](RobotId r) { return r < cfg.robots && split.owner(world.home_zone(r)) == q; };
-      std::uint32_t n = 0;
-      ok = ok && u.get(n);
-      for (std::uint32_t i = 0; ok && i < n; ++i) {
-        RobotId r = 0;
-        CellIndex c = 0;
-        ok = u.get(r) && u.get(c) && owned(r) && c < map.size();
-        if (ok) world.move_body(r, c);
-      }
-      ok = ok && u.get(n);
-      for (std::uint32_t i = 0; ok && i < n; ++i) {
-        RobotId r = 0;
-        RobotRecord rec;
-        ok = u.get(r) && u.get(rec) && owned(r);
-        if (ok) world.set_robot_record(r, rec);
-      }
-      ok = ok && u.get(n);
-      for (std::uint32_t i = 0; ok && i < n; ++i) {
-        RobotId r = 0;
-        FailureRecord rec;
-        ok = u.get(r) && u.get(rec) && monitored(r);
-        if (ok) world.set_failure_record(r, rec);
-      }
-      if (!ok || !u.done())
-        return std::unexpected("member " + std::to_string(q) + " sent a malformed tick " + std::to_string(tick));
-    }
+      auto owned = [&](RobotId r, const auto&) { return r < cfg.robots && split.robot_owner(r) == q; };
+      auto monitored = [&](RobotId r, const auto&) { return r < cfg.robots && split.owner(world.home_zone(r)) == q; };
+      return u.get_robots<CellIndex>([&](RobotId r, CellIndex c) { return owned(r, c) && c < map.size(); },
+                                     [&](RobotId r, CellIndex c) { world.move_body(r, c); }) &&
+             u.get_robots<RobotRecord>(owned, [&](RobotId r, const RobotRecord& rec) { world.set_robot_record(r, rec); }) &&
+             u.get_robots<FailureRecord>(monitored,
+                                         [&](RobotId r, const FailureRecord& rec) { world.set_failure_record(r, rec); });
+    };
+    if (auto e = split.exchange(out.bytes(), "sent a malformed tick " + std::to_string(tick), read); !e) return e;
     world.set_other_counters(others);
     return {};
   };

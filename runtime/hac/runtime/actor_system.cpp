@@ -1248,17 +1248,29 @@ void ActorSystem::coordinate() noexcept {
       im.quiescent = false;
       return;
     }
-    const std::int64_t t = it->first;
-    for (ActorCell* c : it->second) {
-      std::int64_t expected = t;
-      // Claim: a cell appears once per epoch even if registered several times.
-      if (c->next_due.compare_exchange_strong(expected, INT64_MAX, std::memory_order_acq_rel))
-        im.due.push_back(c);
-    }
-    im.calendar.erase(it);
-    im.epoch_time.store(t, std::memory_order_relaxed);
+    claim_front();
   }
-  im.virtual_clock.advance_to(Time{im.epoch_time.load(std::memory_order_relaxed)});
+  open_epoch(im.epoch_time.load(std::memory_order_relaxed));
+}
+
+void ActorSystem::claim_front() {
+  Impl& im = *impl_;
+  auto it = im.calendar.begin();
+  const std::int64_t t = it->first;
+  for (ActorCell* c : it->second) {
+    std::int64_t expected = t;
+    // Claim: a cell appears once per epoch even if registered several times.
+    if (c->next_due.compare_exchange_strong(expected, INT64_MAX, std::memory_order_acq_rel)) im.due.push_back(c);
+  }
+  im.calendar.erase(it);
+  im.epoch_time.store(t, std::memory_order_relaxed);
+}
+
+void ActorSystem::open_epoch(std::int64_t t) {
+  Impl& im = *impl_;
+  im.epoch_done = false;
+  im.epoch_time.store(t, std::memory_order_relaxed);
+  im.virtual_clock.advance_to(Time{t});
   im.epochs.fetch_add(1, std::memory_order_relaxed);
   ++im.run_epochs;
   im.due_next.store(0, std::memory_order_relaxed);
@@ -1282,19 +1294,8 @@ void ActorSystem::coordinate_group() {
   // (everything they send is due `lookahead` later): run on without agreeing.
   const std::int64_t next = front();
   if (next < im.window_end && Time{next} <= im.run_until) {
-    im.epoch_done = false;
-    auto it = im.calendar.begin();
-    for (ActorCell* c : it->second) {
-      std::int64_t expected = next;
-      if (c->next_due.compare_exchange_strong(expected, INT64_MAX, std::memory_order_acq_rel)) im.due.push_back(c);
-    }
-    im.calendar.erase(it);
-    im.epoch_time.store(next, std::memory_order_relaxed);
-    im.virtual_clock.advance_to(Time{next});
-    im.epochs.fetch_add(1, std::memory_order_relaxed);
-    ++im.run_epochs;
-    im.due_next.store(0, std::memory_order_relaxed);
-    im.due_chunk = std::max<std::size_t>(1, im.due.size() / (workers_.size() * 8));
+    claim_front();
+    open_epoch(next);
     return;
   }
   // The window reaches past this run and nothing local is left in the run: every member is in
@@ -1328,22 +1329,8 @@ void ActorSystem::coordinate_group() {
     spdlog::critical("{}: lockstep broken: local mail at {} ns before the agreed epoch {} ns", config_.name, local, t);
     std::abort();
   }
-  if (local == t) {
-    auto it = im.calendar.begin();
-    for (ActorCell* c : it->second) {
-      std::int64_t expected = t;
-      if (c->next_due.compare_exchange_strong(expected, INT64_MAX, std::memory_order_acq_rel)) im.due.push_back(c);
-    }
-    im.calendar.erase(it);
-  }
-  // Possibly an empty epoch here: some other member has mail at t.
-  im.epoch_done = false;
-  im.epoch_time.store(t, std::memory_order_relaxed);
-  im.virtual_clock.advance_to(Time{t});
-  im.epochs.fetch_add(1, std::memory_order_relaxed);
-  ++im.run_epochs;
-  im.due_next.store(0, std::memory_order_relaxed);
-  im.due_chunk = std::max<std::size_t>(1, im.due.size() / (workers_.size() * 8));
+  if (local == t) claim_front();
+  open_epoch(t);  // possibly an empty epoch here: some other member has mail at t
 }
 
 void ActorSystem::join_group(ProcessGroup* group, Duration lookahead) {

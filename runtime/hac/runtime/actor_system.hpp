@@ -369,6 +369,10 @@ class ActorSystem {
   void coordinate() noexcept;
   void merge_registrations();
   void coordinate_group();
+  /// Claims the cells of the calendar's earliest entry (a cell once) for the next epoch.
+  void claim_front();
+  /// Starts the epoch at `t`: clock, counters, the workers' share of the due list.
+  void open_epoch(std::int64_t t);
   void virtual_work(detail::Worker& w);
   void run_virtual(detail::Worker& w, detail::ActorCell* c, std::int64_t t);
   void virtual_helper_loop(detail::Worker& w);

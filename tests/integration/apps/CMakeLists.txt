@@ -10,15 +10,6 @@ find_package(nlohmann_json 3 REQUIRED)
 target_compile_definitions(hacfrl_telemetry_tests PRIVATE HACFRL_BIN="$<TARGET_FILE:hacfrl>"
                                                           FLEET_MONITOR_BIN="$<TARGET_FILE:fleet_monitor>")
 add_dependencies(hacfrl_telemetry_tests hacfrl fleet_monitor)
-# Share the RouDi of the transport tests' CTest fixture (tests/integration/transport), so that
-# no test starts or stops a RouDi another test is using.
-set(_telemetry_fixture ${CMAKE_CURRENT_BINARY_DIR}/telemetry_roudi_fixture.cmake)
-file(WRITE ${_telemetry_fixture}
-  "if(hacfrl_telemetry_tests_TESTS)\n"
-  "  set_tests_properties(\${hacfrl_telemetry_tests_TESTS} PROPERTIES FIXTURES_REQUIRED hac_roudi)\n"
-  "endif()\n")
-set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_telemetry_fixture})
-
 # `hacfrl run --procs N`: one fleet over N processes, identical results (starts its members
 # and, through RoudiGuard, shares the fixture's RouDi).
 hac_add_gtest(hacfrl_procs_tests
@@ -29,9 +20,16 @@ hac_add_gtest(hacfrl_procs_tests
 target_compile_definitions(hacfrl_procs_tests PRIVATE HACFRL_BIN="$<TARGET_FILE:hacfrl>"
                                                        EMBEDDED_ROBOT_BIN="$<TARGET_FILE:embedded_robot>")
 add_dependencies(hacfrl_procs_tests hacfrl embedded_robot)
-set(_procs_fixture ${CMAKE_CURRENT_BINARY_DIR}/procs_roudi_fixture.cmake)
-file(WRITE ${_procs_fixture}
-  "if(hacfrl_procs_tests_TESTS)\n"
-  "  set_tests_properties(\${hacfrl_procs_tests_TESTS} PROPERTIES FIXTURES_REQUIRED hac_roudi)\n"
-  "endif()\n")
-set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_procs_fixture})
+
+# Both suites share the RouDi of the transport tests' CTest fixture (tests/integration/
+# transport), so that no test starts or stops a RouDi another test is using. (gtest_discover
+# fills <target>_TESTS at test time, hence an include file.)
+set(_apps_fixture ${CMAKE_CURRENT_BINARY_DIR}/apps_roudi_fixture.cmake)
+file(WRITE ${_apps_fixture} "")
+foreach(_suite hacfrl_telemetry_tests hacfrl_procs_tests)
+  file(APPEND ${_apps_fixture}
+    "if(${_suite}_TESTS)\n"
+    "  set_tests_properties(\${${_suite}_TESTS} PROPERTIES FIXTURES_REQUIRED hac_roudi)\n"
+    "endif()\n")
+endforeach()
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_apps_fixture})

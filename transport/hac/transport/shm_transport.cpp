@@ -891,9 +891,9 @@ class OwnedGroup final : public hac::ProcessGroup {
 }  // namespace
 
 std::expected<std::unique_ptr<hac::ProcessGroup>, TransportError> open_process_group(
-    ActorSystem& system, ShmOptions options, std::uint32_t index, std::uint32_t size, Duration connect_timeout) {
+    ActorSystem& system, const std::string& fleet, std::uint32_t index, std::uint32_t size, Duration connect_timeout) {
   auto owned = std::make_unique<OwnedGroup>();
-  auto t = ShmTransport::open(system, std::move(options));
+  auto t = ShmTransport::open(system, {.fleet = fleet, .receive_poll = std::chrono::milliseconds(1)});
   if (!t) return std::unexpected(t.error());
   owned->transport.emplace(std::move(*t));
   auto g = ShmProcessGroup::join(*owned->transport, index, size, 1, connect_timeout);

@@ -210,12 +210,15 @@ class ShmProcessGroup final : public hac::ProcessGroup {
 };
 
 /// Member `index` of a group of `size` over shared memory, in one call: opens a
-/// ShmTransport on `system` (node index + 1) with `options` and joins the group over it. The
-/// returned object owns both and closes the transport when destroyed: destroy it before
-/// `system`. What a process that hosts part of a fleet (hacfrl run --procs, an embedded
-/// robot) needs. Errors as open() and ShmProcessGroup::join().
+/// ShmTransport on `system` (node index + 1) in fleet `fleet` and joins the group over it.
+/// The members take their inbox themselves while they wait for each other
+/// (receive_control), so the transport's receive thread only looks every millisecond
+/// (receive_poll) and publishes wake nobody. The returned object owns both and closes the
+/// transport when destroyed: destroy it before `system`. What a process that hosts part of
+/// a fleet (hacfrl run --procs, an embedded robot) needs. Errors as open() and
+/// ShmProcessGroup::join().
 std::expected<std::unique_ptr<hac::ProcessGroup>, TransportError> open_process_group(
-    ActorSystem& system, ShmOptions options, std::uint32_t index, std::uint32_t size,
+    ActorSystem& system, const std::string& fleet, std::uint32_t index, std::uint32_t size,
     Duration connect_timeout = std::chrono::seconds(60));
 
 /// The name of a node's inbox service, as {service, instance, event}: {"hacfrl", fleet,
