@@ -3,6 +3,7 @@ hac_add_module(runtime
   SOURCES
     hac/runtime/actor_system.cpp
     hac/runtime/message_pool.cpp
+    hac/runtime/process_group.cpp
   PUBLIC_DEPS Threads::Threads spdlog::spdlog)
 
 # Test support (the deterministic fixture); links GoogleTest, so only tests use it.

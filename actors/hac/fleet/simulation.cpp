@@ -253,51 +253,19 @@ struct Split {
   }
   bool leader() const { return me() == 0; }
 
-  static constexpr std::size_t piece = 512 * 1024;
-  bool send(std::uint32_t to, std::span<const std::byte> bytes) const {
-    Packer head;
-    head.put(static_cast<std::uint64_t>(bytes.size()));
-    const std::size_t first = std::min(bytes.size(), piece);
-    head.bytes().insert(head.bytes().end(), bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(first));
-    if (!group->send_control(to, head.bytes())) return false;
-    for (std::size_t at = first; at < bytes.size(); at += piece)
-      if (!group->send_control(to, bytes.subspan(at, std::min(piece, bytes.size() - at)))) return false;
-    return true;
-  }
   /// Sends `bytes` to every other member, then hands each one's message (in member order) to
-  /// `read(member, unpacker)`: an error if a member is gone, or if `read` refuses its
-  /// message or leaves part of it unread ("member q " + `what`).
+  /// `read(member, unpacker)`: an error if the group broke, or if `read` refuses a message or
+  /// leaves part of it unread ("member q " + `what`). A lost member sends nothing.
   template <class Read>
   std::expected<void, std::string> exchange(std::span<const std::byte> bytes, const std::string& what, Read&& read) const {
-    if (auto b = broadcast(bytes); !b) return b;
+    auto got = group->exchange(bytes);
+    if (!got) return std::unexpected(group->error());
     for (std::uint32_t q = 0; q < procs(); ++q) {
-      if (q == me()) continue;
-      auto in = receive(q);
-      if (!in) return std::unexpected(in.error());
-      Unpacker u(*in);
+      if (q == me() || !(*got)[q]) continue;
+      Unpacker u(*(*got)[q]);
       if (!read(q, u) || !u.done()) return std::unexpected("member " + std::to_string(q) + " " + what);
     }
     return {};
-  }
-  std::expected<void, std::string> broadcast(std::span<const std::byte> bytes) const {
-    for (std::uint32_t q = 0; q < procs(); ++q)
-      if (q != me() && !send(q, bytes)) return std::unexpected("process group member " + std::to_string(q) + " is gone");
-    return {};
-  }
-  std::expected<std::vector<std::byte>, std::string> receive(std::uint32_t from) const {
-    auto m = group->receive_control(from);
-    if (!m) return std::unexpected(m.error());
-    std::uint64_t total = 0;
-    if (m->size() < sizeof total) return std::unexpected("process group member " + std::to_string(from) + ": short message");
-    std::memcpy(&total, m->data(), sizeof total);
-    std::vector<std::byte> out(m->begin() + sizeof total, m->end());
-    while (out.size() < total) {
-      auto more = group->receive_control(from);
-      if (!more) return std::unexpected(more.error());
-      out.insert(out.end(), more->begin(), more->end());
-    }
-    if (out.size() != total) return std::unexpected("process group member " + std::to_string(from) + ": message longer than announced");
-    return out;
   }
 };
 
@@ -649,8 +617,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   std::uint64_t remote_dead = 0, remote_delivered = 0, remote_hash = 0;
   if (group) {
     const SystemStats st = sys.stats();
+    Packer out;
     if (!split.leader()) {
-      Packer out;
       out.put(st.dead_letters);
       out.put(st.delivered);
       out.put(sys.trace_hash());
@@ -661,15 +629,9 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
         out.put(t.count);
         out.put(t.payload_bytes);
       }
-      if (!split.send(0, out.bytes())) return failed("member 0 is gone");
-      RunOutput partial;
-      partial.complete = false;
-      return partial;
     }
-    for (std::uint32_t q = 1; q < split.procs(); ++q) {
-      auto in = split.receive(q);
-      if (!in) return failed(in.error());
-      Unpacker u(*in);
+    auto read = [&](std::uint32_t q, Unpacker& u) {
+      if (q == 0) return u.done();  // member 0 sends nothing (and the others ignore what they get)
       std::uint64_t dead = 0, delivered = 0, hash = 0;
       std::uint32_t n = 0;
       bool ok = u.get(dead) && u.get(delivered) && u.get(hash) && u.get(n);
@@ -685,10 +647,17 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
           remote_types[name].bytes += tc.bytes;
         }
       }
-      if (!ok || !u.done()) return failed("member " + std::to_string(q) + " sent malformed totals");
+      if (!ok) return false;
       remote_dead += dead;
       remote_delivered += delivered;
       remote_hash += hash;
+      return true;
+    };
+    if (auto e = split.exchange(out.bytes(), "sent malformed totals", read); !e) return failed(e.error());
+    if (!split.leader()) {
+      RunOutput partial;
+      partial.complete = false;
+      return partial;
     }
   }
   // Aggregate, in index order (deterministic).

@@ -1307,7 +1307,12 @@ void ActorSystem::coordinate_group() {
   }
   // acq_rel: the workers' min updates happened before the epoch's join.
   const std::int64_t proposal = std::min(next, im.remote_min.exchange(INT64_MAX, std::memory_order_acq_rel));
-  const std::optional<std::int64_t> agreed = im.group->agree_next(proposal);
+  // Asked again if a member is lost meanwhile: what it sent before it went is registered.
+  const std::function<std::int64_t()> refresh = [&] {
+    merge_registrations();
+    return std::min({proposal, front(), im.remote_min.exchange(INT64_MAX, std::memory_order_acq_rel)});
+  };
+  const std::optional<std::int64_t> agreed = im.group->agree_next(proposal, refresh);
   im.epoch_done = true;
   im.quiescent = false;
   if (!agreed) {

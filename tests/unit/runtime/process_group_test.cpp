@@ -10,6 +10,7 @@
 #include <cstring>
 #include <deque>
 #include <map>
+#include <set>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -51,65 +52,47 @@ struct Hub {
   std::mutex mutex;
   std::condition_variable cv;
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::deque<std::vector<std::byte>>> queues;
-  bool broken = false;  // a member left: everyone's waits fail
+  std::set<std::uint32_t> dead;  // members whose "process" ended: what they sent stays readable
 };
 
-class MemoryGroup final : public ProcessGroup {
+/// A group member over the hub. It can die (as a killed process would) after a number of
+/// its messages, possibly in the middle of a round's broadcast.
+class MemoryGroup final : public LockstepGroup {
  public:
-  MemoryGroup(Hub& hub, std::uint32_t index, std::uint32_t size) : hub_(hub), index_(index), size_(size) {}
-  std::uint32_t index() const override { return index_; }
-  std::uint32_t size() const override { return size_; }
+  MemoryGroup(Hub& hub, std::uint32_t index, std::uint32_t size, bool tolerate_loss = true)
+      : LockstepGroup(index, size, tolerate_loss), hub_(hub) {}
   NodeId node_of(std::uint32_t i) const override { return static_cast<NodeId>(i + 1); }
-  bool send_control(std::uint32_t to, std::span<const std::byte> bytes) override {
+  /// Dies when it is about to send its message number `n` (0 = before the first).
+  std::uint64_t die_at_post = UINT64_MAX;
+  void die() {
     std::lock_guard lock(hub_.mutex);
-    hub_.queues[{index_, to}].emplace_back(bytes.begin(), bytes.end());
+    hub_.dead.insert(index());
+    hub_.cv.notify_all();
+  }
+
+ private:
+  bool post(std::uint32_t to, std::span<const std::byte> bytes) override {
+    if (posts_++ == die_at_post) die();
+    std::lock_guard lock(hub_.mutex);
+    if (hub_.dead.contains(index()) || hub_.dead.contains(to)) return false;
+    hub_.queues[{index(), to}].emplace_back(bytes.begin(), bytes.end());
     hub_.cv.notify_all();
     return true;
   }
-  std::expected<std::vector<std::byte>, std::string> receive_control(std::uint32_t from) override {
+  std::expected<std::vector<std::byte>, LinkError> take(std::uint32_t from) override {
     std::unique_lock lock(hub_.mutex);
-    auto& q = hub_.queues[{from, index_}];
-    if (!hub_.cv.wait_for(lock, 20s, [&] { return !q.empty() || hub_.broken; }) || q.empty())
-      return std::unexpected("member " + std::to_string(from) + " is gone");
+    if (hub_.dead.contains(index())) return std::unexpected(LinkError{false, "this member is dead"});
+    auto& q = hub_.queues[{from, index()}];
+    if (!hub_.cv.wait_for(lock, 20s, [&] { return !q.empty() || hub_.dead.contains(from) || hub_.dead.contains(index()); }))
+      return std::unexpected(LinkError{false, "member " + std::to_string(from) + " is silent"});
+    if (hub_.dead.contains(index())) return std::unexpected(LinkError{false, "this member is dead"});
+    if (q.empty()) return std::unexpected(LinkError{true, "member " + std::to_string(from) + " is gone"});
     auto m = std::move(q.front());
     q.pop_front();
     return m;
   }
-  std::optional<std::int64_t> agree_next(std::int64_t proposal) override {
-    if (fail_at_round_ == round_) {
-      error_ = "told to fail";
-      std::lock_guard lock(hub_.mutex);
-      hub_.broken = true;
-      hub_.cv.notify_all();
-      return std::nullopt;
-    }
-    const auto bytes = std::as_bytes(std::span(&proposal, 1));
-    for (std::uint32_t i = 0; i < size_; ++i)
-      if (i != index_) send_control(i, bytes);
-    std::int64_t best = proposal;
-    for (std::uint32_t i = 0; i < size_; ++i) {
-      if (i == index_) continue;
-      auto m = receive_control(i);
-      if (!m) {
-        error_ = m.error();
-        return std::nullopt;
-      }
-      std::int64_t theirs = 0;
-      std::memcpy(&theirs, m->data(), sizeof theirs);
-      best = std::min(best, theirs);
-    }
-    ++round_;
-    return best;
-  }
-  std::string error() const override { return error_; }
-  std::uint64_t rounds() const override { return round_; }
-  std::uint64_t fail_at_round_ = UINT64_MAX;
-
- private:
   Hub& hub_;
-  std::uint32_t index_, size_;
-  std::uint64_t round_ = 0;
-  std::string error_;
+  std::uint64_t posts_ = 0;
 };
 
 constexpr std::uint32_t actors = 60;
@@ -119,12 +102,16 @@ struct Outcome {
   std::uint64_t trace_hash = 0;        // summed over the systems
   std::uint64_t delivered = 0;
   std::uint64_t rounds = 0;            // agreements of member 0
+  std::vector<bool> failed;            // per member: its run said the group failed
+  std::vector<std::vector<ProcessGroup::Loss>> losses;  // per member
+  std::vector<std::uint64_t> member_rounds;
 };
 
 /// Runs the walkers on `members` systems (walker i on system i % members) with
 /// `workers` threads each, until 200 ms in steps of `step`.
 Outcome run_walkers(std::uint32_t members, unsigned workers, Duration step, Duration floor = Duration::zero(),
-                    Duration lookahead = Duration::zero()) {
+                    Duration lookahead = Duration::zero(), std::uint32_t dying = UINT32_MAX,
+                    std::uint64_t die_at_post = UINT64_MAX) {
   std::vector<std::unique_ptr<ActorSystem>> systems;
   for (std::uint32_t m = 0; m < members; ++m)
     systems.push_back(std::make_unique<ActorSystem>(SystemConfig{.mode = ClockMode::virtual_,
@@ -139,6 +126,7 @@ Outcome run_walkers(std::uint32_t members, unsigned workers, Duration step, Dura
     for (std::uint32_t m = 0; m < members; ++m) {
       net.join(*systems[m]);
       groups.push_back(std::make_unique<MemoryGroup>(hub, m, members));
+      if (m == dying) groups[m]->die_at_post = die_at_post;
       systems[m]->join_group(groups[m].get(), lookahead);
     }
   }
@@ -161,12 +149,18 @@ Outcome run_walkers(std::uint32_t members, unsigned workers, Duration step, Dura
     });
   }
   for (auto& t : threads) t.join();
+  out.failed = failed;
   for (std::uint32_t m = 0; m < members; ++m) {
-    EXPECT_FALSE(failed[m]) << "member " << m;
+    if (m == dying) continue;
+    EXPECT_FALSE(failed[m]) << "member " << m << ": " << groups[m]->error();
     out.trace_hash += systems[m]->trace_hash();
     out.delivered += systems[m]->stats().delivered;
   }
   if (!groups.empty()) out.rounds = groups[0]->rounds();
+  for (auto& g : groups) {
+    out.losses.push_back(g->losses());
+    out.member_rounds.push_back(g->rounds());
+  }
   for (auto& s : systems) s->join_group(nullptr);
   return out;
 }
@@ -201,11 +195,12 @@ TEST(Lockstep, ALookaheadSkipsMostAgreementsAndChangesNothing) {
   EXPECT_LT(ahead.rounds * 5, plain.rounds) << ahead.rounds << " rounds against " << plain.rounds;
 }
 
-TEST(Lockstep, ABrokenGroupEndsTheRunAndSaysSo) {
+TEST(Lockstep, ALostMemberBreaksAGroupThatDoesNotTolerateLosses) {
   ActorSystem a(SystemConfig{.mode = ClockMode::virtual_, .workers = 1, .node = 1});
   Hub hub;
-  MemoryGroup g(hub, 0, 2);
-  g.fail_at_round_ = 0;
+  MemoryGroup g(hub, 0, 2, /*tolerate_loss=*/false);
+  MemoryGroup other(hub, 1, 2);
+  other.die();
   a.join_group(&g);
   std::vector<ActorRef> refs(1);
   std::uint64_t digest = 0;
@@ -214,9 +209,39 @@ TEST(Lockstep, ABrokenGroupEndsTheRunAndSaysSo) {
   const RunSummary r = a.run(Time{1s});
   EXPECT_TRUE(r.group_failed);
   EXPECT_FALSE(r.quiescent);
-  EXPECT_EQ(g.error(), "told to fail");
+  EXPECT_EQ(g.error(), "process group member 1 is gone");
   EXPECT_EQ(digest, 0u);  // nothing ran
   a.join_group(nullptr);
+}
+
+TEST(Lockstep, SurvivorsAgreeOnTheRoundAMemberWasLostFromWhereverItDied) {
+  // Member 2 of 4 dies at its n-th message: between rounds, or halfway through a round's
+  // broadcast (some members have its message, others do not). The others go on to the end
+  // and agree on the first round without it; the same death gives the same run.
+  const std::uint32_t members = 4;
+  std::set<std::uint64_t> loss_rounds;
+  for (std::uint64_t die_at : {0ull, 1ull, 2ull, 37ull, 61ull, 62ull, 300ull}) {
+    const Outcome a = run_walkers(members, 1, 10ms, Duration::zero(), Duration::zero(), 2, die_at);
+    const Outcome b = run_walkers(members, 2, 10ms, Duration::zero(), Duration::zero(), 2, die_at);
+    ASSERT_TRUE(a.failed[2]) << die_at;
+    std::optional<ProcessGroup::Loss> first;
+    for (std::uint32_t m = 0; m < members; ++m) {
+      if (m == 2) continue;
+      EXPECT_FALSE(a.failed[m]) << die_at;
+      ASSERT_EQ(a.losses[m].size(), 1u) << "member " << m << ", death at message " << die_at;
+      EXPECT_EQ(a.losses[m][0].member, 2u);
+      if (!first) first = a.losses[m][0];
+      EXPECT_EQ(a.losses[m][0].round, first->round) << "member " << m << ", death at message " << die_at;
+      EXPECT_EQ(a.member_rounds[m], a.member_rounds[0]) << "member " << m;
+    }
+    loss_rounds.insert(first->round);
+    // Three messages to the others per round: dying at message n, it took part in round
+    // n / 3 if it sent that round's message to anyone (the others relay it).
+    EXPECT_EQ(first->round, (die_at + 2) / 3) << die_at;
+    EXPECT_EQ(a.digests, b.digests) << "death at message " << die_at << ": 1 and 2 threads differ";
+    EXPECT_EQ(a.losses, b.losses);
+  }
+  EXPECT_GE(loss_rounds.size(), 5u);
 }
 
 }  // namespace

@@ -698,7 +698,7 @@ std::expected<std::vector<std::byte>, TransportError> ShmLink::receive_control(N
       }
       std::lock_guard lock(control_mutex_);
       if (gone && control_[peer].empty())
-        return std::unexpected(TransportError{TransportErrc::not_connected,
+        return std::unexpected(TransportError{TransportErrc::peer_gone,
                                               "node " + std::to_string(peer) + "'s inbox is gone (its process ended)"});
     }
     if (now - start < 200us) {
@@ -831,7 +831,7 @@ std::expected<std::vector<std::byte>, TransportError> ShmTransport::receive_cont
 
 std::expected<std::unique_ptr<ShmProcessGroup>, TransportError> ShmProcessGroup::join(
     ShmTransport& transport, std::uint32_t index, std::uint32_t size, NodeId first_node, Duration connect_timeout,
-    Duration silence) {
+    Duration silence, bool tolerate_loss) {
   if (size == 0 || index >= size || first_node == 0 || std::uint64_t{first_node} + size - 1 > max_node_id)
     return std::unexpected(TransportError{TransportErrc::bad_option,
                                           "process group: member " + std::to_string(index) + " of " +
@@ -841,7 +841,7 @@ std::expected<std::unique_ptr<ShmProcessGroup>, TransportError> ShmProcessGroup:
                                                                            std::to_string(transport.node()) + ", member " +
                                                                            std::to_string(index) + " must be node " +
                                                                            std::to_string(first_node + index)});
-  std::unique_ptr<ShmProcessGroup> g(new ShmProcessGroup(transport, index, size, first_node, silence));
+  std::unique_ptr<ShmProcessGroup> g(new ShmProcessGroup(transport, index, size, first_node, silence, tolerate_loss));
   for (std::uint32_t i = 0; i < size; ++i) {
     if (i == index) continue;
     if (auto c = transport.connect(g->node_of(i)); !c) return std::unexpected(c.error());
@@ -850,7 +850,7 @@ std::expected<std::unique_ptr<ShmProcessGroup>, TransportError> ShmProcessGroup:
   // A hello from everyone: the others' inboxes exist and their routes to us are made.
   const std::byte hello[4] = {std::byte{'H'}, std::byte{'E'}, std::byte{'L'}, std::byte{'O'}};
   for (std::uint32_t i = 0; i < size; ++i)
-    if (i != index && !g->send_control(i, hello))
+    if (i != index && !transport.send_control(g->node_of(i), hello))
       return std::unexpected(TransportError{TransportErrc::not_connected, "process group: member " + std::to_string(i) + " is gone"});
   for (std::uint32_t i = 0; i < size; ++i) {
     if (i == index) continue;
@@ -879,11 +879,11 @@ class OwnedGroup final : public hac::ProcessGroup {
   std::uint32_t index() const override { return group->index(); }
   std::uint32_t size() const override { return group->size(); }
   NodeId node_of(std::uint32_t i) const override { return group->node_of(i); }
-  bool send_control(std::uint32_t to, std::span<const std::byte> bytes) override { return group->send_control(to, bytes); }
-  std::expected<std::vector<std::byte>, std::string> receive_control(std::uint32_t from) override {
-    return group->receive_control(from);
+  std::optional<std::int64_t> agree_next(std::int64_t proposal, const std::function<std::int64_t()>& refresh) override {
+    return group->agree_next(proposal, refresh);
   }
-  std::optional<std::int64_t> agree_next(std::int64_t proposal) override { return group->agree_next(proposal); }
+  std::optional<Gathered> exchange(std::span<const std::byte> bytes) override { return group->exchange(bytes); }
+  std::vector<Loss> losses() const override { return group->losses(); }
   std::string error() const override { return group->error(); }
   std::uint64_t rounds() const override { return group->rounds(); }
 };
@@ -902,60 +902,21 @@ std::expected<std::unique_ptr<hac::ProcessGroup>, TransportError> open_process_g
   return owned;
 }
 
-bool ShmProcessGroup::send_control(std::uint32_t to, std::span<const std::byte> bytes) {
-  return to < size_ && to != index_ && transport_.send_control(node_of(to), bytes);
+bool ShmProcessGroup::post(std::uint32_t to, std::span<const std::byte> bytes) {
+  return to < size() && to != index() && transport_.send_control(node_of(to), bytes);
 }
 
-std::expected<std::vector<std::byte>, std::string> ShmProcessGroup::receive_control(std::uint32_t from) {
-  if (from >= size_ || from == index_) return std::unexpected("process group: no member " + std::to_string(from));
+std::expected<std::vector<std::byte>, hac::LockstepGroup::LinkError> ShmProcessGroup::take(std::uint32_t from) {
   auto m = transport_.receive_control(node_of(from), silence_);
-  if (!m) return std::unexpected("process group member " + std::to_string(from) + ": " + m.error().message());
+  if (!m) {
+    // Gone: its inbox went (its process ended). Anything else (silence, a closed transport)
+    // is not a loss the others could safely go on after.
+    const bool gone = m.error().code == TransportErrc::peer_gone;
+    return std::unexpected(LinkError{gone, m.error().message()});
+  }
   return std::move(*m);
 }
 
-std::optional<std::int64_t> ShmProcessGroup::agree_next(std::int64_t proposal) {
-  if (!error_.empty()) return std::nullopt;
-  struct Sync {
-    std::uint32_t tag = 0x434E5953;  // "SYNC"
-    std::uint32_t pad = 0;
-    std::uint64_t round = 0;
-    std::int64_t proposal = 0;
-  };
-  Sync mine;
-  mine.round = round_;
-  mine.proposal = proposal;
-  const auto bytes = std::as_bytes(std::span(&mine, 1));
-  for (std::uint32_t i = 0; i < size_; ++i) {
-    if (i != index_ && !send_control(i, bytes)) {
-      error_ = "process group member " + std::to_string(i) + " is gone";
-      return std::nullopt;
-    }
-  }
-  std::int64_t best = proposal;
-  for (std::uint32_t i = 0; i < size_; ++i) {
-    if (i == index_) continue;
-    auto m = receive_control(i);
-    if (!m) {
-      error_ = m.error();
-      return std::nullopt;
-    }
-    Sync theirs;
-    if (m->size() != sizeof theirs) {
-      error_ = "process group member " + std::to_string(i) + ": expected a time agreement, got " +
-               std::to_string(m->size()) + " bytes (the members disagree on the run)";
-      return std::nullopt;
-    }
-    std::memcpy(&theirs, m->data(), sizeof theirs);
-    if (theirs.tag != mine.tag || theirs.round != round_) {
-      error_ = "process group member " + std::to_string(i) + ": agreement round " + std::to_string(theirs.round) +
-               ", expected " + std::to_string(round_) + " (the members disagree on the run)";
-      return std::nullopt;
-    }
-    best = std::min(best, theirs.proposal);
-  }
-  ++round_;
-  return best;
-}
 PeerState ShmTransport::peer_state(NodeId peer) const { return link_ ? link_->peer_state(peer) : PeerState::closed; }
 ShmStats ShmTransport::stats() const { return link_ ? link_->stats() : ShmStats{}; }
 

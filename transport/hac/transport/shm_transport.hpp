@@ -180,33 +180,29 @@ class ShmTransport {
 /// hac::ProcessGroup over shared memory: member i of the group is node `first_node + i`,
 /// each a process with its own ShmTransport. Thread contract: owner-only (the coordinator
 /// of the member's system and the program's main thread, which take turns).
-class ShmProcessGroup final : public hac::ProcessGroup {
+class ShmProcessGroup final : public hac::LockstepGroup {
  public:
   /// Connects `transport` to the other members' nodes and waits up to `connect_timeout`
   /// for their inboxes. `silence` bounds how long one wait for another member may take
-  /// (a member that stops answering breaks the group instead of hanging it).
+  /// (a member that stops answering breaks the group instead of hanging it). A member
+  /// whose inbox goes (its process ended) is lost and the others go on
+  /// (hac::LockstepGroup), unless `tolerate_loss` is false: then it breaks the group.
   static std::expected<std::unique_ptr<ShmProcessGroup>, TransportError> join(
       ShmTransport& transport, std::uint32_t index, std::uint32_t size, NodeId first_node,
-      Duration connect_timeout = std::chrono::seconds(30), Duration silence = std::chrono::seconds(120));
+      Duration connect_timeout = std::chrono::seconds(30), Duration silence = std::chrono::seconds(120),
+      bool tolerate_loss = true);
 
-  std::uint32_t index() const override { return index_; }
-  std::uint32_t size() const override { return size_; }
   NodeId node_of(std::uint32_t i) const override { return static_cast<NodeId>(first_ + i); }
-  bool send_control(std::uint32_t to, std::span<const std::byte> bytes) override;
-  std::expected<std::vector<std::byte>, std::string> receive_control(std::uint32_t from) override;
-  std::optional<std::int64_t> agree_next(std::int64_t proposal) override;
-  std::string error() const override { return error_; }
-  std::uint64_t rounds() const override { return round_; }
 
  private:
-  ShmProcessGroup(ShmTransport& t, std::uint32_t index, std::uint32_t size, NodeId first, Duration silence)
-      : transport_(t), index_(index), size_(size), first_(first), silence_(silence) {}
+  ShmProcessGroup(ShmTransport& t, std::uint32_t index, std::uint32_t size, NodeId first, Duration silence,
+                  bool tolerate_loss)
+      : LockstepGroup(index, size, tolerate_loss), transport_(t), first_(first), silence_(silence) {}
+  bool post(std::uint32_t to, std::span<const std::byte> bytes) override;
+  std::expected<std::vector<std::byte>, LinkError> take(std::uint32_t from) override;
   ShmTransport& transport_;
-  std::uint32_t index_, size_;
   NodeId first_;
   Duration silence_;
-  std::uint64_t round_ = 0;
-  std::string error_;
 };
 
 /// Member `index` of a group of `size` over shared memory, in one call: opens a

@@ -20,6 +20,7 @@ enum class TransportErrc : std::uint8_t {
   closed,              ///< the transport was closed
   not_connected,       ///< a peer's inbox did not appear within the timeout
   io_error,            ///< a system call failed (the message says which)
+  peer_gone,           ///< a peer's inbox went away (its process ended)
 };
 
 /// The enumerator's name, e.g. "shm_too_small".
@@ -43,6 +44,8 @@ constexpr std::string_view to_string(TransportErrc e) {
       return "not_connected";
     case TransportErrc::io_error:
       return "io_error";
+    case TransportErrc::peer_gone:
+      return "peer_gone";
   }
   return "unknown";
 }
