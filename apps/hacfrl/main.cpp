@@ -14,6 +14,8 @@
 #include <hac/fleet/simulation.hpp>
 #include <hac/transport/roudi_guard.hpp>
 #include <unistd.h>
+
+#include <thread>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -113,6 +115,7 @@ struct RunOptions {
   std::string group;                ///< --group: the group's shared-memory name
   std::vector<std::uint32_t> embed;  ///< --embed: robots run by embedded-robot processes
   std::vector<std::string> argv;    ///< the command line, to start the other members with
+  std::string freeze_member;        ///< --test-freeze-member M,T,FILE
 
   // The text options, to ask whether each was given.
   std::map<std::string, CLI::Option*> given;
@@ -217,6 +220,9 @@ void add_run_options(CLI::App& run, RunOptions& o) {
                  "--embed. Default: run-<pid>")
       ->type_name("NAME");
   run.add_option("--member", o.member)->group("")->check(CLI::Range(1u, 63u));
+  // Tests of a lost member: member M, after tick T, writes its pid to FILE and waits to be
+  // killed (at a point where it publishes nothing). Hidden.
+  run.add_option("--test-freeze-member", o.freeze_member)->group("");
   run.add_flag("--no-progress", o.no_progress, "never draw the progress bar");
   run.add_flag("--progress", o.force_progress,
                "draw the progress bar on stderr even when it is not a terminal "
@@ -451,6 +457,24 @@ int run_fleet(const RunOptions& o) {
     hooks.stop_requested = &hacfrl_app::stop_requested();
     if (members_total > 1) {
       hacfrl_app::join_over_shm(hooks, members_total, o.member, group);
+      if (!o.freeze_member.empty()) {
+        unsigned m = 0;
+        unsigned long long t = 0;
+        char file[512] = {};
+        if (std::sscanf(o.freeze_member.c_str(), "%u,%llu,%511s", &m, &t, file) != 3) {
+          complain("--test-freeze-member: expected MEMBER,TICK,FILE");
+          return exit_input;
+        }
+        if (m == o.member)
+          hooks.after_tick = [t, path = std::string(file)](std::uint64_t tick) {
+            if (tick != t) return;
+            if (std::FILE* f = std::fopen(path.c_str(), "w")) {
+              std::fprintf(f, "%d\n", static_cast<int>(::getpid()));
+              std::fclose(f);
+            }
+            for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
+          };
+      }
       hooks.embedded.assign(o.embed.begin(), o.embed.end());
     }
     if (telemetry) hooks.on_tick = [&telemetry](const hac::fleet::TickView& v) { telemetry->publish(v); };
@@ -495,10 +519,19 @@ int run_fleet(const RunOptions& o) {
 
   // The other members sent their totals before member 0's run returned: the results are
   // complete. A member that then fails to exit is still an error.
-  if (auto w = members.wait(); !w) {
+  std::vector<std::uint32_t> lost;
+  for (const auto& m : out->wall.members_lost) lost.push_back(m.member);
+  std::vector<std::string> notes;
+  if (auto w = members.wait(std::chrono::seconds(30), lost, &notes); !w) {
     complain(w.error());
     return exit_runtime;
   }
+  for (const auto& m : out->wall.members_lost)
+    std::fprintf(stderr,
+                 "hacfrl: warning: member %u was lost after tick %llu; the others took over its zones after tick "
+                 "%llu, its robots were declared failed and their tasks reallocated\n",
+                 m.member, static_cast<unsigned long long>(m.last_tick), static_cast<unsigned long long>(m.tick));
+  for (const std::string& n : notes) std::fprintf(stderr, "hacfrl: %s\n", n.c_str());
   if (!written) return exit_runtime;
   if (!hac::fleet::conservation_holds(out->results)) {
     complain("internal error: task conservation does not hold: " +

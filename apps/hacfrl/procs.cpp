@@ -1,5 +1,6 @@
 #include "procs.hpp"
 
+#include <algorithm>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -59,7 +60,8 @@ Members::~Members() {
   (void)wait(std::chrono::seconds(10));
 }
 
-std::expected<void, std::string> Members::wait(std::chrono::seconds timeout) {
+std::expected<void, std::string> Members::wait(std::chrono::seconds timeout, const std::vector<std::uint32_t>& lost,
+                                               std::vector<std::string>* notes) {
   std::string first;
   for (std::size_t i = 0; i < pids_.size(); ++i) {
     int status = 0;
@@ -80,6 +82,11 @@ std::expected<void, std::string> Members::wait(std::chrono::seconds timeout) {
     std::string why;
     if (WIFEXITED(status) && WEXITSTATUS(status) != 0) why = "exited with status " + std::to_string(WEXITSTATUS(status));
     if (WIFSIGNALED(status)) why = std::string("was killed by signal ") + strsignal(WTERMSIG(status));
+    const bool was_lost = std::find(lost.begin(), lost.end(), static_cast<std::uint32_t>(i + 1)) != lost.end();
+    if (was_lost) {
+      if (notes) notes->push_back("member " + std::to_string(i + 1) + " " + (why.empty() ? "exited" : why));
+      continue;
+    }
     if (!why.empty() && first.empty()) first = "--procs: member " + std::to_string(i + 1) + " " + why;
   }
   pids_.clear();

@@ -31,8 +31,11 @@ class Members {
   Members& operator=(Members&&) noexcept;
   ~Members();
   /// Waits for every member, each for at most `timeout` (then it is killed); an error
-  /// names the first that failed and how.
-  std::expected<void, std::string> wait(std::chrono::seconds timeout = std::chrono::seconds(30));
+  /// names the first that failed and how. Members in `lost` (the run went on without them)
+  /// are not errors: how each ended goes to `notes`.
+  std::expected<void, std::string> wait(std::chrono::seconds timeout = std::chrono::seconds(30),
+                                        const std::vector<std::uint32_t>& lost = {},
+                                        std::vector<std::string>* notes = nullptr);
 
  private:
   std::vector<pid_t> pids_;

@@ -65,7 +65,15 @@ void Cell::on(Context& ctx, const Release& r) {
   (void)before;
 }
 
-void Cell::on(Context&, const Purge& p) {
+void Cell::on(Context& ctx, const Purge& p) {
+  // A robot lost with its process (a split run) will never move again: a grant beyond its
+  // body can go (the verdict is not a guess here: the process ended).
+  if (world_ != nullptr && world_->robot_lost(p.robot) && p.robot == holder_ && p.body != index_) {
+    holder_ = no_robot;
+    holder_ref_ = ActorRef{};
+    grant_next(ctx);
+    if (holder_ != no_robot) tell_waiters(ctx);
+  }
   // Only the requests: a grant stays with its robot. A verdict of failure may be false (the
   // robot was only cut off, and still moves into the cells it holds), and safety must not
   // depend on the failure detector being right. A crashed robot's grants beyond its body

@@ -30,7 +30,7 @@ double Dispatcher::cost(RobotId r, const TaskInfo& t) const {
   const RobotStatus& s = robots_[r];
   const RobotClass& c = world_->robot_class(r);
   const AuctionParams& a = world_->config().auction;
-  if (!s.can_take || s.queued + pending_[r] > a.max_queue || t.payload > c.payload_capacity)
+  if (!s.can_take || world_->robot_lost(r) || s.queued + pending_[r] > a.max_queue || t.payload > c.payload_capacity)
     return std::numeric_limits<double>::infinity();
   const std::uint32_t d = world_->distance(s.available_at, t.pickup, c.aerial);
   const std::uint32_t carry = world_->distance(t.pickup, t.drop, c.aerial);

@@ -232,7 +232,7 @@ void EdgeServer::on_start(Context& ctx) {
   const FaultParams& f = world_->config().faults;
   if (!f.heartbeats) return;
   for (RobotId r = 0; r < world_->robot_count(); ++r) {
-    if (world_->home_zone(r) != zone_) continue;
+    if (world_->home_zone(r) != zone_ || world_->robot_lost(r)) continue;  // lost: RobotLost says
     Watch& w = watched_[r];
     w.beat.robot = r;
     w.beat.cell = world_->position(r);
@@ -267,6 +267,14 @@ double EdgeServer::monitor_window() const {
     }
   }
   return w;
+}
+
+void EdgeServer::on(Context& ctx, const RobotLost& l) {
+  Watch& w = watched_[l.beat.robot];
+  if (w.failed) return;
+  w.last = l.since;
+  w.beat = l.beat;
+  declare_failed(ctx, w);
 }
 
 void EdgeServer::declare_failed(Context& ctx, Watch& w) {

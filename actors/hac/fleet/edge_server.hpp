@@ -32,7 +32,7 @@ class World;
 class EdgeServer {
  public:
   using Handles = hac::Handles<DeadlockReport, CostReply, AwardReply, CostDeadline, RevokeReply, Heartbeat, MonitorTick,
-                               EdgeTimeout, TaskAck, EdgeRetry>;
+                               EdgeTimeout, TaskAck, EdgeRetry, RobotLost>;
 
   EdgeServer(World* world, std::uint32_t zone) : world_(world), zone_(zone) {}
 
@@ -53,6 +53,8 @@ class EdgeServer {
   /// Lossy radio: what the task actors acknowledged, and the resend of what they did not.
   void on(Context& ctx, const TaskAck& a);
   void on(Context& ctx, const EdgeRetry&);
+  /// A split run lost the member this robot ran in: failed now, its tasks as for a verdict.
+  void on(Context& ctx, const RobotLost& l);
 
   std::uint64_t reallocated() const { return reallocated_; }
   /// Reallocations undone: the victim had loaded the task before the Revoke came.

@@ -28,6 +28,7 @@ using mapping::CellIndex;
 using RobotId = std::uint32_t;
 using TaskId = std::uint32_t;
 inline constexpr RobotId no_robot = 0xFFFF'FFFFu;
+inline constexpr TaskId no_task = 0xFFFF'FFFFu;
 
 /// What a task is, as announced. Times are absolute virtual seconds.
 struct TaskInfo {
@@ -349,6 +350,29 @@ struct Crash {
 struct Drain {
   static constexpr std::string_view hac_type_name = "fleet.Drain";
   float to = 0.02f;  ///< battery fraction left
+};
+
+// ---- A lost process (a split run: one of its members ended) -----------------------------
+
+/// The simulation -> each of its robots, once it and the other survivors took over the zones
+/// of a lost member: the cell actors there are new, and the grants of the old ones are gone
+/// with them. The robot asks again for what it needs (and for the cell it stands in).
+struct CellsReplaced {
+  static constexpr std::string_view hac_type_name = "fleet.CellsReplaced";
+};
+/// The simulation -> the new edge server of a lost member's zone, for each robot that ran in
+/// that member: it is failed (declared at once, as a monitor would after silence), and what it
+/// held, from the task records, as its heartbeat would have said. `since`: s of the last tick
+/// the member took part in.
+struct RobotLost {
+  static constexpr std::string_view hac_type_name = "fleet.RobotLost";
+  Heartbeat beat;
+  double since = 0;
+};
+/// The simulation -> every open task of member 0, after a loss: an Award waiting for a lost
+/// robot's answer counts as declined (World::robot_lost).
+struct RobotsLost {
+  static constexpr std::string_view hac_type_name = "fleet.RobotsLost";
 };
 
 // ---- Self-addressed timers ------------------------------------------------------------

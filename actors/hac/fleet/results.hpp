@@ -125,6 +125,13 @@ struct WallStats {
   unsigned threads = 0;
   unsigned procs = 1;                 ///< processes the fleet ran in (--procs)
   std::uint64_t lockstep_rounds = 0;  ///< epoch-time agreements between them (0 in one process)
+  /// Members lost during the run (their process ended), and what the others did about it.
+  struct LostMember {
+    std::uint32_t member = 0;
+    std::uint64_t tick = 0;       ///< the tick after which the others took over
+    std::uint64_t last_tick = 0;  ///< the last tick it took part in
+  };
+  std::vector<LostMember> members_lost;
 };
 
 /// One row of the per-tick CSV series.

@@ -371,6 +371,14 @@ std::ostream& write_wall_json(const WallStats& w, std::ostream& out) {
   j.field("threads", w.threads);
   j.field("procs", w.procs);
   j.field("lockstep_rounds", w.lockstep_rounds);
+  j.open("members_lost");  // by member index
+  for (const WallStats::LostMember& m : w.members_lost) {
+    j.open(std::to_string(m.member));
+    j.field("last_tick", m.last_tick);
+    j.field("taken_over_after_tick", m.tick);
+    j.close();
+  }
+  j.close();
   j.close();
   return out;
 }
@@ -506,6 +514,10 @@ std::string summary_table(const Results& r, const WallStats& w) {
             (w.procs > 1 ? " in each of " + std::to_string(w.procs) + " processes (" +
                                std::to_string(w.lockstep_rounds) + " lockstep rounds)"
                          : std::string()));
+  for (const WallStats::LostMember& m : w.members_lost)
+    t.row("member lost", std::to_string(m.member),
+          "its process ended after tick " + std::to_string(m.last_tick) + "; taken over after tick " +
+              std::to_string(m.tick) + " (its robots failed, its zones to the others)");
   t.row("ms per tick", human(w.ms_per_tick_mean), "mean; p95 " + human(w.ms_per_tick_p95));
   t.row("messages per second", human(w.messages_per_second), "wall");
   return t.text();

@@ -37,7 +37,7 @@ void Robot::send_release(Context& ctx, CellIndex cell, std::uint32_t ticket) {
   const std::uint64_t l = send_stamp();
   radio(ctx, cell_ref(cell), Release{id_, cell, l, ticket}, cell);
   if (!env_.world->radio_on()) return;
-  releases_.push_back({cell, ticket, l, now_s(ctx)});
+  releases_.push_back({cell, ticket, l, now_s(ctx), cell_ref(cell)});
   arm_retry(ctx);
 }
 
@@ -59,6 +59,30 @@ void Robot::on(Context&, const TaskAck& a) {
 
 void Robot::on(Context&, const ReleaseAck& a) {
   std::erase_if(releases_, [&](const PendingRelease& r) { return r.cell == a.cell && r.ticket == a.ticket; });
+}
+
+void Robot::on(Context& ctx, const CellsReplaced&) {
+  if (mode_ == Mode::dead || !reserving()) return;
+  auto replaced = [&](CellIndex cell, ActorRef was) { return was != cell_ref(cell); };
+  // The window up to the first replaced cell stands; from there on it is asked for again
+  // (in path order, as always), and what we held beyond it in old cells is given back.
+  const auto first = std::find_if(claims_.begin(), claims_.end(), [&](const Claim& k) { return replaced(k.cell, k.to); });
+  if (first != claims_.end()) {
+    for (auto it = first; it != claims_.end(); ++it)
+      if (!replaced(it->cell, it->to)) send_release(ctx, it->cell, it->ticket);
+    claims_.erase(first, claims_.end());
+    unblock(ctx);
+    if (!backing_off_) reserve_ahead(ctx);
+  }
+  std::erase_if(releases_, [&](const PendingRelease& r) { return replaced(r.cell, r.to); });  // its grant went with it
+  // The cell we stand in: the new actor knows we are there, not our ticket.
+  if (replaced(driver_->position(), body_cell_)) {
+    body_cell_ = cell_ref(driver_->position());
+    current_ticket_ = next_ticket_++;
+    body_reserve_pending_ = true;
+    radio(ctx, body_cell_, Reserve{id_, driver_->position(), send_stamp(), 0.0f, current_ticket_}, driver_->position());
+    arm_retry(ctx);
+  }
 }
 
 void Robot::on(Context& ctx, const RetryTick&) {
@@ -92,6 +116,8 @@ void Robot::on(Context& ctx, const RetryTick&) {
 
 void Robot::on_start(Context& ctx) {
   env_.world->robot_record(id_).incarnation = incarnation_;
+  env_.world->robot_record(id_).carrying = no_task;  // back after a crash: the load was lost with it
+  body_cell_ = cell_ref(driver_->position());
   if (incarnation_ > 0 && reserving()) {
     body_reserve_pending_ = true;
     // Back after a crash: the body's cell is still ours (nobody else could enter it); ask
@@ -510,6 +536,7 @@ void Robot::on(Context& ctx, const Step& s) {
         // Leave the old cell behind: release it; the claim we moved into is now our cell.
         send_release(ctx, from, current_ticket_);
         current_ticket_ = claim->ticket;
+        body_cell_ = claim->to;
         claims_.erase(claim);
         unblock(ctx);
         last_progress_ = s.tick;
@@ -524,6 +551,7 @@ void Robot::on(Context& ctx, const Step& s) {
     }
     case Mode::at_pickup: {
       load_kg_ = current_->info.payload;
+      env_.world->robot_record(id_).carrying = current_->info.id;
       start_leg(ctx, current_->info.drop, Mode::to_drop);
       if (env_.faults && env_.faults->heartbeats) send_heartbeat(ctx);  // loaded: it cannot go to another robot
       return;
@@ -568,6 +596,8 @@ void Robot::arrive(Context& ctx) {
       env_.world->robot_record(id_).activity = RobotActivity::handling;
       if (handling == 0) {  // no handling time (LoRR errands): on at once
         load_kg_ = current_->info.payload;
+        env_.world->robot_record(id_).carrying = current_->info.id;
+      env_.world->robot_record(id_).carrying = current_->info.id;
         start_leg(ctx, current_->info.drop, Mode::to_drop);
         if (env_.faults && env_.faults->heartbeats) send_heartbeat(ctx);
       } else {
@@ -616,6 +646,7 @@ void Robot::arrive(Context& ctx) {
 
 void Robot::finish_job(Context& ctx) {
   load_kg_ = 0;
+  env_.world->robot_record(id_).carrying = no_task;
   RobotRecord& rec = env_.world->robot_record(id_);
   ++rec.tasks_done;
   if (current_->met_deadlock) ++rec.tasks_with_deadlock;
@@ -727,6 +758,7 @@ void Robot::reserve_ahead(Context& ctx) {
     }
     const std::uint32_t ticket = next_ticket_++;
     claims_.push_back(Claim{cell, ticket});
+    claims_.back().to = cell_ref(cell);
     const std::uint64_t l = send_stamp();
     claims_.back().lamport = l;
     claims_.back().sent = now_s(ctx);

@@ -54,7 +54,7 @@ class Robot {
  public:
   using Handles = hac::Handles<Announce, Award, Step, DriverEvent, Granted, Waiting, Probe, Yield, MakeWay,
                                BackoffOver, CostQuery, Revoke, HeartbeatTick, Crash, Drain,
-                               DeclaredFailed, TaskAck, ReleaseAck, RetryTick, HoldQuery>;  // and it sends GiveBack to tasks
+                               DeclaredFailed, TaskAck, ReleaseAck, RetryTick, HoldQuery, CellsReplaced>;  // and it sends GiveBack to tasks
 
   /// `incarnation` > 0: the robot comes back after a crash, holding only its body's cell.
   Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver, std::uint32_t incarnation = 0);
@@ -71,6 +71,8 @@ class Robot {
   void on(Context& ctx, const RetryTick&);
   /// A task past its deadline asks whether we still hold it (a dead robot does not).
   void on(Context& ctx, const HoldQuery& q);
+  /// A split run lost a member: the cells of its zones are new actors (CellsReplaced).
+  void on(Context& ctx, const CellsReplaced&);
 
   void on(Context& ctx, const Announce& a);
   void on(Context& ctx, const Award& a);
@@ -115,6 +117,7 @@ class Robot {
     bool replied = false;       ///< a Granted or Waiting came (else, over a lossy radio, ask again)
     std::uint64_t lamport = 0;  ///< the stamp of the request (kept when it is resent)
     double sent = 0;            ///< s
+    ActorRef to;                ///< the cell actor asked (replaced if its process was lost)
   };
   /// A Release that must arrive: resent until ReleaseAck.
   struct PendingRelease {
@@ -122,6 +125,7 @@ class Robot {
     std::uint32_t ticket;
     std::uint64_t lamport;
     double sent;
+    ActorRef to;
   };
 
   // Phase 1.
@@ -208,6 +212,7 @@ class Robot {
   std::uint32_t next_ticket_ = 1;
   std::vector<Claim> claims_;        ///< in path order, excluding the current cell
   std::uint32_t current_ticket_ = 0; ///< the grant of the cell we stand on
+  ActorRef body_cell_;               ///< the cell actor that granted it
   bool blocked_ = false;
   RobotId blocker_ = no_robot;
   std::uint32_t block_epoch_ = 0;

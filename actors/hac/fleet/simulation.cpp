@@ -234,6 +234,18 @@ struct Split {
   std::uint32_t zones = 1;
   const World* world = nullptr;
   std::vector<std::int32_t> robot_member;  // embedded robots: their member; -1 = by zone
+  std::vector<std::uint32_t> zone_owner;   // now: a lost member's zones go to the others
+  std::vector<std::uint32_t> first_owner;  // at the start: where each zone's robots run
+  std::vector<bool> lost;                  // per member: its process ended (ProcessGroup::losses)
+
+  /// Sets the owners (after robot_member).
+  void init() {
+    zone_owner.resize(zones);
+    for (std::uint32_t z = 0; z < zones; ++z)
+      zone_owner[z] = static_cast<std::uint32_t>(std::uint64_t{z} * zone_members() / zones);
+    first_owner = zone_owner;
+    lost.assign(procs(), false);
+  }
 
   std::uint32_t me() const { return group ? group->index() : 0; }
   std::uint32_t procs() const { return group ? group->size() : 1; }
@@ -242,14 +254,12 @@ struct Split {
     for (std::int32_t m : robot_member) embedded += m >= 0 ? 1 : 0;
     return procs() - embedded;
   }
-  std::uint32_t owner(std::uint32_t zone) const {
-    return static_cast<std::uint32_t>(std::uint64_t{zone} * zone_members() / zones);
-  }
+  std::uint32_t owner(std::uint32_t zone) const { return zone_owner[zone]; }
   bool mine(std::uint32_t zone) const { return owner(zone) == me(); }
   /// The member that runs robot r (its home zone's, unless it is embedded).
   std::uint32_t robot_owner(RobotId r) const {
     return r < robot_member.size() && robot_member[r] >= 0 ? static_cast<std::uint32_t>(robot_member[r])
-                                                            : owner(world->home_zone(r));
+                                                            : first_owner[world->home_zone(r)];
   }
   bool leader() const { return me() == 0; }
 
@@ -342,6 +352,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       split.robot_member[r] = static_cast<std::int32_t>(hooks.procs - hooks.embedded.size() + i);
     }
   }
+  split.init();
   auto failed = [&](const std::string& why) { return std::unexpected(RunError{false, "procs: " + why}); };
   auto mine_robot = [&](RobotId r) { return split.robot_owner(r) == split.me(); };
   auto make_driver = [&](RobotId r, CellIndex at, double joules) -> std::unique_ptr<Driver> {
@@ -517,6 +528,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
           [&](RobotId r, std::uint64_t bits) { world.set_robot_ref(r, ActorRef::from_bits(bits)); });
     });
   };
+  std::vector<World::Counters> member_counters(split.procs(), World::Counters{});
+  std::vector<std::uint64_t> last_heard(split.procs(), 0);
   // ... and after each tick's run, before it is committed: where our robots' bodies go, the
   // records that changed, and our counters, so that every process commits the same tick.
   auto exchange_tick = [&](std::uint64_t tick) -> std::expected<void, std::string> {
@@ -537,12 +550,11 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     out.put_robots(moved, [&](RobotId r) { return world.pending_position(r); });
     out.put_robots(changed, [&](RobotId r) { return sent_robot[r] = world.robot_record(r); });
     out.put_robots(changed_failure, [&](RobotId r) { return sent_failure[r] = world.failure_record(r); });
-    World::Counters others{};
     auto read = [&](std::uint32_t q, Unpacker& u) {
       std::uint64_t their_tick = 0;
-      World::Counters theirs{};
+      World::Counters& theirs = member_counters[q];  // a lost member's last ones stay counted
       if (!u.get(their_tick) || their_tick != tick || !u.get(theirs)) return false;
-      for (std::size_t i = 0; i < others.size(); ++i) others[i] += theirs[i];
+      last_heard[q] = tick;
       auto owned = [&](RobotId r, const auto&) { return r < cfg.robots && split.robot_owner(r) == q; };
       auto monitored = [&](RobotId r, const auto&) { return r < cfg.robots && split.owner(world.home_zone(r)) == q; };
       return u.get_robots<CellIndex>([&](RobotId r, CellIndex c) { return owned(r, c) && c < map.size(); },
@@ -552,7 +564,158 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
                                          [&](RobotId r, const FailureRecord& rec) { world.set_failure_record(r, rec); });
     };
     if (auto e = split.exchange(out.bytes(), "sent a malformed tick " + std::to_string(tick), read); !e) return e;
+    World::Counters others{};
+    for (std::uint32_t q = 0; q < split.procs(); ++q)
+      if (q != split.me())
+        for (std::size_t i = 0; i < others.size(); ++i) others[i] += member_counters[q][i];
     world.set_other_counters(others);
+    return {};
+  };
+
+  // A split run that lost a member (its process ended: killed, crashed): at the first tick
+  // boundary after a round it missed (the same boundary in every survivor), the others
+  // take over. Its robots are lost: failed at once, bodies left where they were; its zones
+  // go to the surviving zone members in turn, with new cell actors (held by the bodies in
+  // them) and edge servers; the tasks its robots held are reallocated as for a failure
+  // verdict; the survivors' robots ask the new cells again for what they need.
+  std::uint32_t generation = 0;
+  std::vector<WallStats::LostMember> out_lost;
+  auto take_over = [&](std::uint64_t tick) -> std::expected<void, std::string> {
+    if (!group) return {};
+    std::vector<std::uint32_t> fresh;
+    for (const ProcessGroup::Loss& l : group->losses())
+      if (l.round < group->rounds() && !split.lost[l.member]) fresh.push_back(l.member);
+    if (fresh.empty()) return {};
+    for (std::uint32_t m : fresh) {
+      if (m == 0) return std::unexpected("member 0, which leads the run and holds its tasks, is gone");
+      split.lost[m] = true;
+      out_lost.push_back({m, tick, last_heard[m]});
+    }
+    ++generation;
+    std::vector<RobotId> lost_robots;
+    for (RobotId r = 0; r < cfg.robots; ++r)
+      if (split.lost[split.robot_owner(r)] && !world.robot_lost(r)) {
+        world.set_robot_lost(r);
+        world.robot_record(r).activity = RobotActivity::dead;
+        lost_robots.push_back(r);
+      }
+    std::vector<std::uint32_t> heirs;
+    for (std::uint32_t q = 0; q < split.zone_members(); ++q)
+      if (!split.lost[q]) heirs.push_back(q);
+    std::vector<bool> adopted(world.zone_count(), false);
+    std::size_t turn = 0;
+    for (std::uint32_t z = 0; z < world.zone_count(); ++z)
+      if (split.lost[split.zone_owner[z]]) {
+        split.zone_owner[z] = heirs[turn++ % heirs.size()];
+        adopted[z] = true;
+      }
+    // New cells, held by whoever stands in them, and edge servers in the zones adopted here.
+    std::vector<RobotId> ground(map.size(), no_robot), air(map.size(), no_robot);
+    for (RobotId r = 0; r < cfg.robots; ++r) (world.aerial(r) ? air : ground)[world.position(r)] = r;
+    const std::uint64_t salt = detail::mix64(0x4C4F5354ull /* "LOST" */ + generation);
+    for (std::size_t i = 0; i < map.size(); ++i) {
+      const auto c = static_cast<CellIndex>(i);
+      const std::uint32_t z = world.zone_of(c);
+      if (!adopted[z] || !split.mine(z)) continue;
+      if (map.passable(c))
+        world.set_cell_ref(c, false, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c) ^ salt}, c, ground[c], ActorRef{}, &world));
+      if (any_aerial)
+        world.set_cell_ref(c, true, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c) ^ 0xA1Aull ^ salt}, c, air[c], ActorRef{}, &world));
+    }
+    for (std::uint32_t z = 0; z < world.zone_count(); ++z)
+      if (adopted[z] && split.mine(z))
+        world.set_edge_ref(z, sys.spawn_with<EdgeServer>(SpawnOptions{singleton_logical(100 + z) ^ salt}, &world, z));
+    // Their addresses, to everyone (cells in map order, then edge servers, by zone owner).
+    auto walk = [&](std::uint32_t owner, auto&& visit) {
+      for (std::size_t i = 0; i < map.size(); ++i) {
+        const auto c = static_cast<CellIndex>(i);
+        const std::uint32_t z = world.zone_of(c);
+        if (!adopted[z] || split.owner(z) != owner) continue;
+        if (map.passable(c)) visit(c, std::optional<bool>{false});
+        if (any_aerial) visit(c, std::optional<bool>{true});
+      }
+      for (std::uint32_t z = 0; z < world.zone_count(); ++z)
+        if (adopted[z] && split.owner(z) == owner) visit(static_cast<CellIndex>(z), std::optional<bool>{});
+    };
+    Packer refs;
+    walk(split.me(), [&](CellIndex c, std::optional<bool> air_layer) {
+      refs.put((air_layer ? world.cell_ref(c, *air_layer) : world.zone_edge_ref(c)).bits());
+    });
+    if (auto e = split.exchange(refs.bytes(), "sent the wrong addresses of the cells it took over",
+                                [&](std::uint32_t q, Unpacker& u) {
+                                  bool ok = true;
+                                  walk(q, [&](CellIndex c, std::optional<bool> air_layer) {
+                                    std::uint64_t bits = 0;
+                                    ok = ok && u.get(bits);
+                                    if (!ok) return;
+                                    if (air_layer) world.set_cell_ref(c, *air_layer, ActorRef::from_bits(bits));
+                                    else world.set_edge_ref(c, ActorRef::from_bits(bits));
+                                  });
+                                  return ok;
+                                });
+        !e)
+      return e;
+    // What the lost robots held: member 0 has the task records.
+    std::map<RobotId, std::vector<HeldTask>> held;
+    if (split.leader())
+      for (TaskId id = 0; id < world.task_count(); ++id) {
+        const TaskRecord& t = world.task_record(id);
+        if (t.state == TaskRecord::State::awarded && t.robot != no_robot &&
+            std::find(lost_robots.begin(), lost_robots.end(), t.robot) != lost_robots.end())
+          held[t.robot].push_back(HeldTask{t.info, t.actor, world.robot_record(t.robot).carrying == id});
+      }
+    Packer list;
+    list.put(static_cast<std::uint32_t>(held.size()));
+    for (const auto& [r, tasks] : held) {
+      list.put(r);
+      const auto n = static_cast<std::uint32_t>(std::min<std::size_t>(tasks.size(), Heartbeat::max_tasks));
+      list.put(n);
+      for (std::uint32_t i = 0; i < n; ++i) list.put(tasks[i]);
+      // More than a heartbeat carries (a long queue): the rest go back to the auction.
+      for (std::size_t i = n; i < tasks.size(); ++i) sys.send(tasks[i].actor, GiveBack{tasks[i].info.id, r});
+    }
+    std::map<RobotId, std::vector<HeldTask>> told;
+    auto read = [&](std::uint32_t q, Unpacker& u) {
+      if (q != 0) return u.done();
+      std::uint32_t robots = 0;
+      if (!u.get(robots)) return false;
+      for (std::uint32_t i = 0; i < robots; ++i) {
+        RobotId r = 0;
+        std::uint32_t n = 0;
+        if (!u.get(r) || !u.get(n) || r >= cfg.robots || n > Heartbeat::max_tasks) return false;
+        auto& v = told[r];
+        v.resize(n);
+        for (HeldTask& t : v)
+          if (!u.get(t)) return false;
+      }
+      return true;
+    };
+    Packer none;
+    if (auto e = split.exchange(split.leader() ? list.bytes() : none.bytes(), "sent a malformed list of lost tasks", read); !e)
+      return e;
+    if (split.leader()) told = std::move(held);
+    // The verdicts, by each lost robot's monitor (its home zone's edge server, now here).
+    for (RobotId r : lost_robots) {
+      if (!split.mine(world.home_zone(r))) continue;
+      RobotLost l;
+      l.beat.robot = r;
+      l.beat.incarnation = world.robot_record(r).incarnation;
+      l.beat.cell = world.position(r);
+      l.beat.aerial = world.aerial(r);
+      l.beat.battery = world.robot_record(r).battery;
+      const auto& tasks = told[r];
+      l.beat.task_count = static_cast<std::uint32_t>(std::min<std::size_t>(tasks.size(), Heartbeat::max_tasks));
+      for (std::uint32_t i = 0; i < l.beat.task_count; ++i) l.beat.tasks[i] = tasks[i];
+      l.since = static_cast<double>(last_heard[split.robot_owner(r)]) * world.tick_seconds();
+      sys.send(world.zone_edge_ref(world.home_zone(r)), l);
+    }
+    for (RobotId r = 0; r < cfg.robots; ++r)
+      if (mine_robot(r) && !world.robot_lost(r)) sys.send(world.robot_ref(r), CellsReplaced{});
+    if (split.leader())
+      for (TaskId id = 0; id < world.task_count(); ++id) {
+        const TaskRecord& t = world.task_record(id);
+        if (t.state == TaskRecord::State::open && t.actor) sys.send(t.actor, RobotsLost{});
+      }
     return {};
   };
 
@@ -576,6 +739,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     if (ran.group_failed) return failed(group->error());
     if (auto e = exchange_tick(k); !e) return failed(e.error());
     world.commit_tick(k);
+    if (auto e = take_over(k); !e) return failed(e.error());
+    if (hooks.after_tick) hooks.after_tick(k);
     if (hooks.stop_requested && hooks.stop_requested->load(std::memory_order_relaxed))
       return std::unexpected(RunError{false, "interrupted at tick " + std::to_string(k) + " (signal)"});
     tick_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
@@ -812,6 +977,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   w.threads = sys.worker_count();
   w.procs = split.procs();
   w.lockstep_rounds = group ? group->rounds() : 0;
+  w.members_lost = out_lost;
   w.auction_wall_us_mean = summarise(std::move(wall_latency_us)).mean;
   out.series = world.series();
   return out;

@@ -61,6 +61,8 @@ struct RunHooks {
   /// Checked after every committed tick: once true, the run stops there with an error (a
   /// signal handler sets it, so that a process leaves its shared memory at a safe point).
   const std::atomic<bool>* stop_requested = nullptr;
+  /// Called by every member after each tick is committed (tests: stop a member there).
+  std::function<void(std::uint64_t tick)> after_tick;
 };
 
 struct RunOutput {

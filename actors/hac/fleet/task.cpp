@@ -24,6 +24,7 @@ double Task::now_s(const Context& ctx) const { return static_cast<double>(ctx.no
 void Task::on_start(Context& ctx) {
   TaskRecord& rec = world_->task_record(info_.id);  // created by the task source
   rec.info = info_;
+  rec.actor = ctx.self();
   world_->count_created();
   world_->record({info_.created, static_cast<std::uint8_t>(EventKind::task_created), info_.id, info_.pickup,
                   static_cast<double>(info_.drop), ctx.self_logical()});
@@ -82,6 +83,7 @@ void Task::on(Context& ctx, const BidDeadline& d) {
 }
 
 void Task::award_next(Context& ctx) {
+  while (next_bid_ < bids_.size() && world_->robot_lost(bids_[next_bid_].robot)) ++next_bid_;  // gone: no answer
   if (next_bid_ >= bids_.size()) {
     backoff(ctx);
     return;
@@ -104,6 +106,11 @@ void Task::on(Context& ctx, const AwardTimeout& t) {
     return;
   }
   send_award(ctx, t.attempt + 1);
+}
+
+void Task::on(Context& ctx, const RobotsLost&) {
+  if (done_ || awarded_ || collecting_ || next_bid_ >= bids_.size()) return;
+  if (world_->robot_lost(bids_[next_bid_].robot)) award_next(ctx);  // skips it
 }
 
 void Task::finish(Context& ctx) {

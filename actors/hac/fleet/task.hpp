@@ -19,7 +19,7 @@ class World;
 class Task {
  public:
   using Handles = hac::Handles<Bid, AwardReply, Delivered, Assigned, GiveBack, BidDeadline, Reannounce, DeadlineReached,
-                               RobotFailed, AwardTimeout, Linger, HoldReply, HoldCheck>;
+                               RobotFailed, AwardTimeout, Linger, HoldReply, HoldCheck, RobotsLost>;
 
   /// A task of `info`. With a `dispatcher` it registers there; with a `preassigned` robot
   /// (League of Robot Runners round robin) it goes straight to that robot and tells
@@ -45,6 +45,8 @@ class Task {
   /// five times in a row: it expires (with that reason) instead of staying pending for ever.
   void on(Context& ctx, const HoldReply& r);
   void on(Context& ctx, const HoldCheck& c);
+  /// Robots were lost with their process: an Award out to one of them counts as declined.
+  void on(Context& ctx, const RobotsLost&);
 
  private:
   void announce(Context& ctx);

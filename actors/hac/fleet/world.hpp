@@ -51,6 +51,7 @@ struct RobotRecord {
   std::uint32_t crashes = 0;
   RobotActivity activity = RobotActivity::idle;
   float battery = 1;
+  TaskId carrying = no_task;  ///< the task whose load is on board
 };
 
 /// What the robot's monitor (the edge server of its home zone) saw (written by it only).
@@ -80,6 +81,7 @@ struct TaskRecord {
   std::uint32_t announcements = 0;
   std::uint32_t bids = 0;
   bool lost = false;  ///< expired because its load was on a robot declared failed
+  ActorRef actor;     ///< the task actor (a split run: valid in member 0, which runs it)
   std::uint32_t rejections = 0;
   /// Wall clock (steady, ns) at the first announcement and at the award: how long the
   /// decision took in real time. Not deterministic; reported in WallStats only.
@@ -304,6 +306,14 @@ class World {
   void set_other_counters(const Counters& sum) { others_ = sum; }
   /// Records of robot r from the process that runs it.
   void set_robot_record(RobotId r, const RobotRecord& rec) { robot_records_[r] = rec; }
+  /// A split run: robot r ran in a member that was lost (its process ended). Set by the
+  /// simulation between ticks, the same in every member; read by tasks, edge servers and
+  /// the dispatcher (a lost robot answers nothing).
+  bool robot_lost(RobotId r) const { return r < robot_lost_.size() && robot_lost_[r] != 0; }
+  void set_robot_lost(RobotId r) {
+    if (robot_lost_.size() <= r) robot_lost_.resize(robot_records_.size(), 0);
+    robot_lost_[r] = 1;
+  }
   void set_failure_record(RobotId r, const FailureRecord& rec) { failure_records_[r] = rec; }
 
   // ---- tick commit (main thread, between runs) ----
@@ -345,6 +355,7 @@ class World {
   std::vector<CellIndex> charger_of_[2];
 
   std::vector<RobotRecord> robot_records_;
+  std::vector<std::uint8_t> robot_lost_;
   std::vector<FailureRecord> failure_records_;
   static constexpr std::size_t task_chunk = 4096;
   std::vector<std::unique_ptr<TaskRecord[]>> task_chunks_;  // reserved up front: never reallocates

@@ -81,39 +81,50 @@ TEST_F(Procs, SameResultsWithCrashesComebacksRadioAndDrones) {
   EXPECT_EQ(one, file("f4.json"));
 }
 
-// A member that ends during a run: the others end with an error naming it, not a hang.
+// A member that ends during a run is lost: the others take over its zones, declare its
+// robots failed, reallocate their tasks and finish the run, which exits 0 with a warning.
 void Procs::end_a_member_during_a_run(const char* signal) {
-  // A long run; once member 1 is up, send it `signal`. Member 0 must notice (its inbox is
-  // gone) and exit 1 naming the member, well within the test's timeout.
+  // Once member 1 is up and running, send it `signal`.
   const std::string cmd = "cd '" + dir_.string() + "' && ('" + std::string(HACFRL_BIN) +
-                          "' run --robots 400 --tasks 100000 --rate 50 --threads 1 --procs 2 --no-progress "
+                          "' run --robots 200 --tasks 1500 --rate 8 --threads 1 --seed 7 --procs 3 --no-progress "
                           "--output k.json > k.txt 2>&1; echo $? > k.rc) & echo $! > '" + (dir_ / "k.pid").string() + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
-  // Member 0 is the subshell's child; member 1 is member 0's child (ours only: other runs
-  // may be going on).
+  // Member 0 is the subshell's child; members 1 and 2 are member 0's children (ours only:
+  // other runs may be going on). The first one started is member 1.
   std::string member_pid;
   for (int i = 0; i < 200 && member_pid.empty(); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     const std::string find = "cd '" + dir_.string() + "' && leader=$(pgrep -P $(cat k.pid) -x hacfrl) && " +
-                             "pgrep -P $leader -x hacfrl > m.pid";
+                             "pgrep -o -P $leader -x hacfrl > m.pid";
     if (std::system(find.c_str()) == 0) member_pid = file("m.pid");
   }
   if (member_pid.empty()) std::system(("pkill -P " + file("k.pid")).c_str());
   ASSERT_FALSE(member_pid.empty()) << "member 1 never started: " << file("k.txt");
-  std::this_thread::sleep_for(std::chrono::seconds(2));  // into the run
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // into the run
   ASSERT_EQ(std::system(("kill -" + std::string(signal) + " " + member_pid.substr(0, member_pid.find('\n'))).c_str()), 0);
   std::string rc;
-  for (int i = 0; i < 600 && rc.empty(); ++i) {
+  for (int i = 0; i < 1200 && rc.empty(); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     rc = file("k.rc");
   }
   if (rc.empty()) std::system(("pkill -P " + file("k.pid")).c_str());  // do not leave it running
-  ASSERT_FALSE(rc.empty()) << "member 0 did not end within 60 s of the kill: " << file("k.txt");
-  EXPECT_EQ(std::stoi(rc), 1) << file("k.txt");
-  EXPECT_NE(file("k.txt").find("member 1"), std::string::npos) << file("k.txt");
+  ASSERT_FALSE(rc.empty()) << "member 0 did not end within 120 s of the signal: " << file("k.txt");
+  const std::string log = file("k.txt");
+  if (log.find("member lost") == std::string::npos) {
+    // The signal came after member 1 had finished its part: nothing was lost.
+    EXPECT_EQ(std::stoi(rc), 0) << log;
+    GTEST_SKIP() << "the run ended before the signal arrived";
+  }
+  EXPECT_EQ(std::stoi(rc), 0) << log;
+  EXPECT_NE(log.find("warning: member 1 was lost"), std::string::npos) << log;
+  const std::string results = file("k.json");
+  EXPECT_NE(results.find("\"conservation_holds\": true"), std::string::npos) << results;
+  EXPECT_NE(results.find("\"vertex_conflicts\": 0,"), std::string::npos) << results;
+  EXPECT_NE(results.find("\"edge_conflicts\": 0"), std::string::npos) << results;
+  EXPECT_NE(file("k.wall.json").find("\"members_lost\": {\n    \"1\""), std::string::npos) << file("k.wall.json");
 }
 
-TEST_F(Procs, ATerminatedMemberEndsTheRunWithAnErrorNotAHang) {
+TEST_F(Procs, ATerminatedMemberIsLostAndTheOthersFinishTheRun) {
   // SIGTERM: the member stops after its tick and leaves its shared memory properly.
   end_a_member_during_a_run("TERM");
 }
@@ -121,8 +132,56 @@ TEST_F(Procs, ATerminatedMemberEndsTheRunWithAnErrorNotAHang) {
 // Not in the default run (opt in: --gtest_also_run_disabled_tests). A member killed while it
 // publishes can die holding iceoryx's ChunkDistributor lock, and RouDi then deadlocks when it
 // cleans up (iceoryx issue 1711, open in 2.0.x): seen once in about ten runs here, and every
-// later shared-memory test on the machine then fails. docs/multiprocess.md, "Failures".
-TEST_F(Procs, DISABLED_AKilledMemberEndsTheRunWithAnErrorNotAHang) { end_a_member_during_a_run("KILL"); }
+// later shared-memory test on the machine then fails. docs/multiprocess.md, "Failures". The
+// test below kills a member where it publishes nothing.
+TEST_F(Procs, DISABLED_AMemberKilledAtAnyTimeIsLostAndTheOthersFinishTheRun) { end_a_member_during_a_run("KILL"); }
+
+TEST_F(Procs, AKilledMemberIsLostTheOthersTakeOverAndTheRunIsTheSameEachTime) {
+  // kill -9 of member 2 of 3, frozen after tick 100 (a hidden test option: it writes its pid
+  // and waits, publishing nothing). Members 0 and 1 find it gone, agree it took part in
+  // tick 100 and not in 101, take over its zones after tick 101, declare its robots failed
+  // and reallocate their tasks, and finish. Lost at the same point, the run is the same
+  // each time, at 1 and 2 threads.
+  auto killed_run = [&](unsigned threads, const std::string& out) {
+    const std::string pid = (dir_ / (out + ".pid")).string();
+    const std::string cmd = "cd '" + dir_.string() + "' && ('" + std::string(HACFRL_BIN) +
+                            "' run --robots 150 --tasks 400 --rate 4 --seed 7 --procs 3 --no-progress --threads " +
+                            std::to_string(threads) + " --test-freeze-member 2,100," + pid + " --output " + out +
+                            " > " + out + ".txt 2>&1; echo $? > " + out + ".rc) &";
+    EXPECT_EQ(std::system(cmd.c_str()), 0);
+    std::string member;
+    for (int i = 0; i < 600 && member.empty(); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      member = file(out + ".pid");
+    }
+    EXPECT_FALSE(member.empty()) << "member 2 never reached tick 100: " << file(out + ".txt");
+    if (member.empty()) return std::string();
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the others wait for it
+    EXPECT_EQ(std::system(("kill -KILL " + member.substr(0, member.find('\n'))).c_str()), 0);
+    std::string rc;
+    for (int i = 0; i < 1200 && rc.empty(); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      rc = file(out + ".rc");
+    }
+    EXPECT_EQ(rc, "0\n") << file(out + ".txt");
+    return file(out);
+  };
+  const std::string one = killed_run(1, "x1.json");
+  const std::string two = killed_run(2, "x2.json");
+  ASSERT_FALSE(one.empty());
+  EXPECT_EQ(one, two);
+  EXPECT_NE(one.find("\"conservation_holds\": true"), std::string::npos) << one;
+  EXPECT_NE(one.find("\"vertex_conflicts\": 0,"), std::string::npos) << one;
+  EXPECT_NE(one.find("\"edge_conflicts\": 0"), std::string::npos) << one;
+  EXPECT_EQ(one.find("\"failures_detected\": 0,"), std::string::npos) << "no robot declared failed: " << one;
+  EXPECT_NE(file("x1.wall.json").find("\"2\": {\n      \"last_tick\": 100,\n      \"taken_over_after_tick\": 101"),
+            std::string::npos)
+      << file("x1.wall.json");
+  EXPECT_NE(file("x1.json.txt").find("warning: member 2 was lost after tick 100"), std::string::npos)
+      << file("x1.json.txt");
+  EXPECT_NE(file("x1.json.txt").find("member 2 was killed by signal"), std::string::npos) << file("x1.json.txt");
+  EXPECT_NE(one.find("\"tasks_created\": 400"), std::string::npos) << one;
+}
 
 TEST_F(Procs, AnEmbeddedRobotJoinsTheRunAndTheResultsAreTheSame) {
   // Robot 5 runs in examples/embedded_robot, a separate program with its own driver, started

@@ -229,6 +229,8 @@ TEST(WallJson, ExactText) {
   w.messages_per_second = 1.5e6;
   w.auction_wall_us_mean = 17.125;
   w.threads = 2;
+  w.procs = 3;
+  w.members_lost.push_back({2, 101, 100});
   std::ostringstream s;
   write_wall_json(w, s);
   EXPECT_EQ(s.str(),
@@ -240,8 +242,14 @@ TEST(WallJson, ExactText) {
             "  \"messages_per_second\": 1500000,\n"
             "  \"auction_wall_us_mean\": 17.125,\n"
             "  \"threads\": 2,\n"
-            "  \"procs\": 1,\n"
-            "  \"lockstep_rounds\": 0\n"
+            "  \"procs\": 3,\n"
+            "  \"lockstep_rounds\": 0,\n"
+            "  \"members_lost\": {\n"
+            "    \"2\": {\n"
+            "      \"last_tick\": 100,\n"
+            "      \"taken_over_after_tick\": 101\n"
+            "    }\n"
+            "  }\n"
             "}\n");
 }
 
