@@ -8,6 +8,8 @@
 #include <map>
 #include <numeric>
 
+#include <spdlog/spdlog.h>
+
 #include "hac/fleet/assignment.hpp"
 #include "hac/fleet/cell.hpp"
 #include "hac/fleet/dispatcher.hpp"
@@ -590,6 +592,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       if (m == 0) return std::unexpected("member 0, which leads the run and holds its tasks, is gone");
       split.lost[m] = true;
       out_lost.push_back({m, tick, last_heard[m]});
+      spdlog::warn("fleet: member {} is lost (it took part up to tick {}); member {} takes over after tick {}", m,
+                   last_heard[m], split.me(), tick);
     }
     ++generation;
     std::vector<RobotId> lost_robots;
