@@ -4,12 +4,15 @@
 // lossless policies) and a payload of the size of the chunk the transport publishes for one
 // Ping. Prints one JSON line: round-trip p50/p99 in µs for both, and their ratio (medians
 // over --runs runs, alternating actor and raw); for reference also raw with both sides
-// busy-polling instead of blocking (raw_spin_*: a floor, at the price of two busy cores). With --burst B, a round trip is B pings sent
+// busy-polling instead of blocking (raw_spin_*: a floor, at the price of two busy cores), and
+// against it the actors with busy workers (ShmOptions::worker_spin on both sides:
+// actor_busy_*, ratio_busy_*). With --burst B, a round trip is B pings sent
 // at once and the last of their B pongs received (the raw side sends B chunks): this shows
 // what batching (linger) costs a burst.
 //
 //   bench_transport_pingpong [--n 20000] [--warmup 2000] [--runs 3] [--workers 1]
 //                            [--eager_gap_us 5] [--spin_us 0] [--burst 1] [--linger_us 20]
+//                            [--worker_spin_us 1000]
 #include <chrono>
 #include <cstring>
 #include <future>
@@ -82,6 +85,7 @@ struct Pinger {
 
 struct Settings {
   std::uint64_t n, warmup, burst, workers, eager_us, spin_us, linger_us;
+  std::uint64_t worker_us = 0;  // ShmOptions::worker_spin (both sides)
 };
 
 hac::transport::ShmOptions shm_options(const std::string& fleet, const Settings& s) {
@@ -90,6 +94,7 @@ hac::transport::ShmOptions shm_options(const std::string& fleet, const Settings&
   o.eager_gap = std::chrono::microseconds(s.eager_us);
   o.receive_spin = std::chrono::microseconds(s.spin_us);
   o.linger = std::chrono::microseconds(s.linger_us);
+  o.worker_spin = std::chrono::microseconds(s.worker_us);
   return o;
 }
 
@@ -167,7 +172,7 @@ Percentiles run_actor(const std::string& fleet, const Settings& s, hac::transpor
   if (!shm) die(shm.error().message());
   if (!shm->connect(2)) die("connect");
   bench::Child child({"--child", "actor", fleet, std::to_string(s.workers), std::to_string(s.eager_us),
-                      std::to_string(s.spin_us), std::to_string(s.linger_us)});
+                      std::to_string(s.spin_us), std::to_string(s.linger_us), std::to_string(s.worker_us)});
   auto ref = child.ready();
   if (!ref) die("the actor child did not start");
   if (!shm->wait_connected(10s)) die("node 2 did not come up");
@@ -227,12 +232,13 @@ Percentiles run_raw(const std::string& fleet, const Settings& s, bool spin) {
 int main(int argc, char** argv) {
   if (argc >= 3 && std::string(argv[1]) == "--child") {
     const std::string role = argv[2];
-    if (role == "actor" && argc == 8) {
+    if (role == "actor" && argc == 9) {
       Settings s{};
       s.workers = std::stoull(argv[4]);
       s.eager_us = std::stoull(argv[5]);
       s.spin_us = std::stoull(argv[6]);
       s.linger_us = std::stoull(argv[7]);
+      s.worker_us = std::stoull(argv[8]);
       return child_actor(argv[3], s);
     }
     if (role == "raw" && argc == 4) return child_raw(argv[3], false);
@@ -248,18 +254,25 @@ int main(int argc, char** argv) {
   auto& eager = cli.add("--eager_gap_us", 5, "ShmOptions::eager_gap in µs (0: always batch)", 0);
   auto& spin = cli.add("--spin_us", 0, "ShmOptions::receive_spin in µs", 0);
   auto& linger = cli.add("--linger_us", 20, "ShmOptions::linger in µs");
+  auto& worker_spin = cli.add("--worker_spin_us", 1000, "ShmOptions::worker_spin in µs of the busy actor run", 1);
   cli.parse(argc, argv);
   const Settings s{n, warmup, burst, workers, eager, spin, linger};
+  Settings busy = s;
+  busy.worker_us = worker_spin;
 
   auto guard = hac::transport::RoudiGuard::acquire();
   if (!guard) die(guard.error().message());
   const std::string fleet = bench::unique_fleet("bpp");
-  std::vector<double> a50, a99, r50, r99, s50, s99;
+  std::vector<double> a50, a99, r50, r99, s50, s99, b50, b99;
   hac::transport::ShmStats st{};
   for (std::uint64_t r = 0; r < runs; ++r) {
     const Percentiles a = run_actor(fleet + "a" + std::to_string(r), s, &st);
     const Percentiles w = run_raw(fleet + "r" + std::to_string(r), s, false);
     const Percentiles p = run_raw(fleet + "s" + std::to_string(r), s, true);
+    hac::transport::ShmStats busy_stats{};
+    const Percentiles b = run_actor(fleet + "b" + std::to_string(r), busy, &busy_stats);
+    b50.push_back(b.p50);
+    b99.push_back(b.p99);
     s50.push_back(p.p50);
     s99.push_back(p.p99);
     a50.push_back(a.p50);
@@ -283,6 +296,11 @@ int main(int argc, char** argv) {
       .add("raw_rtt_p99_us", raw99)
       .add("raw_spin_rtt_p50_us", bench::median(s50))
       .add("raw_spin_rtt_p99_us", bench::median(s99))
+      .add("actor_busy_rtt_p50_us", bench::median(b50))
+      .add("actor_busy_rtt_p99_us", bench::median(b99))
+      .add("ratio_busy_p50", bench::median(b50) / bench::median(s50))
+      .add("ratio_busy_p99", bench::median(b99) / bench::median(s99))
+      .add("worker_spin_us", worker_spin)
       .add("ratio_p50", actor50 / raw50)
       .add("ratio_p99", actor99 / raw99)
       .add("chunks_sent", st.chunks_sent)

@@ -370,6 +370,13 @@ struct ActorSystem::Impl {
   // Wall-time scheduling.
   detail::InjectionQueue<ActorCell, &ActorCell::next_ready> injection;
   std::atomic<std::uint64_t> sleepers{0};   // bit i: worker i is parked
+  struct IdlePoll {
+    std::function<bool()> poll;
+    std::int64_t spin_ns = 0;
+  };
+  std::atomic<IdlePoll*> idle_poll{nullptr};
+  std::mutex idle_poll_mutex;
+  std::vector<std::unique_ptr<IdlePoll>> idle_polls;  // kept: a worker may still be in an old one
   std::atomic<std::uint32_t> searching{0};  // workers looking for work
   std::atomic<bool> stopping{false};
   std::thread watchdog;
@@ -984,6 +991,7 @@ void ActorSystem::wall_loop(Worker& w) {
       run_wall(w, c);
       continue;
     }
+    if (spin_poll(w)) continue;  // set_idle_poll: the transport first, without yielding the core
     // Search a little before sleeping (other workers' rings, the injection queue).
     impl_->searching.fetch_add(1, std::memory_order_acq_rel);
     if (ActorCell* c = steal_or_local(w)) {
@@ -994,6 +1002,34 @@ void ActorSystem::wall_loop(Worker& w) {
     park(w);
   }
   detail::tl_worker = nullptr;
+}
+
+void ActorSystem::set_idle_poll(std::function<bool()> poll, Duration spin) {
+  std::lock_guard lock(impl_->idle_poll_mutex);
+  Impl::IdlePoll* p = nullptr;
+  if (poll && spin > Duration::zero()) {
+    impl_->idle_polls.push_back(std::make_unique<Impl::IdlePoll>(Impl::IdlePoll{std::move(poll), spin.count()}));
+    p = impl_->idle_polls.back().get();
+  }
+  impl_->idle_poll.store(p, std::memory_order_release);
+}
+
+bool ActorSystem::spin_poll(Worker& w) {
+  // acquire: pairs with set_idle_poll's release; the function is complete.
+  Impl::IdlePoll* p = impl_->idle_poll.load(std::memory_order_acquire);
+  if (p == nullptr) return false;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::nanoseconds(p->spin_ns);
+  for (std::uint32_t i = 0;; ++i) {
+    p->poll();
+    ActorCell* c = find_work(w);
+    if (c == nullptr && (i & 15) == 15) c = steal(w);
+    if (c != nullptr) {
+      run_wall(w, c);
+      return true;
+    }
+    if (impl_->stopping.load(std::memory_order_relaxed)) return false;
+    if ((i & 15) == 15 && std::chrono::steady_clock::now() >= until) return false;
+  }
 }
 
 void ActorSystem::run_wall(Worker& w, ActorCell* c) {

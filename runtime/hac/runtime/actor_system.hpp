@@ -281,6 +281,15 @@ class ActorSystem {
   /// first run(); `group` must outlive the runs. Null leaves the group.
   void join_group(ProcessGroup* group, Duration lookahead = Duration::zero());
 
+  /// Wall time: a worker that runs out of work calls `poll` again and again for up to
+  /// `spin` before it sleeps, and runs what it delivers at once on the same thread. For a
+  /// transport whose latency matters more than a busy core while traffic flows (the
+  /// shared-memory one: ShmOptions::worker_spin): a message that arrives while a worker
+  /// spins costs no wake-up. `poll` returns true if it delivered anything; it may be called
+  /// by several workers at once. Thread-safe; an empty `poll` or zero `spin` turns it off.
+  /// What `poll` uses must outlive the system or the next call of this.
+  void set_idle_poll(std::function<bool()> poll, Duration spin);
+
   /// Current time of this system's clock.
   Time now() const;
   /// Counters (see SystemStats).
@@ -362,6 +371,8 @@ class ActorSystem {
   bool work_visible() const;
   void park(detail::Worker& w);
   void wall_loop(detail::Worker& w);
+  /// set_idle_poll: true if it found work (and ran it).
+  bool spin_poll(detail::Worker& w);
   void watchdog_loop();
   void run_wall(detail::Worker& w, detail::ActorCell* c);
   // Virtual time.

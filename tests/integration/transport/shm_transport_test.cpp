@@ -87,7 +87,9 @@ class ShmTransportTest : public ::testing::Test {
     fleet_ += '-';
     fleet_ += std::to_string(counter++);
     sys_ = std::make_unique<ActorSystem>(SystemConfig{.mode = ClockMode::wall, .workers = 2, .node = 1, .name = "test"});
-    auto shm = ShmTransport::open(*sys_, {.fleet = fleet_});
+    ShmOptions o = options();
+    o.fleet = fleet_;
+    auto shm = ShmTransport::open(*sys_, o);
     ASSERT_TRUE(shm) << shm.error().message();
     shm_.emplace(std::move(*shm));
     ASSERT_TRUE(shm_->connect(2));
@@ -102,6 +104,8 @@ class ShmTransportTest : public ::testing::Test {
     auto up = shm_->wait_connected(10s);
     ASSERT_TRUE(up) << up.error().message();
   }
+
+  virtual ShmOptions options() const { return {}; }
 
   void TearDown() override {
     // The peer first (it flushes to us while our inbox still drains), then this node:
@@ -138,6 +142,43 @@ TEST_F(ShmTransportTest, MessagesAndRequestsCrossBothWays) {
   EXPECT_GE(st.envelopes_received, 3u);  // a reply, a request, a report
   EXPECT_EQ(st.chunks_rejected, 0u);
   EXPECT_EQ(st.envelopes_dropped, 0u);
+}
+
+/// This node's workers take the inbox themselves before they sleep (ShmOptions::worker_spin).
+class BusyWorkersShmTransportTest : public ShmTransportTest {
+ protected:
+  ShmOptions options() const override {
+    ShmOptions o;
+    o.worker_spin = std::chrono::microseconds(300);
+    return o;
+  }
+};
+
+TEST_F(BusyWorkersShmTransportTest, RequestsAndRepliesFlowAndNothingIsLostOrLeftBehind) {
+  // Thousands of request/reply round trips: the replies are taken by spinning workers (or,
+  // between bursts, by the receive thread, which now polls); every one arrives, in order
+  // with the one-way messages before it.
+  std::int64_t want = 0;
+  for (int i = 0; i < 3000; ++i) {
+    sys_->send(service_, Add{i});
+    want += i;
+    if (i % 3 == 0) {
+      auto sum = sys_->request<Sum>(service_, GetSum{}, 10s);
+      ASSERT_TRUE(sum) << i << ": " << sum.error().what;
+      EXPECT_EQ(sum->value, want) << i;
+    }
+    if (i % 500 == 0) std::this_thread::sleep_for(2ms);  // the workers park; the receive thread takes over
+  }
+  std::promise<std::uint64_t> report;
+  auto answered = report.get_future();
+  const ActorRef responder = sys_->spawn<Responder>(&report);
+  sys_->send(service_, AskBack{responder});
+  ASSERT_EQ(answered.wait_for(10s), std::future_status::ready);
+  EXPECT_EQ(answered.get(), 8u);
+  const ShmStats st = shm_->stats();
+  EXPECT_EQ(st.chunks_rejected, 0u);
+  EXPECT_EQ(st.envelopes_dropped, 0u);
+  EXPECT_GE(st.envelopes_received, 1001u);
 }
 
 TEST_F(ShmTransportTest, LargeMessagesTravelInChunksOfTheirOwnInOrder) {

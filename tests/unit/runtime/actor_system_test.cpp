@@ -50,6 +50,41 @@ struct Sink {
 };
 SystemConfig wall(unsigned workers = 2) { return {.mode = ClockMode::wall, .workers = workers}; }
 
+TEST(ActorSystem, AnIdleWorkerPollsAndRunsWhatThePollDelivers) {
+  // A stand-in for a transport's inbox: each poll delivers one waiting Add, from the worker
+  // that polls (no other thread delivers them).
+  ActorSystem sys(wall(1));
+  std::atomic<long> total{0};
+  const ActorRef sink = sys.spawn<Sink>(&total);
+  std::atomic<int> waiting{0};
+  std::atomic<bool> off_worker{false};
+  const auto main_thread = std::this_thread::get_id();
+  sys.set_idle_poll(
+      [&] {
+        if (std::this_thread::get_id() == main_thread) off_worker = true;
+        int w = waiting.load();
+        while (w > 0 && !waiting.compare_exchange_weak(w, w - 1)) {
+        }
+        if (w <= 0) return false;
+        sys.send(sink, Add{10});
+        return true;
+      },
+      50ms);
+  waiting = 5;
+  sys.send(sink, Add{1});  // wakes the worker; after it, the worker polls
+  for (int i = 0; i < 500 && total.load() != 51; ++i) std::this_thread::sleep_for(1ms);
+  EXPECT_EQ(total.load(), 51);
+  EXPECT_FALSE(off_worker.load());
+  sys.set_idle_poll({}, Duration::zero());  // off: what is left waits
+  std::this_thread::sleep_for(60ms);        // any spin in progress has ended
+  waiting = 3;
+  sys.send(sink, Add{1});
+  ASSERT_TRUE(sys.await_idle(5s));
+  std::this_thread::sleep_for(20ms);
+  EXPECT_EQ(total.load(), 52);
+  EXPECT_EQ(waiting.load(), 3);
+}
+
 TEST(ActorSystem, SendThenRequestSeesAllEarlierMessages) {
   ActorSystem sys(wall());
   auto c = sys.spawn<Counter>();

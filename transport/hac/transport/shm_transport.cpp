@@ -104,6 +104,8 @@ class ShmLink final : public hac::Transport, public std::enable_shared_from_this
   std::expected<void, TransportError> connect(NodeId peer);
   std::expected<void, TransportError> wait_connected(Duration timeout);
   bool flush();
+  /// The inbox, taken by a runtime worker (ShmOptions::worker_spin): true if it had chunks.
+  bool poll();
   PeerState peer_state(NodeId peer) const;
   ShmStats stats() const;
   void close();
@@ -196,6 +198,7 @@ std::expected<void, TransportError> ShmLink::start() {
 
 void ShmLink::close() {
   if (closed_.exchange(true, std::memory_order_acq_rel)) return;  // acq_rel: one closer
+  if (opt_.worker_spin > Duration::zero()) sys_.set_idle_poll({}, Duration::zero());
   if (!inbox_) return;  // start() failed before anything ran
   // release: the threads' acquire loads of stop_ see everything written before.
   stop_.store(true, std::memory_order_release);
@@ -220,7 +223,15 @@ void ShmLink::close() {
   if (receiver_.joinable()) receiver_.join();
   waitset_.reset();  // detaches the inbox and the trigger, which must outlive it
   stop_receiver_.reset();
+  std::lock_guard lock(inbox_mutex_);  // a worker may be polling it (worker_spin)
   inbox_.reset();
+}
+
+bool ShmLink::poll() {
+  if (closed_.load(std::memory_order_acquire) || !inbox_mutex_.try_lock()) return false;
+  const bool got = inbox_ && !closed_.load(std::memory_order_acquire) && drain_inbox();
+  inbox_mutex_.unlock();
+  return got;
 }
 
 std::expected<void, TransportError> ShmLink::connect(NodeId peer) {
@@ -770,6 +781,7 @@ std::expected<void, TransportError> validate(const ShmOptions& o) {
   if (o.linger <= Duration::zero() || o.linger > std::chrono::seconds(1))
     return bad("linger: more than 0, at most 1 s");
   if (o.eager_gap < Duration::zero() || o.receive_spin < Duration::zero() || o.receive_poll < Duration::zero() ||
+      o.worker_spin < Duration::zero() ||
       o.connect_timeout < Duration::zero() || o.loan_timeout < Duration::zero())
     return bad("durations must not be negative");
   return {};
@@ -781,8 +793,17 @@ std::expected<ShmTransport, TransportError> ShmTransport::open(ActorSystem& syst
   if (auto v = validate(options); !v) return std::unexpected(v.error());
   if (system.node() == 0 || system.node() > max_node_id)
     return std::unexpected(TransportError{TransportErrc::invalid_node, "the system's node id is out of range"});
+  // Busy workers take the inbox themselves: the receive thread then looks every worker_spin
+  // (for when they sleep) instead of being woken by every publish onto a core they spin on.
+  if (options.worker_spin > Duration::zero() && options.receive_poll == Duration::zero())
+    options.receive_poll = options.worker_spin;
   auto link = std::make_shared<detail::ShmLink>(system, std::move(options));
   if (auto s = link->start(); !s) return std::unexpected(s.error());
+  if (link->options().worker_spin > Duration::zero())
+    system.set_idle_poll([weak = std::weak_ptr<detail::ShmLink>(link)] {
+      const auto l = weak.lock();
+      return l && l->poll();
+    }, link->options().worker_spin);
   return ShmTransport(std::move(link));
 }
 

@@ -84,6 +84,16 @@ struct ShmOptions {
   /// instead, and publishes cost the senders no wake-up. For a process group in lockstep,
   /// whose members take the inbox themselves while they wait (receive_control).
   Duration receive_poll = Duration::zero();
+  /// Wall time: a runtime worker that runs out of work takes the inbox itself for up to this
+  /// long before it sleeps (ActorSystem::set_idle_poll), and runs what arrives at once: a
+  /// round trip then costs no thread wake-up while traffic flows, at the price of a busy
+  /// core for `worker_spin` after each burst. The receive thread then looks every
+  /// `receive_poll`, or every `worker_spin` if that is zero, instead of being woken by each
+  /// publish (a wake-up onto a core a worker spins on costs more than it saves): a message
+  /// that comes while every worker sleeps waits up to that long. Zero (the default): only the
+  /// receive thread takes the inbox, woken by each publish. One transport per system should
+  /// set it. Measured in docs/benchmarks.md (bench_transport_pingpong, actor_busy_*).
+  Duration worker_spin = Duration::zero();
 };
 
 /// Counters of one endpoint (approximate while traffic flows).
