@@ -66,19 +66,20 @@ void Cell::on(Context& ctx, const Release& r) {
 }
 
 void Cell::on(Context& ctx, const Purge& p) {
-  // A robot lost with its process (a split run) will never move again: a grant beyond its
-  // body can go (the verdict is not a guess here: the process ended).
-  if (world_ != nullptr && world_->robot_lost(p.robot) && p.robot == holder_ && p.body != index_) {
-    holder_ = no_robot;
-    holder_ref_ = ActorRef{};
-    grant_next(ctx);
-    if (holder_ != no_robot) tell_waiters(ctx);
-  }
-  // Only the requests: a grant stays with its robot. A verdict of failure may be false (the
-  // robot was only cut off, and still moves into the cells it holds), and safety must not
-  // depend on the failure detector being right. A crashed robot's grants beyond its body
-  // (at most the reservation window) stay blocked with it.
-  std::erase_if(queue_, [&](const Request& q) { return q.robot == p.robot; });
+  // The robot's waiting requests of that incarnation or older go (a newer incarnation's are
+  // its own, asked for after the verdict).
+  std::erase_if(queue_, [&](const Request& q) { return q.robot == p.robot && (q.ticket >> 24) <= p.incarnation; });
+  // Its grant beyond its body goes too when the robot has certainly stopped: declared failed
+  // for silence (a robot enters no cell without recent HeartbeatAcks, so a cut-off one stands
+  // still by then), for a grant of that incarnation or older; or lost with its process (a
+  // split run). A delay verdict leaves grants alone: that robot still moves.
+  if (p.robot != holder_ || p.body == index_) return;
+  const bool stopped = p.grants && (holder_ticket_ >> 24) <= p.incarnation;
+  if (!stopped && !(world_ != nullptr && world_->robot_lost(p.robot))) return;
+  holder_ = no_robot;
+  holder_ref_ = ActorRef{};
+  grant_next(ctx);
+  if (holder_ != no_robot) tell_waiters(ctx);
 }
 
 void Cell::grant_next(Context& ctx) {

@@ -217,10 +217,11 @@ void EdgeServer::on(Context& ctx, const Heartbeat& h) {
   if (bound > 0 && h.delay > bound && movable) {
     // Alive but too late: its tasks go to others, and it is told to drop them and rejoin.
     ++world_->failure_record(h.robot).delay_verdicts;
-    declare_failed(ctx, w);
+    declare_failed(ctx, w, /*stopped=*/false);  // it moves on: its grants stay
     radio(ctx, world_->robot_ref(h.robot), DeclaredFailed{h.incarnation}, h.cell);
     return;
   }
+  radio(ctx, world_->robot_ref(h.robot), HeartbeatAck{h.incarnation}, h.cell);
   if (!ticking_) {
     ticking_ = true;
     const auto period = world_->config().faults.heartbeat_period;
@@ -234,6 +235,7 @@ void EdgeServer::on_start(Context& ctx) {
   for (RobotId r = 0; r < world_->robot_count(); ++r) {
     if (world_->home_zone(r) != zone_ || world_->robot_lost(r)) continue;  // lost: RobotLost says
     Watch& w = watched_[r];
+    w.last = static_cast<double>(ctx.now().count()) * 1e-9;  // watched from now (a takeover starts one late)
     w.beat.robot = r;
     w.beat.cell = world_->position(r);
     w.beat.aerial = world_->aerial(r);
@@ -246,27 +248,10 @@ void EdgeServer::on_start(Context& ctx) {
 void EdgeServer::on(Context& ctx, const MonitorTick&) {
   const FaultParams& f = world_->config().faults;
   const double now = static_cast<double>(ctx.now().count()) * 1e-9;
-  const double window = monitor_window();
+  const double window = world_->monitor_window();
   for (auto& [robot, w] : watched_)
     if (!w.failed && now - w.last > window) declare_failed(ctx, w);
   ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(f.heartbeat_period * 0.5e9)), MonitorTick{});
-}
-
-double EdgeServer::monitor_window() const {
-  const FaultParams& f = world_->config().faults;
-  const NetworkParams& n = world_->config().network;
-  double w = f.heartbeat_window;
-  if (n.enabled) {
-    w += n.latency_max;  // the last beat may be on its way
-    if (f.adaptive_window && n.loss > 0) {
-      // Enough beats that all of them being lost (a false alarm) has odds below 1e-6.
-      // A beat beyond R_c takes two hops, and is lost if either is.
-      const double loss = n.range > 0 ? 1 - (1 - n.loss) * (1 - n.loss) : n.loss;
-      const double beats = World::tries_for_rare_failure(loss);
-      w = std::max(w, beats * f.heartbeat_period + n.latency_max);
-    }
-  }
-  return w;
 }
 
 void EdgeServer::on(Context& ctx, const RobotLost& l) {
@@ -277,7 +262,7 @@ void EdgeServer::on(Context& ctx, const RobotLost& l) {
   declare_failed(ctx, w);
 }
 
-void EdgeServer::declare_failed(Context& ctx, Watch& w) {
+void EdgeServer::declare_failed(Context& ctx, Watch& w, bool stopped) {
   const Heartbeat& h = w.beat;
   w.failed = true;
   const double now = static_cast<double>(ctx.now().count()) * 1e-9;
@@ -300,7 +285,8 @@ void EdgeServer::declare_failed(Context& ctx, Watch& w) {
   const CellIndex body = world_->position(h.robot);
   for (std::uint32_t i = 0; i < std::min(h.claim_count, Heartbeat::max_claims); ++i)
     if (h.claim_cells[i] != body)
-      radio(ctx, world_->cell_ref(h.claim_cells[i], h.aerial), Purge{h.robot, body}, h.claim_cells[i]);
+      radio(ctx, world_->cell_ref(h.claim_cells[i], h.aerial), Purge{h.robot, body, stopped, h.incarnation},
+            h.claim_cells[i]);
   const mapping::GridMap& m = h.aerial ? world_->air_map() : world_->map();
   const mapping::Cell at = m.cell(body);
   constexpr std::int32_t reach = 4;
@@ -310,7 +296,7 @@ void EdgeServer::declare_failed(Context& ctx, Watch& w) {
       const mapping::Cell c{at.row + dr, at.col + dc};
       if (!m.passable(c)) continue;
       const ActorRef ref = world_->cell_ref(m.index(c), h.aerial);
-      if (ref) radio(ctx, ref, Purge{h.robot, body}, m.index(c));
+      if (ref) radio(ctx, ref, Purge{h.robot, body, stopped, h.incarnation}, m.index(c));
     }
 }
 

@@ -84,10 +84,9 @@ class EdgeServer {
     bool failed = false;
     Heartbeat beat;   ///< the last one
   };
-  void declare_failed(Context& ctx, Watch& w);
-  /// W, widened by the radio: latency_max, and with faults.adaptive_window enough beats that
-  /// losing all of them has odds below 1e-6.
-  double monitor_window() const;
+  /// `stopped`: silent (crashed, dead battery, cut off: no acks, so it stands still), so its
+  /// grants beyond its body are freed too; false for a delay verdict (it still moves).
+  void declare_failed(Context& ctx, Watch& w, bool stopped = true);
   template <class M>
   void radio(Context& ctx, ActorRef to, M&& m, CellIndex at);
   void send_award(Context& ctx);

@@ -301,6 +301,15 @@ struct DeclaredFailed {
   std::uint32_t incarnation = 0;
 };
 
+/// Monitor -> robot, for each heartbeat it hears from a robot it has not declared failed. A
+/// robot that has heard none for World::halt_after() enters no new cell (it may have been
+/// declared failed, and its grants beyond its body given to others), until it hears one or
+/// DeclaredFailed.
+struct HeartbeatAck {
+  static constexpr std::string_view hac_type_name = "fleet.HeartbeatAck";
+  std::uint32_t incarnation = 0;
+};
+
 /// Monitor -> a task actor whose load is on a robot declared failed: it will not be
 /// delivered (unless that robot turns out to be alive); the task expires at its deadline.
 struct RobotFailed {
@@ -315,6 +324,10 @@ struct Purge {
   static constexpr std::string_view hac_type_name = "fleet.Purge";
   RobotId robot = no_robot;
   CellIndex body = 0;
+  /// Also free a grant beyond the body, if its ticket is of this incarnation or older: a
+  /// verdict on silence (the robot, dead or cut off, has stopped: HeartbeatAck).
+  bool grants = false;
+  std::uint32_t incarnation = 0;
 };
 
 /// Cell -> robot, over a lossy radio: the Release (cell, ticket) arrived. The robot sends

@@ -78,6 +78,7 @@ void Robot::on(Context& ctx, const CellsReplaced&) {
   // The cell we stand in: the new actor knows we are there, not our ticket.
   if (replaced(driver_->position(), body_cell_)) {
     body_cell_ = cell_ref(driver_->position());
+  last_ack_ = now_s(ctx);
     current_ticket_ = next_ticket_++;
     body_reserve_pending_ = true;
     radio(ctx, body_cell_, Reserve{id_, driver_->position(), send_stamp(), 0.0f, current_ticket_}, driver_->position());
@@ -194,13 +195,23 @@ void Robot::on(Context& ctx, const Drain& d) {
   driver_->inject_drain(ctx, d.to * class_->battery_capacity);
 }
 
+void Robot::on(Context& ctx, const HeartbeatAck& a) {
+  if (a.incarnation == incarnation_) last_ack_ = std::max(last_ack_, now_s(ctx));
+}
+
+bool Robot::halted(const Context& ctx) const {
+  return env_.faults != nullptr && env_.faults->heartbeats && now_s(ctx) - last_ack_ > env_.world->halt_after();
+}
+
 void Robot::on(Context& ctx, const DeclaredFailed& d) {
   if (d.incarnation != incarnation_ || mode_ == Mode::dead) return;
+  last_ack_ = now_s(ctx);  // heard: rejoin and move again
   // The monitor gave up on us (we were cut off): our unloaded tasks have new robots. Drop
   // them, keep a load that is on board (its task knows and still takes the delivery), and
   // rejoin under a new incarnation.
   ++incarnation_;
   env_.world->robot_record(id_).incarnation = incarnation_;
+  next_ticket_ = std::max(next_ticket_, 1 + (incarnation_ << 24));  // a ticket names its incarnation
   // Tell each task we drop (a task already given to another robot ignores it; one the
   // monitor never heard of goes back to the auction instead of staying with us forever).
   give_back_all(ctx);
@@ -219,16 +230,17 @@ void Robot::on(Context& ctx, const DeclaredFailed& d) {
     mode_ = Mode::idle;
     start_next(ctx);
   }
-  // The verdict purged our waiting requests at the cells: ask again, with fresh tickets (a
-  // Purge still on its way must not match them).
-  for (Claim& c : claims_)
-    if (!c.granted) {
-      c.replied = false;
-      c.ticket = next_ticket_++;
-      c.lamport = send_stamp();
-      c.sent = now_s(ctx);
-      radio(ctx, cell_ref(c.cell), Reserve{id_, c.cell, c.lamport, priority(), c.ticket}, c.cell);
-    }
+  // The verdict purged our waiting requests at the cells, and our grants beyond the body: ask
+  // for all of them again, with fresh tickets (a Purge still on its way must not match them);
+  // a cell that still has us as holder confirms.
+  for (Claim& c : claims_) {
+    c.granted = false;
+    c.replied = false;
+    c.ticket = next_ticket_++;
+    c.lamport = send_stamp();
+    c.sent = now_s(ctx);
+    radio(ctx, cell_ref(c.cell), Reserve{id_, c.cell, c.lamport, priority(), c.ticket}, c.cell);
+  }
   arm_retry(ctx);
   send_heartbeat(ctx);
   report_status(ctx);
@@ -517,6 +529,10 @@ void Robot::on(Context& ctx, const Step& s) {
           if (c.holder != no_robot && c.holder != id_) block_on(ctx, c.holder);
           while_blocked(ctx, s.tick);
           if (!backing_off_ && pending_step_ == 0) schedule_step(ctx, 1);
+          return;
+        }
+        if (halted(ctx)) {  // no word from the monitor for long: stand still (HeartbeatAck)
+          schedule_step(ctx, 1);
           return;
         }
       }

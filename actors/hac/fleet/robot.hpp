@@ -54,7 +54,8 @@ class Robot {
  public:
   using Handles = hac::Handles<Announce, Award, Step, DriverEvent, Granted, Waiting, Probe, Yield, MakeWay,
                                BackoffOver, CostQuery, Revoke, HeartbeatTick, Crash, Drain,
-                               DeclaredFailed, TaskAck, ReleaseAck, RetryTick, HoldQuery, CellsReplaced>;  // and it sends GiveBack to tasks
+                               DeclaredFailed, TaskAck, ReleaseAck, RetryTick, HoldQuery, CellsReplaced,
+                               HeartbeatAck>;  // and it sends GiveBack to tasks
 
   /// `incarnation` > 0: the robot comes back after a crash, holding only its body's cell.
   Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver, std::uint32_t incarnation = 0);
@@ -65,6 +66,8 @@ class Robot {
   void on(Context& ctx, const Crash& c);
   void on(Context& ctx, const Drain& d);
   void on(Context& ctx, const DeclaredFailed& d);
+  /// The monitor heard us: we may keep moving (World::halt_after).
+  void on(Context& ctx, const HeartbeatAck& a);
   /// Lossy radio: acknowledgements, and the timer that resends what has none yet.
   void on(Context& ctx, const TaskAck& a);
   void on(Context& ctx, const ReleaseAck& a);
@@ -235,6 +238,9 @@ class Robot {
 
   // Phase 3.
   std::uint32_t incarnation_ = 0;
+  double last_ack_ = 0;  ///< s of the last HeartbeatAck (or start, or DeclaredFailed)
+  /// No HeartbeatAck for World::halt_after(): enter no new cell.
+  bool halted(const Context& ctx) const;
   TaskOutbox to_tasks_;                      ///< Delivered and GiveBack not acknowledged yet (lossy radio)
   std::vector<PendingRelease> releases_;     ///< unacknowledged (lossy radio)
   std::vector<TaskId> revoked_;              ///< recent Revokes obeyed (a resent one gets the same answer)

@@ -494,4 +494,25 @@ void World::commit_tick(std::uint64_t k) {
   }
 }
 
+double World::monitor_window() const {
+  const FaultParams& f = config().faults;
+  const NetworkParams& n = config().network;
+  double w = f.heartbeat_window;
+  if (n.enabled) {
+    w += n.latency_max;  // the last beat may be on its way
+    if (f.adaptive_window && n.loss > 0) {
+      // Enough beats that all of them being lost (a false alarm) has odds below 1e-6.
+      // A beat beyond R_c takes two hops, and is lost if either is.
+      const double loss = n.range > 0 ? 1 - (1 - n.loss) * (1 - n.loss) : n.loss;
+      const double beats = World::tries_for_rare_failure(loss);
+      w = std::max(w, beats * f.heartbeat_period + n.latency_max);
+    }
+  }
+  return w;
+}
+
+double World::halt_after() const {
+  return monitor_window() - (radio_on() ? config().network.latency_max : 0.0) - 2 * tick_seconds();
+}
+
 }  // namespace hac::fleet

@@ -189,6 +189,14 @@ class World {
 
   // ---- the simulated radio (Phase 3) ----
   bool radio_on() const { return cfg_.network.enabled; }
+  /// Phase 3: a robot silent this long is declared failed by its monitor: W
+  /// (faults.heartbeat_window), plus latency_max with the radio on, widened with
+  /// faults.adaptive_window so that losing every beat of it has odds below 1e-6.
+  double monitor_window() const;
+  /// A robot that has heard no HeartbeatAck for this long enters no new cell: by the time its
+  /// monitor could declare it failed (the last ack left at the last beat heard, and took at
+  /// most latency_max), it stands still. The window less latency_max and two ticks.
+  double halt_after() const;
   /// T_out = timeout_factor * latency_max + timeout_extra (s): how long to wait for a reply.
   double radio_timeout() const {
     return cfg_.network.timeout_factor * cfg_.network.latency_max + cfg_.network.timeout_extra;

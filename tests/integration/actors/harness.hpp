@@ -46,6 +46,7 @@ class Harness {
     cfg.classes = {cls};
     cfg.tasks.handling_time = 0;
     cfg.reservation.zone_size = 8;
+    cfg.faults.heartbeats = false;  // the robots here send none (no faults in their RobotEnv)
     if (tweak) tweak(cfg);
     std::vector<CellIndex> start_cells;
     for (const auto& s : starts) start_cells.push_back(map->index(s));

@@ -235,6 +235,37 @@ TEST(CellActor, StaleReleaseIsIgnoredAndTheRightTicketHandsOver) {
 
 /// The holder asking again (a duplicate, or a re-plan through the same cell) is confirmed
 /// with the new ticket; from then on only the new ticket releases the cell.
+/// A failure verdict purges the robot's requests; a verdict on silence (the robot has
+/// stopped: it enters no cell without HeartbeatAcks) frees its grant too, if the grant is of
+/// that incarnation or older, and never the cell its body stands in. A delay verdict (the
+/// robot still moves) leaves the grant.
+TEST(CellActor, APurgeFreesTheGrantOnlyAfterASilenceVerdictAndOnlyOfThatIncarnation) {
+  Bench b(3);
+  auto purge = [&](Purge p) {
+    b.fx.sys.send(b.cell, p);
+    b.fx.expect<Purge>().to(b.cell);
+  };
+  b.reserve(0, 1, 5);  // incarnation 0
+  b.fx.expect<Granted>().to(b.robots[0]);
+  b.reserve(1, 2, 1);
+  b.fx.expect<Waiting>();
+  b.reserve(2, 3, (1u << 24) + 3);  // robot 2, incarnation 1
+  b.fx.expect<Waiting>();
+  purge(Purge{0, 99, /*grants=*/false, 0});  // a delay verdict
+  EXPECT_TRUE(b.fx.no_mail_left());
+  EXPECT_EQ(b.state().holder(), 0u);
+  purge(Purge{2, 99, true, 0});  // an older incarnation's verdict: robot 2's request stays
+  EXPECT_EQ(b.state().queued(), 2u);
+  purge(Purge{0, 99, true, 0});  // silence: robot 0 has stopped, its grant goes to the next
+  b.fx.expect<Granted>().to(b.robots[1]).with([](const Granted& g) { return g.ticket == 1; });
+  b.fx.expect<Waiting>().to(b.robots[2]);  // its wait-for edge now points at robot 1
+  EXPECT_EQ(b.state().holder(), 1u);
+  purge(Purge{1, here, true, 0});  // robot 1 stands here: its body keeps the cell
+  EXPECT_TRUE(b.fx.no_mail_left());
+  EXPECT_EQ(b.state().holder(), 1u);
+  EXPECT_EQ(b.state().queued(), 1u);
+}
+
 TEST(CellActor, HolderReRequestIsConfirmedAndMovesTheTicket) {
   Bench b(2);
   b.reserve(0, 1, 3, 0.2f);
