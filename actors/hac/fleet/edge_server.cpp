@@ -254,6 +254,19 @@ void EdgeServer::on(Context& ctx, const MonitorTick&) {
   ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(f.heartbeat_period * 0.5e9)), MonitorTick{});
 }
 
+void EdgeServer::on(Context& ctx, const AlsoHeld& a) {
+  FailureRecord& rec = world_->failure_record(a.robot);
+  for (std::uint32_t i = 0; i < std::min(a.count, Heartbeat::max_tasks); ++i) {
+    const HeldTask& t = a.tasks[i];
+    if (t.loaded) {
+      ++rec.tasks_lost;
+      tell_task(ctx, t.actor, RobotFailed{t.info.id, a.robot}, t.info.id, t.info.pickup);
+    } else {
+      on(ctx, DeadlockReport{a.robot, t.info, t.actor, 0, true});
+    }
+  }
+}
+
 void EdgeServer::on(Context& ctx, const RobotLost& l) {
   Watch& w = watched_[l.beat.robot];
   if (w.failed) return;
@@ -279,6 +292,14 @@ void EdgeServer::declare_failed(Context& ctx, Watch& w, bool stopped) {
       continue;
     }
     on(ctx, DeadlockReport{h.robot, t.info, t.actor, 0, true});
+  }
+  // Tasks it took after its last heartbeat (whose beat was lost): the task records know.
+  if (const ActorRef source = world_->task_source_ref()) {
+    HeldBy q;
+    q.robot = h.robot;
+    q.known_count = std::min(h.task_count, Heartbeat::max_tasks);
+    for (std::uint32_t i = 0; i < q.known_count; ++i) q.known[i] = h.tasks[i].info.id;
+    world_->backbone_send(ctx, source, q);
   }
   // Its reservations: the ones it reported, and whatever it may have asked for since, around
   // its body (which keeps its own cell).

@@ -32,7 +32,7 @@ class World;
 class EdgeServer {
  public:
   using Handles = hac::Handles<DeadlockReport, CostReply, AwardReply, CostDeadline, RevokeReply, Heartbeat, MonitorTick,
-                               EdgeTimeout, TaskAck, EdgeRetry, RobotLost>;
+                               EdgeTimeout, TaskAck, EdgeRetry, RobotLost, AlsoHeld>;
 
   EdgeServer(World* world, std::uint32_t zone) : world_(world), zone_(zone) {}
 
@@ -55,6 +55,8 @@ class EdgeServer {
   void on(Context& ctx, const EdgeRetry&);
   /// A split run lost the member this robot ran in: failed now, its tasks as for a verdict.
   void on(Context& ctx, const RobotLost& l);
+  /// The task source's answer to a verdict's HeldBy: tasks the last heartbeat did not list.
+  void on(Context& ctx, const AlsoHeld& a);
 
   std::uint64_t reallocated() const { return reallocated_; }
   /// Reallocations undone: the victim had loaded the task before the Revoke came.

@@ -301,6 +301,23 @@ struct DeclaredFailed {
   std::uint32_t incarnation = 0;
 };
 
+/// Monitor -> the TaskSource, on a verdict: which tasks does the task records say `robot`
+/// holds beyond the `known` ones of its last heartbeat (a task accepted after it, whose
+/// beat was lost)? Over the wired backbone: no loss, latency_min with the radio on.
+struct HeldBy {
+  static constexpr std::string_view hac_type_name = "fleet.HeldBy";
+  RobotId robot = no_robot;
+  std::uint32_t known_count = 0;
+  TaskId known[Heartbeat::max_tasks]{};
+};
+/// TaskSource -> the monitor: the others (at most 8; more go back to the auction).
+struct AlsoHeld {
+  static constexpr std::string_view hac_type_name = "fleet.AlsoHeld";
+  RobotId robot = no_robot;
+  std::uint32_t count = 0;
+  HeldTask tasks[Heartbeat::max_tasks];
+};
+
 /// Monitor -> robot, for each heartbeat it hears from a robot it has not declared failed. A
 /// robot that has heard none for World::halt_after() enters no new cell (it may have been
 /// declared failed, and its grants beyond its body given to others), until it hears one or

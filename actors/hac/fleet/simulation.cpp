@@ -389,6 +389,10 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   ActorRef dispatcher;
   if ((cfg.allocator == AllocatorKind::greedy || cfg.allocator == AllocatorKind::optimal) && split.leader())
     dispatcher = sys.spawn_with<Dispatcher>(SpawnOptions{singleton_logical(1)}, &world, cfg.allocator);
+  // The task source: it spawns the tasks, and answers monitors asking what a failed robot held.
+  if (split.leader())
+    world.set_task_source_ref(sys.spawn_with<TaskSource>(SpawnOptions{singleton_logical(2)}, &world, &cfg.auction,
+                                                         dispatcher, tasks, cfg.allocator == AllocatorKind::roundrobin));
 
   // A split run: every process learns the addresses of the others' actors (in a fixed
   // order of cells, layers, zones and robots, so only the addresses travel).
@@ -406,6 +410,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
           if (split.owner(z) == owner)
             visit([&] { return world.zone_edge_ref(z); }, [&](ActorRef a) { world.set_edge_ref(z, a); });
         if (owner == 0) visit([&] { return dispatcher; }, [&](ActorRef a) { dispatcher = a; });
+        if (owner == 0)
+          visit([&] { return world.task_source_ref(); }, [&](ActorRef a) { world.set_task_source_ref(a); });
       } else {
         for (RobotId r = 0; r < cfg.robots; ++r)
           if (split.robot_owner(r) == owner)
@@ -514,9 +520,6 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
 
   const bool round_robin = cfg.allocator == AllocatorKind::roundrobin;
   const std::size_t total_tasks = round_robin ? 0 : tasks.size();  // lifelong: as many as revealed
-  if (split.leader())
-    sys.spawn_with<TaskSource>(SpawnOptions{singleton_logical(2)}, &world, &cfg.auction, dispatcher, std::move(tasks),
-                               round_robin);
 
   // A split run, between two ticks: the addresses of robots that came back this tick (all
   // processes know when one does: the fault plan is drawn from the seed).

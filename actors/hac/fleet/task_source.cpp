@@ -146,10 +146,7 @@ void TaskSource::on(Context& ctx, const TaskDone& d) {
 }
 
 void TaskSource::schedule_next(Context& ctx) {
-  if (next_ >= tasks_.size()) {
-    if (!round_robin_) ctx.stop();
-    return;
-  }
+  if (next_ >= tasks_.size()) return;  // all spawned; it stays to answer monitors (HeldBy)
   const auto at = std::chrono::nanoseconds(static_cast<std::int64_t>(std::llround(tasks_[next_].created * 1e9)));
   ctx.schedule(std::max(at - ctx.now(), std::chrono::nanoseconds(1)), NextArrival{});
 }
@@ -165,6 +162,24 @@ void TaskSource::on(Context& ctx, const NextArrival&) {
     ctx.spawn<Task>(world_, auction_, dispatcher_, t);
   }
   schedule_next(ctx);
+}
+
+void TaskSource::on(Context& ctx, const HeldBy& q) {
+  AlsoHeld out;
+  out.robot = q.robot;
+  const auto known = std::span<const TaskId>(q.known, std::min(q.known_count, Heartbeat::max_tasks));
+  for (TaskId id = 0; id < world_->task_count(); ++id) {
+    const TaskRecord& t = world_->task_record(id);
+    if (t.state != TaskRecord::State::awarded || t.robot != q.robot || !t.actor) continue;
+    if (std::find(known.begin(), known.end(), id) != known.end()) continue;
+    const HeldTask h{t.info, t.actor, world_->robot_record(q.robot).carrying == id};
+    if (out.count < Heartbeat::max_tasks) {
+      out.tasks[out.count++] = h;
+    } else {
+      ctx.send(t.actor, GiveBack{id, q.robot});  // beyond what one answer carries: the auction
+    }
+  }
+  world_->backbone_send(ctx, ctx.sender(), out);
 }
 
 }  // namespace hac::fleet

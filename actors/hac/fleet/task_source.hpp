@@ -39,12 +39,14 @@ std::vector<TaskInfo> tasks_from_errands(const TaskParams& p, const std::vector<
 /// list, cycling, each revealed when the robot delivered its previous one.
 class TaskSource {
  public:
-  using Handles = hac::Handles<NextArrival, TaskDone>;
+  using Handles = hac::Handles<NextArrival, TaskDone, HeldBy>;
   TaskSource(World* world, const AuctionParams* auction, ActorRef dispatcher, std::vector<TaskInfo> tasks,
              bool round_robin = false);
   void on_start(Context& ctx);
   void on(Context& ctx, const NextArrival&);
   void on(Context& ctx, const TaskDone& d);
+  /// A monitor's verdict: the tasks the records give to that robot besides the known ones.
+  void on(Context& ctx, const HeldBy& q);
   std::size_t spawned() const { return spawned_; }
 
  private:

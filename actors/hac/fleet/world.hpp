@@ -184,6 +184,9 @@ class World {
   std::uint32_t zone_of(CellIndex c) const;
   std::uint32_t zone_count() const { return zone_rows_ * zone_cols_; }
   void set_edge_ref(std::uint32_t zone, ActorRef ref) { edges_[zone] = ref; }
+  /// The TaskSource (a split run: in member 0): monitors ask it what a failed robot held.
+  void set_task_source_ref(ActorRef ref) { task_source_ = ref; }
+  ActorRef task_source_ref() const { return task_source_; }
   ActorRef edge_ref(CellIndex c) const { return edges_[zone_of(c)]; }
   ActorRef zone_edge_ref(std::uint32_t zone) const { return edges_[zone]; }
 
@@ -219,6 +222,18 @@ class World {
   /// drawn per hop from [latency_min, latency_max]; beyond R_c relayed through the sender's
   /// zone edge server (two hops). Counted (messages, bytes, losses). Network off: ctx.send.
   /// Deterministic: the draws come from ctx.rng().
+  /// Between infrastructure actors (edge servers, the task source): a wired backbone, no
+  /// loss; latency_min with the radio on (within a split run's lookahead), else direct.
+  template <class M>
+  void backbone_send(hac::Context& ctx, ActorRef to, M&& m) {
+    if (!cfg_.network.enabled) {
+      ctx.send(to, std::forward<M>(m));
+      return;
+    }
+    ctx.send_after(std::chrono::nanoseconds(std::max<std::int64_t>(1, static_cast<std::int64_t>(cfg_.network.latency_min * 1e9))),
+                   to, std::forward<M>(m));
+  }
+
   template <class M>
   void radio_send(hac::Context& ctx, ActorRef to, M&& m, CellIndex from, CellIndex at) {
     if (!cfg_.network.enabled) {
@@ -364,6 +379,7 @@ class World {
 
   std::vector<RobotRecord> robot_records_;
   std::vector<std::uint8_t> robot_lost_;
+  ActorRef task_source_;
   std::vector<FailureRecord> failure_records_;
   static constexpr std::size_t task_chunk = 4096;
   std::vector<std::unique_ptr<TaskRecord[]>> task_chunks_;  // reserved up front: never reallocates

@@ -32,4 +32,11 @@ foreach(_suite hacfrl_telemetry_tests hacfrl_procs_tests)
     "  set_tests_properties(\${${_suite}_TESTS} PROPERTIES FIXTURES_REQUIRED hac_roudi)\n"
     "endif()\n")
 endforeach()
+# The split runs alone: each starts several processes, and a RouDi starved of CPU for its
+# 1.5 s monitoring window takes live members for dead (docs/multiprocess.md, "Failures"),
+# which the runs would then survive as losses, with other results.
+file(APPEND ${_apps_fixture}
+  "if(hacfrl_procs_tests_TESTS)\n"
+  "  set_tests_properties(\${hacfrl_procs_tests_TESTS} PROPERTIES RUN_SERIAL TRUE)\n"
+  "endif()\n")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_apps_fixture})

@@ -6,12 +6,15 @@
 // against hand computations.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <memory>
 #include <vector>
 
 #include "hac/fleet/cell.hpp"
 #include "hac/fleet/edge_server.hpp"
+#include "hac/fleet/task_source.hpp"
 #include "hac/fleet/robot.hpp"
 #include "hac/fleet/world.hpp"
 #include "hac/runtime/testing/fixture.hpp"
@@ -481,6 +484,35 @@ TEST(Monitor, DeclaresARobotFailedAfterTheWindowAndNotBeforeThenReallocates) {
   EXPECT_EQ(b.robot(1).queued(), 1u);
   EXPECT_EQ(b.world->failure_record(2).tasks_reallocated, 1u);
   EXPECT_GT(b.world->failure_record(2).reassigned_at, 11.0);
+}
+
+/// A task the robot accepted after its last heartbeat (that beat was lost) is not in what the
+/// monitor knows: on the verdict the monitor asks the task source (HeldBy), whose records
+/// give it to the robot, and that task is reallocated by the same Eq. 13 round.
+TEST(Monitor, ATaskTheLastHeartbeatMissedIsFoundInTheTaskRecordsAndReallocated) {
+  Bench b({at(0, 8), at(0, 10), at(0, 12)}, {1, 1, 1}, {true, true, false});
+  const ActorRef source = b.fx.spawn<TaskSource>(b.world.get(), &b.cfg.auction, ActorRef{}, std::vector<TaskInfo>{});
+  b.world->set_task_source_ref(source);
+  const TaskInfo known = Bench::make_task(0, at(0, 12), at(0, 20));
+  const TaskInfo missed = Bench::make_task(1, at(0, 13), at(0, 21));
+  for (const TaskInfo& t : {known, missed}) {
+    TaskRecord& rec = b.world->add_task_record(t.id);
+    rec.info = t;
+    rec.state = TaskRecord::State::awarded;
+    rec.robot = 2;
+    rec.actor = b.task;
+  }
+  b.fx.sys.send(b.edge, beat(2, at(0, 12), {HeldTask{known, b.task, false}}));
+  b.fx.run();
+  pass(b, std::chrono::milliseconds(8000));  // silent past W: the verdict
+  ASSERT_EQ(b.world->failure_record(2).failures, 1u);
+  pass(b, std::chrono::milliseconds(2000));  // HeldBy, AlsoHeld, two Eq. 13 rounds one after the other
+  ASSERT_EQ(b.fake_task().assigned.size(), 2u) << "given back " << b.fake_task().given_back.size() << ", lost " << b.fake_task().failed.size() << ", reallocated " << b.world->failure_record(2).tasks_reallocated << ", requeued " << b.world->failure_record(2).tasks_requeued;
+  std::vector<TaskId> ids{b.fake_task().assigned[0].task, b.fake_task().assigned[1].task};
+  std::sort(ids.begin(), ids.end());
+  EXPECT_EQ(ids, (std::vector<TaskId>{0, 1}));
+  EXPECT_EQ(b.world->failure_record(2).tasks_reallocated, 2u);
+  EXPECT_EQ(b.robot(0).queued() + b.robot(1).queued(), 2u);
 }
 
 /// A loaded task cannot move to another robot: its task actor is told (RobotFailed) instead;
