@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The README's test command. On a fresh Debian 12 machine (as root) it installs what the
 # project needs, builds everything, runs every test through CTest, proves that an outside
-# CMake project can use find_package(hacfrl), and runs the runtime's tests under
-# ThreadSanitizer and AddressSanitizer+UBSan. Exit status 0 means everything passed.
+# CMake project can use find_package(hacfrl), runs the runtime's tests under
+# ThreadSanitizer and AddressSanitizer+UBSan, and the fleet's (Phases 1-3) under
+# AddressSanitizer+UBSan. Exit status 0 means everything passed.
 #
 #   scripts/test.sh            everything (what CI runs)
 #   scripts/test.sh --quick    the Release build and its tests only
@@ -54,5 +55,20 @@ cmake -S . -B build/asan -G Ninja -DHAC_RUNTIME_ONLY=ON -DHAC_SANITIZE=address,u
 cmake --build build/asan -j"$jobs"
 ASAN_OPTIONS="detect_leaks=1" UBSAN_OPTIONS="print_stacktrace=1" \
   ctest --test-dir build/asan -j2 --output-on-failure --no-tests=error -L runtime
+
+step "fleet tests (Phases 1-3, whole runs) under AddressSanitizer + UndefinedBehaviorSanitizer"
+# The fleet's unit, Phase 2 and simulation tests and the deadlock and fault scenarios (not the
+# apps, transport or stress suites: the runtime's are above, and CI time is bounded).
+fleet_tests="tests/unit/actors/fleet_unit_tests tests/unit/actors/fleet_phase2_tests
+  tests/unit/actors/fleet_simulation_tests tests/integration/actors/fleet_deadlock_tests
+  tests/integration/actors/fleet_fault_tests"
+cmake -S . -B build/asan-fleet -G Ninja -DHAC_SANITIZE=address,undefined \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHAC_BUILD_BENCH=OFF >/dev/null
+# shellcheck disable=SC2086 # word splitting wanted: one target per test
+cmake --build build/asan-fleet -j"$jobs" --target $(for t in $fleet_tests; do basename "$t"; done)
+for t in $fleet_tests; do
+  ASAN_OPTIONS="detect_leaks=1" UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
+    "build/asan-fleet/$t" --gtest_brief=1
+done
 
 step "all tests passed"
