@@ -746,6 +746,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     if (ran.group_failed) return failed(group->error());
     if (auto e = exchange_tick(k); !e) return failed(e.error());
     world.commit_tick(k);
+    if (cfg.faults.heartbeats && split.leader()) world.update_held();  // for the monitors' HeldBy
     if (auto e = take_over(k); !e) return failed(e.error());
     if (hooks.after_tick) hooks.after_tick(k);
     if (hooks.stop_requested && hooks.stop_requested->load(std::memory_order_relaxed))

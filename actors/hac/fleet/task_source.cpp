@@ -168,10 +168,11 @@ void TaskSource::on(Context& ctx, const HeldBy& q) {
   AlsoHeld out;
   out.robot = q.robot;
   const auto known = std::span<const TaskId>(q.known, std::min(q.known_count, Heartbeat::max_tasks));
-  for (TaskId id = 0; id < world_->task_count(); ++id) {
-    const TaskRecord& t = world_->task_record(id);
-    if (t.state != TaskRecord::State::awarded || t.robot != q.robot || !t.actor) continue;
-    if (std::find(known.begin(), known.end(), id) != known.end()) continue;
+  // From the records as they were at the last tick boundary: the task actors may be writing
+  // theirs now. A failed robot gets no new task meanwhile (it accepts none).
+  for (const TaskId id : world_->held_at_last_tick(q.robot)) {
+    const TaskRecord& t = world_->task_record(id);  // info and actor: written once, before
+    if (!t.actor || std::find(known.begin(), known.end(), id) != known.end()) continue;
     const HeldTask h{t.info, t.actor, world_->robot_record(q.robot).carrying == id};
     if (out.count < Heartbeat::max_tasks) {
       out.tasks[out.count++] = h;

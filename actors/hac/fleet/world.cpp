@@ -515,4 +515,18 @@ double World::halt_after() const {
   return monitor_window() - (radio_on() ? config().network.latency_max : 0.0) - 2 * tick_seconds();
 }
 
+void World::update_held() {
+  held_.resize(robot_records_.size());
+  for (auto& v : held_) v.clear();
+  for (TaskId id = 0; id < task_count(); ++id) {
+    const TaskRecord& t = task_record(id);
+    if (t.state == TaskRecord::State::awarded && t.robot < held_.size()) held_[t.robot].push_back(id);
+  }
+}
+
+const std::vector<TaskId>& World::held_at_last_tick(RobotId r) const {
+  static const std::vector<TaskId> none;
+  return r < held_.size() ? held_[r] : none;
+}
+
 }  // namespace hac::fleet

@@ -184,6 +184,11 @@ class World {
   std::uint32_t zone_of(CellIndex c) const;
   std::uint32_t zone_count() const { return zone_rows_ * zone_cols_; }
   void set_edge_ref(std::uint32_t zone, ActorRef ref) { edges_[zone] = ref; }
+  /// The awarded tasks of each robot as the task records said at the last tick boundary
+  /// (update_held(), between ticks, when no actor runs): what the TaskSource answers a
+  /// monitor's HeldBy from, without reading records that task actors may be writing.
+  void update_held();
+  const std::vector<TaskId>& held_at_last_tick(RobotId r) const;
   /// The TaskSource (a split run: in member 0): monitors ask it what a failed robot held.
   void set_task_source_ref(ActorRef ref) { task_source_ = ref; }
   ActorRef task_source_ref() const { return task_source_; }
@@ -379,6 +384,7 @@ class World {
 
   std::vector<RobotRecord> robot_records_;
   std::vector<std::uint8_t> robot_lost_;
+  std::vector<std::vector<TaskId>> held_;
   ActorRef task_source_;
   std::vector<FailureRecord> failure_records_;
   static constexpr std::size_t task_chunk = 4096;

@@ -502,12 +502,13 @@ TEST(Monitor, ATaskTheLastHeartbeatMissedIsFoundInTheTaskRecordsAndReallocated) 
     rec.robot = 2;
     rec.actor = b.task;
   }
+  b.world->update_held();  // a tick boundary: the task source answers from these
   b.fx.sys.send(b.edge, beat(2, at(0, 12), {HeldTask{known, b.task, false}}));
   b.fx.run();
   pass(b, std::chrono::milliseconds(8000));  // silent past W: the verdict
   ASSERT_EQ(b.world->failure_record(2).failures, 1u);
   pass(b, std::chrono::milliseconds(2000));  // HeldBy, AlsoHeld, two Eq. 13 rounds one after the other
-  ASSERT_EQ(b.fake_task().assigned.size(), 2u) << "given back " << b.fake_task().given_back.size() << ", lost " << b.fake_task().failed.size() << ", reallocated " << b.world->failure_record(2).tasks_reallocated << ", requeued " << b.world->failure_record(2).tasks_requeued;
+  ASSERT_EQ(b.fake_task().assigned.size(), 2u);
   std::vector<TaskId> ids{b.fake_task().assigned[0].task, b.fake_task().assigned[1].task};
   std::sort(ids.begin(), ids.end());
   EXPECT_EQ(ids, (std::vector<TaskId>{0, 1}));
