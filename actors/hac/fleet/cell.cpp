@@ -53,10 +53,7 @@ void Cell::on(Context& ctx, const Release& r) {
     tell(ctx, ctx.sender(), r.robot, ReleaseAck{index_, r.ticket});
   if (r.robot == holder_ && r.ticket != holder_ticket_) return;  // an older grant's release: stale
   if (r.robot == holder_) {
-    holder_ = no_robot;
-    holder_ref_ = ActorRef{};
-    grant_next(ctx);
-    if (holder_ != no_robot) tell_waiters(ctx);
+    hand_over(ctx);
     return;
   }
   // A request given up while waiting.
@@ -76,6 +73,10 @@ void Cell::on(Context& ctx, const Purge& p) {
   if (p.robot != holder_ || p.body == index_) return;
   const bool stopped = p.grants && (holder_ticket_ >> 24) <= p.incarnation;
   if (!stopped && !(world_ != nullptr && world_->robot_lost(p.robot))) return;
+  hand_over(ctx);
+}
+
+void Cell::hand_over(Context& ctx) {
   holder_ = no_robot;
   holder_ref_ = ActorRef{};
   grant_next(ctx);

@@ -46,6 +46,8 @@ class Cell {
     bool operator<(const Request& o) const { return lamport != o.lamport ? lamport < o.lamport : robot < o.robot; }
   };
   void grant_next(Context& ctx);
+  /// The holder lets go: the next waiter gets the cell, the others learn who holds it now.
+  void hand_over(Context& ctx);
   template <class M>
   void tell(Context& ctx, ActorRef to, RobotId robot, M&& m);
   void tell_waiters(Context& ctx);

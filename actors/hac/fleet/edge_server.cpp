@@ -255,14 +255,16 @@ void EdgeServer::on(Context& ctx, const MonitorTick&) {
 }
 
 void EdgeServer::on(Context& ctx, const AlsoHeld& a) {
-  FailureRecord& rec = world_->failure_record(a.robot);
-  for (std::uint32_t i = 0; i < std::min(a.count, Heartbeat::max_tasks); ++i) {
-    const HeldTask& t = a.tasks[i];
+  reallocate_held(ctx, a.robot, std::span(a.tasks, std::min(a.count, Heartbeat::max_tasks)));
+}
+
+void EdgeServer::reallocate_held(Context& ctx, RobotId robot, std::span<const HeldTask> tasks) {
+  for (const HeldTask& t : tasks) {
     if (t.loaded) {
-      ++rec.tasks_lost;
-      tell_task(ctx, t.actor, RobotFailed{t.info.id, a.robot}, t.info.id, t.info.pickup);
+      ++world_->failure_record(robot).tasks_lost;
+      tell_task(ctx, t.actor, RobotFailed{t.info.id, robot}, t.info.id, t.info.pickup);
     } else {
-      on(ctx, DeadlockReport{a.robot, t.info, t.actor, 0, true});
+      on(ctx, DeadlockReport{robot, t.info, t.actor, 0, true});
     }
   }
 }
@@ -284,15 +286,7 @@ void EdgeServer::declare_failed(Context& ctx, Watch& w, bool stopped) {
   rec.detected_at = now;
   rec.failed_since = w.last;
   // Its tasks: the unloaded ones to the robot of least Eq. 13 cost, the loaded ones lost.
-  for (std::uint32_t i = 0; i < std::min(h.task_count, Heartbeat::max_tasks); ++i) {
-    const HeldTask& t = h.tasks[i];
-    if (t.loaded) {
-      ++rec.tasks_lost;
-      tell_task(ctx, t.actor, RobotFailed{t.info.id, h.robot}, t.info.id, t.info.pickup);
-      continue;
-    }
-    on(ctx, DeadlockReport{h.robot, t.info, t.actor, 0, true});
-  }
+  reallocate_held(ctx, h.robot, std::span(h.tasks, std::min(h.task_count, Heartbeat::max_tasks)));
   // Tasks it took after its last heartbeat (whose beat was lost): the task records know.
   if (const ActorRef source = world_->task_source_ref()) {
     HeldBy q;

@@ -19,6 +19,7 @@
 
 #include <deque>
 #include <map>
+#include <span>
 #include <vector>
 
 #include "hac/fleet/protocol.hpp"
@@ -89,6 +90,8 @@ class EdgeServer {
   /// `stopped`: silent (crashed, dead battery, cut off: no acks, so it stands still), so its
   /// grants beyond its body are freed too; false for a delay verdict (it still moves).
   void declare_failed(Context& ctx, Watch& w, bool stopped = true);
+  /// A failed robot's tasks: unloaded ones to an Eq. 13 round, loaded ones reported lost.
+  void reallocate_held(Context& ctx, RobotId robot, std::span<const HeldTask> tasks);
   template <class M>
   void radio(Context& ctx, ActorRef to, M&& m, CellIndex at);
   void send_award(Context& ctx);

@@ -79,9 +79,7 @@ void Robot::on(Context& ctx, const CellsReplaced&) {
   if (replaced(driver_->position(), body_cell_)) {
     body_cell_ = cell_ref(driver_->position());
   last_ack_ = now_s(ctx);
-    current_ticket_ = next_ticket_++;
-    body_reserve_pending_ = true;
-    radio(ctx, body_cell_, Reserve{id_, driver_->position(), send_stamp(), 0.0f, current_ticket_}, driver_->position());
+    reserve_body(ctx);
     arm_retry(ctx);
   }
 }
@@ -119,14 +117,9 @@ void Robot::on_start(Context& ctx) {
   env_.world->robot_record(id_).incarnation = incarnation_;
   env_.world->robot_record(id_).carrying = no_task;  // back after a crash: the load was lost with it
   body_cell_ = cell_ref(driver_->position());
-  if (incarnation_ > 0 && reserving()) {
-    body_reserve_pending_ = true;
-    // Back after a crash: the body's cell is still ours (nobody else could enter it); ask
-    // for it again to get a ticket of this incarnation.
-    current_ticket_ = next_ticket_++;
-    radio(ctx, cell_ref(driver_->position()), Reserve{id_, driver_->position(), send_stamp(), 0.0f, current_ticket_},
-          driver_->position());
-  }
+  // Back after a crash: the body's cell is still ours (nobody else could enter it); ask for
+  // it again to get a ticket of this incarnation.
+  if (incarnation_ > 0 && reserving()) reserve_body(ctx);
   if (!env_.faults || !env_.faults->heartbeats) return;
   // The first beat at once (the monitor learns the robot), the next ones staggered by id
   // over one period so that a fleet does not beat in step.
@@ -197,6 +190,13 @@ void Robot::on(Context& ctx, const Drain& d) {
 
 void Robot::on(Context& ctx, const HeartbeatAck& a) {
   if (a.incarnation == incarnation_) last_ack_ = std::max(last_ack_, now_s(ctx));
+}
+
+void Robot::reserve_body(Context& ctx) {
+  current_ticket_ = next_ticket_++;
+  body_reserve_pending_ = true;
+  radio(ctx, cell_ref(driver_->position()), Reserve{id_, driver_->position(), send_stamp(), 0.0f, current_ticket_},
+        driver_->position());
 }
 
 bool Robot::halted(const Context& ctx) const {

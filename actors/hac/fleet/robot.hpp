@@ -241,6 +241,8 @@ class Robot {
   double last_ack_ = 0;  ///< s of the last HeartbeatAck (or start, or DeclaredFailed)
   /// No HeartbeatAck for World::halt_after(): enter no new cell.
   bool halted(const Context& ctx) const;
+  /// Asks the cell we stand in for it again, under a fresh ticket (resent until Granted).
+  void reserve_body(Context& ctx);
   TaskOutbox to_tasks_;                      ///< Delivered and GiveBack not acknowledged yet (lossy radio)
   std::vector<PendingRelease> releases_;     ///< unacknowledged (lossy radio)
   std::vector<TaskId> revoked_;              ///< recent Revokes obeyed (a resent one gets the same answer)

@@ -364,25 +364,27 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
 
   // Every free cell is an actor: the reservation point of Phase 2. A robot starts holding
   // its cell. Drones reserve in their own layer, where every cell of the map is open.
-  std::vector<RobotId> ground_at(map.size(), no_robot), air_at(map.size(), no_robot);
-  bool any_aerial = false;
-  for (RobotId r = 0; r < cfg.robots; ++r) {
-    (world.aerial(r) ? air_at : ground_at)[starts[r]] = r;
-    any_aerial = any_aerial || world.aerial(r);
-  }
-  std::uint64_t cells = 0;
-  for (std::size_t i = 0; i < map.size(); ++i) {
-    const auto c = static_cast<CellIndex>(i);
-    if (map.passable(c)) ++cells;
-    if (!split.mine(world.zone_of(c))) continue;
-    if (map.passable(c))
-      world.set_cell_ref(c, false, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c)}, c, ground_at[c], ActorRef{}, &world));
-    if (any_aerial)
-      world.set_cell_ref(c, true, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c) ^ 0xA1Aull}, c, air_at[c], ActorRef{}, &world));
-  }
   // Edge servers: Phase 2 reallocation, and the Phase 3 monitors of the robots of their zone.
-  for (std::uint32_t z = 0; z < world.zone_count(); ++z)
-    if (split.mine(z)) world.set_edge_ref(z, sys.spawn_with<EdgeServer>(SpawnOptions{singleton_logical(100 + z)}, &world, z));
+  // Both for the zones `here(zone)` picks, at the start and when a split run takes over a lost
+  // member's zones; `salt` (0 at the start) keeps new actors' logical ids off the old ones'.
+  bool any_aerial = false;
+  for (RobotId r = 0; r < cfg.robots; ++r) any_aerial = any_aerial || world.aerial(r);
+  auto spawn_zones = [&](auto&& here, const std::vector<CellIndex>& bodies, std::uint64_t salt) {
+    std::vector<RobotId> ground_at(map.size(), no_robot), air_at(map.size(), no_robot);
+    for (RobotId r = 0; r < cfg.robots; ++r) (world.aerial(r) ? air_at : ground_at)[bodies[r]] = r;
+    for (std::size_t i = 0; i < map.size(); ++i) {
+      const auto c = static_cast<CellIndex>(i);
+      if (!here(world.zone_of(c))) continue;
+      if (map.passable(c))
+        world.set_cell_ref(c, false, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c) ^ salt}, c, ground_at[c], ActorRef{}, &world));
+      if (any_aerial)
+        world.set_cell_ref(c, true, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c) ^ 0xA1Aull ^ salt}, c, air_at[c], ActorRef{}, &world));
+    }
+    for (std::uint32_t z = 0; z < world.zone_count(); ++z)
+      if (here(z)) world.set_edge_ref(z, sys.spawn_with<EdgeServer>(SpawnOptions{singleton_logical(100 + z) ^ salt}, &world, z));
+  };
+  const std::uint64_t cells = map.passable_count();
+  spawn_zones([&](std::uint32_t z) { return split.mine(z); }, starts, 0);
 
   const ZeroAdjustment zero;
   const BidAdjustment* phi = hooks.phi ? hooks.phi.get() : &zero;
@@ -396,22 +398,27 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
 
   // A split run: every process learns the addresses of the others' actors (in a fixed
   // order of cells, layers, zones and robots, so only the addresses travel).
-  auto exchange_directory = [&](bool robots) -> std::expected<void, std::string> {
+  // With `only` (a takeover): the cells and edge servers of those zones alone.
+  auto exchange_directory = [&](bool robots, const std::vector<bool>* only = nullptr,
+                                const std::string& what = "runs a different fleet (its directory does not match)")
+      -> std::expected<void, std::string> {
     if (!group) return {};
+    auto in_zone = [&](std::uint32_t z, std::uint32_t owner) { return split.owner(z) == owner && (!only || (*only)[z]); };
     auto walk = [&](std::uint32_t owner, auto&& visit) {
       if (!robots) {
         for (std::size_t i = 0; i < map.size(); ++i) {
           const auto c = static_cast<CellIndex>(i);
-          if (split.owner(world.zone_of(c)) != owner) continue;
+          if (!in_zone(world.zone_of(c), owner)) continue;
           if (map.passable(c)) visit([&] { return world.cell_ref(c, false); }, [&](ActorRef a) { world.set_cell_ref(c, false, a); });
           if (any_aerial) visit([&] { return world.cell_ref(c, true); }, [&](ActorRef a) { world.set_cell_ref(c, true, a); });
         }
         for (std::uint32_t z = 0; z < world.zone_count(); ++z)
-          if (split.owner(z) == owner)
+          if (in_zone(z, owner))
             visit([&] { return world.zone_edge_ref(z); }, [&](ActorRef a) { world.set_edge_ref(z, a); });
-        if (owner == 0) visit([&] { return dispatcher; }, [&](ActorRef a) { dispatcher = a; });
-        if (owner == 0)
+        if (owner == 0 && !only) {
+          visit([&] { return dispatcher; }, [&](ActorRef a) { dispatcher = a; });
           visit([&] { return world.task_source_ref(); }, [&](ActorRef a) { world.set_task_source_ref(a); });
+        }
       } else {
         for (RobotId r = 0; r < cfg.robots; ++r)
           if (split.robot_owner(r) == owner)
@@ -420,7 +427,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     };
     Packer out;
     walk(split.me(), [&](auto get, auto) { out.put(get().bits()); });
-    return split.exchange(out.bytes(), "runs a different fleet (its directory does not match)",
+    return split.exchange(out.bytes(), what,
                           [&](std::uint32_t q, Unpacker& u) {
                             bool ok = true;
                             walk(q, [&](auto, auto set) {
@@ -616,61 +623,19 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
         split.zone_owner[z] = heirs[turn++ % heirs.size()];
         adopted[z] = true;
       }
-    // New cells, held by whoever stands in them, and edge servers in the zones adopted here.
-    std::vector<RobotId> ground(map.size(), no_robot), air(map.size(), no_robot);
-    for (RobotId r = 0; r < cfg.robots; ++r) (world.aerial(r) ? air : ground)[world.position(r)] = r;
-    const std::uint64_t salt = detail::mix64(0x4C4F5354ull /* "LOST" */ + generation);
-    for (std::size_t i = 0; i < map.size(); ++i) {
-      const auto c = static_cast<CellIndex>(i);
-      const std::uint32_t z = world.zone_of(c);
-      if (!adopted[z] || !split.mine(z)) continue;
-      if (map.passable(c))
-        world.set_cell_ref(c, false, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c) ^ salt}, c, ground[c], ActorRef{}, &world));
-      if (any_aerial)
-        world.set_cell_ref(c, true, sys.spawn_with<Cell>(SpawnOptions{cell_logical(c) ^ 0xA1Aull ^ salt}, c, air[c], ActorRef{}, &world));
-    }
-    for (std::uint32_t z = 0; z < world.zone_count(); ++z)
-      if (adopted[z] && split.mine(z))
-        world.set_edge_ref(z, sys.spawn_with<EdgeServer>(SpawnOptions{singleton_logical(100 + z) ^ salt}, &world, z));
-    // Their addresses, to everyone (cells in map order, then edge servers, by zone owner).
-    auto walk = [&](std::uint32_t owner, auto&& visit) {
-      for (std::size_t i = 0; i < map.size(); ++i) {
-        const auto c = static_cast<CellIndex>(i);
-        const std::uint32_t z = world.zone_of(c);
-        if (!adopted[z] || split.owner(z) != owner) continue;
-        if (map.passable(c)) visit(c, std::optional<bool>{false});
-        if (any_aerial) visit(c, std::optional<bool>{true});
-      }
-      for (std::uint32_t z = 0; z < world.zone_count(); ++z)
-        if (adopted[z] && split.owner(z) == owner) visit(static_cast<CellIndex>(z), std::optional<bool>{});
-    };
-    Packer refs;
-    walk(split.me(), [&](CellIndex c, std::optional<bool> air_layer) {
-      refs.put((air_layer ? world.cell_ref(c, *air_layer) : world.zone_edge_ref(c)).bits());
-    });
-    if (auto e = split.exchange(refs.bytes(), "sent the wrong addresses of the cells it took over",
-                                [&](std::uint32_t q, Unpacker& u) {
-                                  bool ok = true;
-                                  walk(q, [&](CellIndex c, std::optional<bool> air_layer) {
-                                    std::uint64_t bits = 0;
-                                    ok = ok && u.get(bits);
-                                    if (!ok) return;
-                                    if (air_layer) world.set_cell_ref(c, *air_layer, ActorRef::from_bits(bits));
-                                    else world.set_edge_ref(c, ActorRef::from_bits(bits));
-                                  });
-                                  return ok;
-                                });
-        !e)
-      return e;
+    // New cells, held by whoever stands in them, and edge servers in the zones adopted here;
+    // their addresses to everyone.
+    std::vector<CellIndex> bodies(cfg.robots);
+    for (RobotId r = 0; r < cfg.robots; ++r) bodies[r] = world.position(r);
+    spawn_zones([&](std::uint32_t z) { return adopted[z] && split.mine(z); }, bodies,
+                detail::mix64(0x4C4F5354ull /* "LOST" */ + generation));
+    if (auto e = exchange_directory(false, &adopted, "sent the wrong addresses of the cells it took over"); !e) return e;
     // What the lost robots held: member 0 has the task records.
     std::map<RobotId, std::vector<HeldTask>> held;
-    if (split.leader())
-      for (TaskId id = 0; id < world.task_count(); ++id) {
-        const TaskRecord& t = world.task_record(id);
-        if (t.state == TaskRecord::State::awarded && t.robot != no_robot &&
-            std::find(lost_robots.begin(), lost_robots.end(), t.robot) != lost_robots.end())
-          held[t.robot].push_back(HeldTask{t.info, t.actor, world.robot_record(t.robot).carrying == id});
-      }
+    if (split.leader()) {
+      for (RobotId r : lost_robots)
+        for (TaskId id : world.held_at_last_tick(r)) held[r].push_back(world.held_task(r, id));
+    }
     Packer list;
     list.put(static_cast<std::uint32_t>(held.size()));
     for (const auto& [r, tasks] : held) {
@@ -746,7 +711,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     if (ran.group_failed) return failed(group->error());
     if (auto e = exchange_tick(k); !e) return failed(e.error());
     world.commit_tick(k);
-    if (cfg.faults.heartbeats && split.leader()) world.update_held();  // for the monitors' HeldBy
+    // For the monitors' HeldBy, and a takeover of a lost member's robots.
+    if ((cfg.faults.heartbeats || group) && split.leader()) world.update_held();
     if (auto e = take_over(k); !e) return failed(e.error());
     if (hooks.after_tick) hooks.after_tick(k);
     if (hooks.stop_requested && hooks.stop_requested->load(std::memory_order_relaxed))

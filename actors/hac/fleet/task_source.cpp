@@ -173,7 +173,7 @@ void TaskSource::on(Context& ctx, const HeldBy& q) {
   for (const TaskId id : world_->held_at_last_tick(q.robot)) {
     const TaskRecord& t = world_->task_record(id);  // info and actor: written once, before
     if (!t.actor || std::find(known.begin(), known.end(), id) != known.end()) continue;
-    const HeldTask h{t.info, t.actor, world_->robot_record(q.robot).carrying == id};
+    const HeldTask h = world_->held_task(q.robot, id);
     if (out.count < Heartbeat::max_tasks) {
       out.tasks[out.count++] = h;
     } else {

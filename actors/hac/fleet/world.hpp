@@ -189,6 +189,11 @@ class World {
   /// monitor's HeldBy from, without reading records that task actors may be writing.
   void update_held();
   const std::vector<TaskId>& held_at_last_tick(RobotId r) const;
+  /// Task `id` as robot `r`'s heartbeat would list it (loaded: its load is on board).
+  HeldTask held_task(RobotId r, TaskId id) const {
+    const TaskRecord& t = task_record(id);
+    return HeldTask{t.info, t.actor, robot_record(r).carrying == id};
+  }
   /// The TaskSource (a split run: in member 0): monitors ask it what a failed robot held.
   void set_task_source_ref(ActorRef ref) { task_source_ = ref; }
   ActorRef task_source_ref() const { return task_source_; }

@@ -107,6 +107,16 @@ class ShmTransportTest : public ::testing::Test {
 
   virtual ShmOptions options() const { return {}; }
 
+  /// The peer's actor requests from ours, then reports the answer: node 2 -> 1 -> 2 -> 1.
+  void expect_ask_back() {
+    std::promise<std::uint64_t> report;
+    auto answered = report.get_future();
+    const ActorRef responder = sys_->spawn<Responder>(&report);
+    sys_->send(service_, AskBack{responder});
+    ASSERT_EQ(answered.wait_for(10s), std::future_status::ready);
+    EXPECT_EQ(answered.get(), 8u);
+  }
+
   void TearDown() override {
     // The peer first (it flushes to us while our inbox still drains), then this node:
     // transport before system.
@@ -129,13 +139,7 @@ TEST_F(ShmTransportTest, MessagesAndRequestsCrossBothWays) {
   ASSERT_TRUE(sum) << sum.error().what;
   EXPECT_EQ(sum->value, 42);
 
-  // The peer's actor requests from ours, then reports the answer: node 2 -> 1 -> 2 -> 1.
-  std::promise<std::uint64_t> report;
-  auto answered = report.get_future();
-  const ActorRef responder = sys_->spawn<Responder>(&report);
-  sys_->send(service_, AskBack{responder});
-  ASSERT_EQ(answered.wait_for(10s), std::future_status::ready);
-  EXPECT_EQ(answered.get(), 8u);
+  expect_ask_back();
 
   const ShmStats st = shm_->stats();
   EXPECT_GE(st.envelopes_sent, 4u);      // two adds, a request, a reply
@@ -169,12 +173,7 @@ TEST_F(BusyWorkersShmTransportTest, RequestsAndRepliesFlowAndNothingIsLostOrLeft
     }
     if (i % 500 == 0) std::this_thread::sleep_for(2ms);  // the workers park; the receive thread takes over
   }
-  std::promise<std::uint64_t> report;
-  auto answered = report.get_future();
-  const ActorRef responder = sys_->spawn<Responder>(&report);
-  sys_->send(service_, AskBack{responder});
-  ASSERT_EQ(answered.wait_for(10s), std::future_status::ready);
-  EXPECT_EQ(answered.get(), 8u);
+  expect_ask_back();
   const ShmStats st = shm_->stats();
   EXPECT_EQ(st.chunks_rejected, 0u);
   EXPECT_EQ(st.envelopes_dropped, 0u);

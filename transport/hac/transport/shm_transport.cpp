@@ -686,11 +686,7 @@ std::expected<std::vector<std::byte>, TransportError> ShmLink::receive_control(N
         return out;
       }
     }
-    if (inbox_mutex_.try_lock()) {
-      const bool got = drain_inbox();
-      inbox_mutex_.unlock();
-      if (got) continue;
-    }
+    if (poll()) continue;
     if (closed_.load(std::memory_order_acquire))
       return std::unexpected(TransportError{TransportErrc::closed, "the transport is closed"});
     const auto now = Clock::now();
