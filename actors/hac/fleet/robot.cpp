@@ -78,7 +78,6 @@ void Robot::on(Context& ctx, const CellsReplaced&) {
   // The cell we stand in: the new actor knows we are there, not our ticket.
   if (replaced(driver_->position(), body_cell_)) {
     body_cell_ = cell_ref(driver_->position());
-  last_ack_ = now_s(ctx);
     reserve_body(ctx);
     arm_retry(ctx);
   }
@@ -117,6 +116,7 @@ void Robot::on_start(Context& ctx) {
   env_.world->robot_record(id_).incarnation = incarnation_;
   env_.world->robot_record(id_).carrying = no_task;  // back after a crash: the load was lost with it
   body_cell_ = cell_ref(driver_->position());
+  last_ack_ = now_s(ctx);  // the monitor watches from now
   // Back after a crash: the body's cell is still ours (nobody else could enter it); ask for
   // it again to get a ticket of this incarnation.
   if (incarnation_ > 0 && reserving()) reserve_body(ctx);
