@@ -861,7 +861,7 @@ int run_policy(const ExperimentOptions& o, const FleetConfig& base, const std::s
     policies_loaded.emplace_back(spec.substr(0, eq), std::make_shared<hac::learning::BidPolicy>(std::move(*p)));
   }
   const unsigned seeds = was_given(o.seeds_opt) ? o.seeds : (o.quick ? 2u : 5u);
-  const std::uint64_t first_seed = 500;  // hacfrl train uses 101, 102 and 1000 onwards
+  const std::uint64_t first_seed = 500;  // hacfrl train scores on 101 to 499 at most and rolls out from 1000
   const std::vector<Metric> metrics = {
       {"success_rate", [](const Results& r, const WallStats&) { return r.success_rate; }},
       {"completion_time", [](const Results& r, const WallStats&) { return r.completion_time.mean; }},
@@ -922,6 +922,41 @@ int run_policy(const ExperimentOptions& o, const FleetConfig& base, const std::s
                     short_number(e("vertex_conflicts").mean + e("edge_conflicts").mean)});
   }
   std::string text = head + "\n" + format_table(rows, 3) + "\n" + ci_note(seeds);
+  // Paired by seed: each policy's run minus phi = 0's on the same seed and layout. The seeds
+  // make most of the spread between runs, so the interval of the difference is much narrower
+  // than the two intervals above and says whether a policy changed anything.
+  std::vector<Point> paired;
+  std::vector<std::vector<std::string>> diff_rows = {
+      {"layout", "variant - phi=0", "success pts", "completion s", "energy/task J", "deadlock pts"}};
+  for (std::size_t l = 0; l < layouts.size(); ++l) {
+    const Point& base_point = results[l * n_variants];
+    for (std::size_t v = 1; v < n_variants && l * n_variants + v < results.size(); ++v) {
+      const Point& p = results[l * n_variants + v];
+      Point d{p.keys, {}, 0};
+      for (std::size_t m = 0; m < metrics.size(); ++m) {
+        std::vector<double> delta;
+        for (std::size_t k = 0; k < p.samples[m].size() && k < base_point.samples[m].size(); ++k)
+          delta.push_back(p.samples[m][k] - base_point.samples[m][k]);
+        d.samples.push_back(std::move(delta));
+      }
+      auto e = [&](std::string_view name) { return d.get(metrics, name); };
+      diff_rows.push_back({p.keys[0].second, p.keys[1].second,
+                           with_ci(e("success_rate"), [](double x) { return fixed(100 * x, 2); }),
+                           with_ci(e("completion_time"), [](double x) { return fixed(x, 2); }),
+                           with_ci(e("energy_per_task_j"), [](double x) { return fixed(x, 0); }),
+                           with_ci(e("deadlock_frequency"), [](double x) { return fixed(x, 2); })});
+      paired.push_back(std::move(d));
+    }
+  }
+  std::string paired_file;
+  if (!paired.empty()) {
+    const std::filesystem::path out_path(out_file);
+    paired_file = (out_path.parent_path() / (out_path.stem().string() + ".paired.csv")).string();
+    if (!write_csv(paired_file, csv_of(paired, key_names, metrics))) return exit_runtime;
+    text += "\nPaired by seed (a policy's run minus phi = 0's on the same seed and layout; an interval that "
+            "does not contain 0 is a difference):\n" +
+            format_table(diff_rows, 2) + "\n";
+  }
   // The signs SYSTEM.md asks of phi (Eq. 8), on each policy with a fresh memory.
   std::vector<std::vector<std::string>> probe = {
       {"variant", "phi(C=0.8) - phi(C=0)", "phi(closest idle) - phi", "|phi| at B=0.1", "|phi|"}};
@@ -934,7 +969,7 @@ int run_policy(const ExperimentOptions& o, const FleetConfig& base, const std::s
     text += "\nEq. 8 behaviour (the paper: positive when congested, negative for the closest idle robot, near 0 "
             "at low battery), in bid units (s):\n" +
             format_table(probe, 1) + "\n";
-  text += "CSV: " + out_file + "\n";
+  text += "CSV: " + out_file + (paired_file.empty() ? std::string() : ", " + paired_file) + "\n";
   print(text);
   return exit_ok;
 }

@@ -43,6 +43,10 @@ void add_train_options(CLI::App& sub, TrainOptions& o) {
   sub.add_option("--mba-iterations", o.mba_iterations, "MBA: explosions after the first shot (default 20)")
       ->check(CLI::Range(1, 10000));
   sub.add_option("--ppo-iterations", o.ppo_iterations, "PPO: updates (default 30)")->check(CLI::Range(1, 100000));
+  sub.add_option("--score-episodes", o.score_episodes,
+                 "MBA: episodes (seeds 101, 102, ...) that score each candidate (default 12; at most 399, "
+                 "so that no score seed is an evaluation seed, 500 onwards)")
+      ->check(CLI::Range(1, 399));
   sub.add_option("--ppo-episodes", o.ppo_episodes, "PPO: rollouts per update (default 4)")->check(CLI::Range(1, 1000));
   sub.add_flag("--no-mba", o.no_mba, "skip the Mine Blast initialisation (PPO from phi = 0)");
   sub.add_flag("--no-ppo", o.no_ppo, "skip PPO (the MBA result is the policy)");
@@ -88,6 +92,10 @@ int run_train(const TrainOptions& o) {
   }
   if (o.ppo_iterations) tc.ppo_iterations = o.ppo_iterations;
   if (o.ppo_episodes) tc.ppo_episodes = o.ppo_episodes;
+  if (o.score_episodes) {
+    tc.score_seeds.clear();
+    for (std::size_t i = 0; i < o.score_episodes; ++i) tc.score_seeds.push_back(101 + i);
+  }
   tc.mba.seed = o.seed;
   tc.ppo.seed = o.seed;
 

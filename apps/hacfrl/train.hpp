@@ -24,6 +24,7 @@ struct TrainOptions {
   std::size_t mba_iterations = 0;
   std::size_t ppo_iterations = 0;
   std::size_t ppo_episodes = 0;
+  std::size_t score_episodes = 0;
   bool no_mba = false;
   bool no_ppo = false;
   bool quick = false;

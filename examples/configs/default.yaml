@@ -78,6 +78,8 @@ auction:                         # Phase 1: the fast auction
   r_max: 40                      # R_max, cells: bidding radius with no congestion
   c_max: 30                      # C_max: robots within R_max at which R_b reaches 0
   r_min: 6                       # cells: floor of R_b (<= r_max)
+  local_radius: 5                # cells: the bid state's congestion C_i counts robots this close to the bidder
+  local_c_max: 8                 # robots within local_radius at which the bid state's C_i reaches 1
   lambda1: 0.5                   # battery term of the bid (Eq. 4/9)
   lambda2: 0.25                  # queue term of the bid
   lambda3: 0.1                   # priority term of the bid

@@ -22,7 +22,11 @@ struct BidState {
   double battery = 1;     ///< B_i, fraction of capacity
   double queued = 0;      ///< Q_i, tasks the robot holds
   double priority = 1;    ///< P_j in (0, 1]
-  double congestion = 0;  ///< C_i / C_max at the task
+  /// C_i in [0, 1] around the robot: robots within auction.local_radius of it over
+  /// auction.local_c_max. The robot's own, not the task's: the task's is the same in every bid
+  /// for it, so an adjustment of it alone would shift every bid alike and never change who
+  /// wins. And closer than R_max, which on a small map holds most of the fleet (C saturates).
+  double congestion = 0;
 };
 
 /// What a robot reports to phi_theta when it delivers a task (the GRU's input, Eq. 7's terms).
@@ -30,6 +34,8 @@ struct BidOutcome {
   double completion_ratio = 1;  ///< time from award to delivery / the time estimated at the award
   double energy_ratio = 1;      ///< energy used / the energy estimated at the award
   bool deadlock = false;        ///< the robot met a confirmed deadlock on this task
+  double time_s = 0;            ///< from the task's creation to its delivery
+  double energy_j = 0;          ///< energy the robot used on the task
 };
 
 /// phi_theta: the learned bid adjustment (Eq. 5, 8). Thread contract: the members are
@@ -46,6 +52,9 @@ class BidAdjustment {
     (void)task;
     return adjustment(s, robot);
   }
+  /// False if the adjustment never reads the state (phi = 0): robots then skip working out
+  /// the parts of it that only phi uses (the congestion around them).
+  virtual bool reads_state() const { return true; }
   /// Robot `robot` won `task` with the bid it sent for it.
   virtual void awarded(std::uint32_t robot, std::uint64_t task) const {
     (void)robot;
@@ -63,6 +72,7 @@ class BidAdjustment {
 class ZeroAdjustment final : public BidAdjustment {
  public:
   double adjustment(const BidState&, std::uint32_t) const override { return 0.0; }
+  bool reads_state() const override { return false; }
 };
 
 /// Bidding radius R_b for a task where `robots_in_rmax` robots are within R_max.

@@ -62,6 +62,8 @@ struct AuctionParams {
   double r_max = 40.0;           ///< R_max, cells (bidding radius with no congestion)
   double c_max = 30.0;           ///< C_max: robots in R_max at which R_b reaches 0
   double r_min = 6.0;            ///< floor for R_b so that a crowded task still has bidders
+  double local_radius = 5.0;     ///< cells: the bid state's C_i counts robots this close to the bidder
+  double local_c_max = 8.0;      ///< robots within local_radius at which the bid state's C_i reaches 1
   double lambda1 = 0.5;          ///< battery term
   double lambda2 = 0.25;         ///< queue term
   double lambda3 = 0.1;          ///< priority term (higher priority lowers the bid)

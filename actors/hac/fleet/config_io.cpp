@@ -267,6 +267,9 @@ void fields(V& v, A& a) {
   v.leaf("r_max", a.r_max, "R_max, cells: bidding radius with no congestion", positive);
   v.leaf("c_max", a.c_max, "C_max: robots within R_max at which R_b reaches 0", positive);
   v.leaf("r_min", a.r_min, "cells: floor of R_b (<= r_max)", non_negative);
+  v.leaf("local_radius", a.local_radius, "cells: the bid state's congestion C_i counts robots this close to the bidder",
+         non_negative);
+  v.leaf("local_c_max", a.local_c_max, "robots within local_radius at which the bid state's C_i reaches 1", positive);
   v.leaf("lambda1", a.lambda1, "battery term of the bid (Eq. 4/9)", non_negative);
   v.leaf("lambda2", a.lambda2, "queue term of the bid", non_negative);
   v.leaf("lambda3", a.lambda3, "priority term of the bid", non_negative);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hac/fleet/robot.hpp"
 #include "hac/learning/rng.hpp"
 
 namespace hac::fleet {
@@ -15,6 +16,16 @@ learning::StateScales state_scales_for(std::int32_t rows, std::int32_t cols, con
   s.speed = fastest > 0 ? fastest : 1.0;
   s.congestion = 1.0;  // BidState::congestion is C / C_max already
   return s;
+}
+
+RewardScales reward_scales_for(std::int32_t rows, std::int32_t cols, const std::vector<RobotClass>& classes) {
+  const double diameter = std::max(1.0, static_cast<double>(rows + cols));
+  double fastest = 0;
+  for (const RobotClass& c : classes) fastest = std::max(fastest, c.speed);
+  RewardScales r;
+  r.time_s = diameter / (fastest > 0 ? fastest : 1.0);
+  if (!classes.empty()) r.energy_j = std::max(1e-6, move_energy(classes.front(), diameter, 0.0));
+  return r;
 }
 
 learning::StateVector to_policy_state(const BidState& s) {
@@ -53,12 +64,14 @@ Eq8Probe probe_eq8(const learning::BidPolicy& policy) {
 }
 
 LearnedAdjustment::LearnedAdjustment(std::shared_ptr<const learning::BidPolicy> policy, std::size_t robots, Mode mode,
-                                     std::uint64_t seed, learning::RewardWeights weights, double unfinished_reward)
+                                     std::uint64_t seed, learning::RewardWeights weights, double unfinished_reward,
+                                     RewardScales scales)
     : policy_(std::move(policy)),
       mode_(mode),
       seed_(seed),
       weights_(weights),
       unfinished_reward_(unfinished_reward),
+      scales_(scales),
       slots_(robots) {
   for (Slot& s : slots_) s.memory = policy_->initial_memory();
 }
@@ -104,7 +117,7 @@ void LearnedAdjustment::completed(std::uint32_t robot, std::uint64_t task, const
   o.energy = outcome.energy_ratio;
   o.deadlock = outcome.deadlock;
   policy_->update_memory(slot.memory, o);
-  const double r = learning::task_reward(weights_, outcome.completion_ratio, outcome.energy_ratio,
+  const double r = learning::task_reward(weights_, outcome.time_s / scales_.time_s, outcome.energy_j / scales_.energy_j,
                                          outcome.deadlock ? 1.0 : 0.0);
   slot.reward_sum += r;
   ++slot.delivered;

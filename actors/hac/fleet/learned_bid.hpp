@@ -6,11 +6,11 @@
 /// bid becomes a PPO transition whose reward is Eq. 7 of the task it won:
 ///
 ///     r = -(alpha T + beta E + gamma D),
-///     T = time from award to delivery / the time estimated at the award,
-///     E = energy used / the energy estimated at the award,  D = 1 if it met a deadlock,
+///     T = time from the task's creation to its delivery / RewardScales::time_s,
+///     E = energy used on it / RewardScales::energy_j,  D = 1 if it met a deadlock,
 ///
 /// and a task won but not delivered by the end of the episode earns `unfinished_reward`.
-/// See docs/design/learning.md.
+/// See docs/learning.md.
 
 #include <cstdint>
 #include <memory>
@@ -43,6 +43,18 @@ struct Eq8Probe {
 };
 Eq8Probe probe_eq8(const learning::BidPolicy& policy);
 
+/// The fixed units of Eq. 7's T and E: the same for every task of a run, so a policy that gets
+/// tasks delivered sooner with less energy earns more (a ratio to each task's own estimate would
+/// not see a task given to a robot far away).
+struct RewardScales {
+  double time_s = 1;
+  double energy_j = 1;
+};
+
+/// Scales for a fleet: a trip across the map's diameter (rows + cols cells) by the fastest
+/// class, and the energy the first class spends on it unloaded.
+RewardScales reward_scales_for(std::int32_t rows, std::int32_t cols, const std::vector<RobotClass>& classes);
+
 class LearnedAdjustment final : public BidAdjustment {
  public:
   enum class Mode : std::uint8_t {
@@ -51,7 +63,8 @@ class LearnedAdjustment final : public BidAdjustment {
   };
   /// `robots` slots; `seed` seeds the exploration draws (each from (seed, robot, task, bid)).
   LearnedAdjustment(std::shared_ptr<const learning::BidPolicy> policy, std::size_t robots, Mode mode,
-                    std::uint64_t seed = 1, learning::RewardWeights weights = {}, double unfinished_reward = -3.0);
+                    std::uint64_t seed = 1, learning::RewardWeights weights = {}, double unfinished_reward = -3.0,
+                    RewardScales scales = {});
 
   double adjustment(const BidState& s, std::uint32_t robot) const override;
   double bid_adjustment(const BidState& s, std::uint32_t robot, std::uint64_t task) const override;
@@ -89,6 +102,7 @@ class LearnedAdjustment final : public BidAdjustment {
   std::uint64_t seed_;
   learning::RewardWeights weights_;
   double unfinished_reward_;
+  RewardScales scales_;
   mutable std::vector<Slot> slots_;  ///< slot r: only robot r's calls touch it
 };
 

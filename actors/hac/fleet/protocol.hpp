@@ -44,7 +44,8 @@ struct TaskInfo {
 
 // ---- Phase 1: auction -----------------------------------------------------------------
 
-/// Task -> robots within R_b: "who takes me?". `congestion` is C_i / C_max at the task.
+/// Task -> robots within R_b: "who takes me?". `congestion` is C / C_max at the task, which
+/// set R_b (a bidder's state uses the congestion around itself instead).
 struct Announce {
   static constexpr std::string_view hac_type_name = "fleet.Announce";
   TaskInfo task;

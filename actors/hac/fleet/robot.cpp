@@ -280,7 +280,7 @@ bool Robot::can_take_more() const {
   return queue_.size() < env_.auction->max_queue;
 }
 
-std::optional<double> Robot::evaluate(const TaskInfo& t, float congestion, bool bidding) const {
+std::optional<double> Robot::evaluate(const TaskInfo& t, bool bidding) const {
   if (!can_take_more()) return std::nullopt;
   if (t.payload > class_->payload_capacity) return std::nullopt;
   const World& w = *env_.world;
@@ -305,12 +305,15 @@ std::optional<double> Robot::evaluate(const TaskInfo& t, float congestion, bool 
   s.battery = battery_fraction();
   s.queued = static_cast<double>(queued());
   s.priority = t.priority;
-  s.congestion = congestion;
+  if (env_.phi->reads_state())
+    s.congestion = std::clamp(w.count_within(driver_->position(), env_.auction->local_radius) /
+                                  env_.auction->local_c_max,
+                              0.0, 1.0);
   return bidding ? bid_for(*env_.auction, s, *env_.phi, id_, t.id) : bid(*env_.auction, s, *env_.phi, id_);
 }
 
 std::optional<double> Robot::reallocation_cost(const TaskInfo& t) const {
-  if (!evaluate(t, 0.0f)) return std::nullopt;  // the same feasibility as a bid
+  if (!evaluate(t)) return std::nullopt;  // the same feasibility as a bid
   const ReservationParams& p = *env_.reservation;
   const double d = env_.world->distance(available_at(), t.pickup, class_->aerial);
   return d / class_->speed + p.omega1 * (1.0 - battery_fraction()) + p.omega2 * static_cast<double>(queued());
@@ -319,7 +322,7 @@ std::optional<double> Robot::reallocation_cost(const TaskInfo& t) const {
 // ---- Phase 1 -----------------------------------------------------------------------------
 
 void Robot::on(Context& ctx, const Announce& a) {
-  const std::optional<double> cost = evaluate(a.task, a.congestion, true);
+  const std::optional<double> cost = evaluate(a.task, true);
   if (!cost) return;  // cannot take it: stay silent (the task only waits for bids)
   radio(ctx, ctx.sender(), Bid{a.task.id, id_, a.round, *cost}, a.task.pickup);
 }
@@ -336,7 +339,7 @@ void Robot::on(Context& ctx, const Award& a) {
     reply(true);
     return;
   }
-  const std::optional<double> cost = evaluate(a.task, 0.0f);
+  const std::optional<double> cost = evaluate(a.task);
   const bool accept = cost.has_value();
   reply(accept);
   if (!accept) return;
@@ -676,6 +679,8 @@ void Robot::finish_job(Context& ctx) {
     o.completion_ratio = (now_s(ctx) - current_->awarded_at) / std::max(current_->time_estimate, 1e-3);
     o.energy_ratio = energy / std::max(current_->energy_estimate, 1e-3);
     o.deadlock = current_->met_deadlock;
+    o.time_s = now_s(ctx) - current_->info.created;
+    o.energy_j = energy;
     env_.phi->completed(id_, current_->info.id, o);
   }
   current_.reset();
@@ -773,11 +778,14 @@ void Robot::reserve_ahead(Context& ctx) {
       continue;
     }
     const std::uint32_t ticket = next_ticket_++;
-    claims_.push_back(Claim{cell, ticket});
-    claims_.back().to = cell_ref(cell);
     const std::uint64_t l = send_stamp();
-    claims_.back().lamport = l;
-    claims_.back().sent = now_s(ctx);
+    Claim c{};
+    c.cell = cell;
+    c.ticket = ticket;
+    c.to = cell_ref(cell);
+    c.lamport = l;
+    c.sent = now_s(ctx);
+    claims_.push_back(c);
     radio(ctx, cell_ref(cell), Reserve{id_, cell, l, priority(), ticket}, cell);
     arm_retry(ctx);
     env_.world->count_reservation();

@@ -92,7 +92,7 @@ class Robot {
 
   /// What the robot would bid for `t`, or nothing if it cannot take it (payload, energy,
   /// queue full, charging, dead). Exposed for tests.
-  std::optional<double> evaluate(const TaskInfo& t, float congestion, bool bidding = false) const;
+  std::optional<double> evaluate(const TaskInfo& t, bool bidding = false) const;
   /// Eq. 13: Cost = D/V + omega1 (1 - B) + omega2 Q, or nothing if it cannot take `t`.
   std::optional<double> reallocation_cost(const TaskInfo& t) const;
 

@@ -342,7 +342,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
         radio_only ? std::max<std::int64_t>(0, static_cast<std::int64_t>(std::floor(cfg.network.latency_min * 1e9)) - 2) : 0);
     sys.join_group(group.get(), lookahead);
   }
-  Split split{group.get(), world.zone_count(), &world, {}};
+  Split split{group.get(), world.zone_count(), &world, {}, {}, {}, {}};
   if (!hooks.embedded.empty()) {
     if (!split_run || hooks.embedded.size() >= hooks.procs)
       return bad("embedded robots need a split run with at least one zone member besides them");
@@ -638,13 +638,13 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     }
     Packer list;
     list.put(static_cast<std::uint32_t>(held.size()));
-    for (const auto& [r, tasks] : held) {
+    for (const auto& [r, held_tasks] : held) {
       list.put(r);
-      const auto n = static_cast<std::uint32_t>(std::min<std::size_t>(tasks.size(), Heartbeat::max_tasks));
+      const auto n = static_cast<std::uint32_t>(std::min<std::size_t>(held_tasks.size(), Heartbeat::max_tasks));
       list.put(n);
-      for (std::uint32_t i = 0; i < n; ++i) list.put(tasks[i]);
+      for (std::uint32_t i = 0; i < n; ++i) list.put(held_tasks[i]);
       // More than a heartbeat carries (a long queue): the rest go back to the auction.
-      for (std::size_t i = n; i < tasks.size(); ++i) sys.send(tasks[i].actor, GiveBack{tasks[i].info.id, r});
+      for (std::size_t i = n; i < held_tasks.size(); ++i) sys.send(held_tasks[i].actor, GiveBack{held_tasks[i].info.id, r});
     }
     std::map<RobotId, std::vector<HeldTask>> told;
     auto read = [&](std::uint32_t q, Unpacker& u) {
@@ -675,9 +675,9 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       l.beat.cell = world.position(r);
       l.beat.aerial = world.aerial(r);
       l.beat.battery = world.robot_record(r).battery;
-      const auto& tasks = told[r];
-      l.beat.task_count = static_cast<std::uint32_t>(std::min<std::size_t>(tasks.size(), Heartbeat::max_tasks));
-      for (std::uint32_t i = 0; i < l.beat.task_count; ++i) l.beat.tasks[i] = tasks[i];
+      const auto& told_tasks = told[r];
+      l.beat.task_count = static_cast<std::uint32_t>(std::min<std::size_t>(told_tasks.size(), Heartbeat::max_tasks));
+      for (std::uint32_t i = 0; i < l.beat.task_count; ++i) l.beat.tasks[i] = told_tasks[i];
       l.since = static_cast<double>(last_heard[split.robot_owner(r)]) * world.tick_seconds();
       sys.send(world.zone_edge_ref(world.home_zone(r)), l);
     }

@@ -71,13 +71,14 @@ struct EpisodeOutcome {
 /// per created task, a task not delivered earning tc.unfinished_reward.
 std::expected<EpisodeOutcome, RunError> run_episode(FleetConfig cfg, std::uint64_t seed,
                                                     std::shared_ptr<const learning::BidPolicy> policy,
-                                                    LearnedAdjustment::Mode mode, const TrainConfig& tc) {
+                                                    LearnedAdjustment::Mode mode, const TrainConfig& tc,
+                                                    RewardScales scales) {
   cfg.sim.seed = seed;
   cfg.output.clear();
   cfg.trace.clear();
   cfg.series.clear();
   auto phi = std::make_shared<LearnedAdjustment>(policy, cfg.robots, mode, tc.seed ^ (seed * 0x9E3779B97F4A7C15ull),
-                                                 tc.weights, tc.unfinished_reward);
+                                                 tc.weights, tc.unfinished_reward, scales);
   RunHooks hooks;
   hooks.phi = phi;
   auto out = run_simulation(cfg, hooks);
@@ -111,6 +112,7 @@ std::expected<TrainResult, RunError> train(const TrainConfig& tc, const std::fun
   learning::PolicyConfig pc = tc.policy;
   pc.state_scales = state_scales_for(size->first, size->second, tc.episode.classes);
   pc.state_scales.congestion = 1.0;
+  const RewardScales scales = reward_scales_for(size->first, size->second, tc.episode.classes);
   auto created = learning::BidPolicy::create(pc, tc.seed);
   if (!created) return std::unexpected(RunError{true, "policy: " + created.error().message});
   learning::BidPolicy policy = std::move(*created);
@@ -120,7 +122,7 @@ std::expected<TrainResult, RunError> train(const TrainConfig& tc, const std::fun
     auto shared = std::make_shared<learning::BidPolicy>(p);
     double sum = 0;
     for (std::uint64_t s : tc.score_seeds) {
-      auto e = run_episode(tc.episode, s, shared, LearnedAdjustment::Mode::deploy, tc);
+      auto e = run_episode(tc.episode, s, shared, LearnedAdjustment::Mode::deploy, tc, scales);
       if (!e) return std::unexpected(e.error());
       sum += e->score;
     }
@@ -183,7 +185,7 @@ std::expected<TrainResult, RunError> train(const TrainConfig& tc, const std::fun
       double episode_scores = 0;
       for (std::size_t k = 0; k < tc.ppo_episodes; ++k) {
         const std::uint64_t seed = tc.ppo_seed_base + it * tc.ppo_episodes + k;
-        auto e = run_episode(tc.episode, seed, shared, LearnedAdjustment::Mode::explore, tc);
+        auto e = run_episode(tc.episode, seed, shared, LearnedAdjustment::Mode::explore, tc, scales);
         if (!e) return std::unexpected(e.error());
         episode_scores += e->score;
         for (learning::Trajectory& t : e->trajectories) buffer.add(std::move(t));

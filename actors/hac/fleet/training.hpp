@@ -24,7 +24,8 @@ namespace hac::fleet {
 
 struct TrainConfig {
   FleetConfig episode = training_episode();  ///< map, fleet and tasks of every episode
-  std::vector<std::uint64_t> score_seeds{101, 102, 103};  ///< MBA: each candidate runs these seeds
+  /// MBA: each candidate runs these seeds (12: with 3 the search fitted the noise of those runs).
+  std::vector<std::uint64_t> score_seeds{101, 102, 103, 104, 105, 106, 107, 108, 109, 110, 111, 112};
   learning::PolicyConfig policy;             ///< shape; state scales are set from the map
   bool use_mba = true;
   learning::MineBlastConfig mba = default_mba();

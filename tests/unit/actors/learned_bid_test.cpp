@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
+#include <map>
 #include <sstream>
 
 #include "hac/fleet/results_io.hpp"
@@ -45,6 +48,59 @@ TEST(LearnedAdjustment, ZeroPolicyIsThePlainAuction) {
   auto learned = run_simulation(cfg, hooks);
   ASSERT_TRUE(learned.has_value());
   EXPECT_EQ(results_json(*plain), results_json(*learned));
+}
+
+/// Records the bid state of every bid (one worker: no locking needed).
+struct StateRecorder final : BidAdjustment {
+  mutable std::map<std::uint64_t, std::vector<double>> congestion;  ///< task -> C of each bid
+  double adjustment(const BidState&, std::uint32_t) const override { return 0.0; }
+  double bid_adjustment(const BidState& s, std::uint32_t, std::uint64_t task) const override {
+    congestion[task].push_back(s.congestion);
+    return 0.0;
+  }
+};
+
+TEST(LearnedAdjustment, TheCongestionInABidIsTheBiddersOwnAndVaries) {
+  const FleetConfig cfg = episode();
+  auto rec = std::make_shared<StateRecorder>();
+  RunHooks hooks;
+  hooks.phi = rec;
+  ASSERT_TRUE(run_simulation(cfg, hooks).has_value());
+  std::size_t bids = 0, tasks_with_different = 0;
+  double lo = 1, hi = 0;
+  for (const auto& [task, cs] : rec->congestion) {
+    bids += cs.size();
+    for (double c : cs) {
+      EXPECT_GE(c, 0.0);
+      EXPECT_LE(c, 1.0);
+      lo = std::min(lo, c);
+      hi = std::max(hi, c);
+    }
+    if (std::adjacent_find(cs.begin(), cs.end(), std::not_equal_to<>()) != cs.end()) ++tasks_with_different;
+  }
+  ASSERT_GT(bids, 50u);
+  EXPECT_LT(lo, hi);                  // it is not saturated: it varies over the run
+  EXPECT_GT(tasks_with_different, 0u);  // bidders for one task see different congestion
+}
+
+TEST(LearnedAdjustment, TheRewardOfADeliveryIsEq7InTheRunsFixedUnits) {
+  const RewardScales scales{50.0, 400.0};
+  const learning::RewardWeights w{0.5, 0.3, 0.2};
+  LearnedAdjustment phi(fresh_policy(), 2, LearnedAdjustment::Mode::deploy, 1, w, -3.0, scales);
+  BidOutcome o;
+  o.time_s = 75.0;
+  o.energy_j = 200.0;
+  o.deadlock = true;
+  o.completion_ratio = 9.0;  // the ratios feed the memory, not the reward
+  o.energy_ratio = 9.0;
+  phi.completed(1, 42, o);
+  EXPECT_NEAR(phi.reward_sum(), -(0.5 * 1.5 + 0.3 * 0.5 + 0.2 * 1.0), 1e-12);
+  EXPECT_EQ(phi.delivered(), 1u);
+  const RewardScales fleet = reward_scales_for(40, 60, default_robot_classes());
+  double fastest = 0;
+  for (const RobotClass& c : default_robot_classes()) fastest = std::max(fastest, c.speed);
+  EXPECT_NEAR(fleet.time_s, 100.0 / fastest, 1e-12);
+  EXPECT_GT(fleet.energy_j, 0.0);
 }
 
 TEST(LearnedAdjustment, ANonZeroPolicyChangesBids) {
