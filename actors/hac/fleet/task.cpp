@@ -49,7 +49,11 @@ void Task::announce(Context& ctx) {
   collecting_ = true;
   // R_b shrinks with the congestion around the pickup (robots within R_max, over C_max).
   const double in_rmax = world_->count_within(info_.pickup, auction_->r_max);
-  const double radius = bidding_radius(*auction_, in_rmax);
+  double radius = bidding_radius(*auction_, in_rmax);
+  if (unanswered_ > 0) {
+    const double whole_map = static_cast<double>(world_->map().rows() + world_->map().cols());
+    radius = std::min(std::max(radius, whole_map), radius * std::ldexp(1.0, static_cast<int>(std::min(unanswered_, 16u))));
+  }
   const auto congestion = static_cast<float>(congestion_ratio(*auction_, in_rmax));
   thread_local std::vector<RobotId> hearers;
   world_->robots_within(info_.pickup, radius, hearers);
@@ -146,6 +150,7 @@ void Task::on(Context& ctx, const AwardReply& r) {
 }
 
 void Task::backoff(Context& ctx) {
+  ++unanswered_;
   ctx.schedule(secs(backoff_), Reannounce{round_});
   backoff_ = std::min(backoff_ * 2, auction_->backoff_max);
 }
@@ -179,6 +184,7 @@ void Task::on(Context& ctx, const GiveBack& g) {
   if (done_ || !awarded_ || rec.robot != g.robot) return;
   // Back to the market: a fresh round, as if it had just arrived.
   awarded_ = false;
+  unanswered_ = 0;
   rec.state = TaskRecord::State::open;
   rec.robot = no_robot;
   backoff_ = auction_->backoff_initial;

@@ -74,6 +74,9 @@ class Task {
   static constexpr std::uint32_t max_hold_attempts = 5;
   static constexpr std::uint32_t max_award_attempts = 10;  ///< the load is on a robot declared failed: expire at the deadline
   double backoff_ = 0;
+  /// Rounds in a row that ended with nobody taking the task: each doubles R_b (up to the whole
+  /// map), or a task in a crowd far from any robot free to take it would call to nobody forever.
+  std::uint32_t unanswered_ = 0;
   std::vector<Bid> bids_;       ///< this round's bids
   std::size_t next_bid_ = 0;    ///< the next one to award after a decline
 };

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "hac/fleet/config_io.hpp"
 #include "hac/fleet/protocol.hpp"
 #include "hac/fleet/results_io.hpp"
 #include "hac/fleet/simulation.hpp"
@@ -353,11 +354,16 @@ RC_GTEST_PROP(FaultProperty, RandomFaultMixesKeepConservationSafetyAndDeterminis
 /// warehouses and fleets (the generators above, fixed seed) and requires every task to end
 /// (completed or expired) in at least 97% of them. Safety and conservation hold in all.
 TEST(ReservationCompletion, AtLeast97PercentOfFixedRandomWarehouseRunsEndEveryTask) {
-  SplitMix64 rng(20261213);
+  // HAC_COMPLETION_RUNS and HAC_COMPLETION_SEED measure on another or a larger set (the
+  // figures in docs/design/phase2.md); the test's own set is 300 cases of seed 20261213.
+  const char* runs_env = std::getenv("HAC_COMPLETION_RUNS");
+  const char* seed_env = std::getenv("HAC_COMPLETION_SEED");
+  const int total = runs_env ? std::max(1, std::atoi(runs_env)) : 300;
+  SplitMix64 rng(seed_env ? std::strtoull(seed_env, nullptr, 10) : 20261213ull);
   fixed_rng = &rng;
   int finished = 0, runs = 0;
   std::string unfinished;
-  for (; runs < 300; ++runs) {
+  for (; runs < total; ++runs) {
     const mapping::WarehouseParams wp = random_warehouse();
     auto map = mapping::generate_warehouse(wp);
     ASSERT_TRUE(map.has_value());
@@ -372,6 +378,9 @@ TEST(ReservationCompletion, AtLeast97PercentOfFixedRandomWarehouseRunsEndEveryTa
     if (r.tasks_pending == 0) {
       ++finished;
     } else {
+      // HAC_UNFINISHED_DIR=dir: each unfinished case's configuration, for `hacfrl run --config`.
+      if (const char* dir = std::getenv("HAC_UNFINISHED_DIR"); dir != nullptr && *dir != '\0')
+        std::ofstream(std::filesystem::path(dir) / ("case-" + std::to_string(runs) + ".yaml")) << dump_config_yaml(cfg);
       unfinished += " [" + std::to_string(cfg.robots) + " robots, " + std::to_string(map->passable_count()) +
                     " cells, aisle " + std::to_string(wp.aisle_width) + ", pending " + std::to_string(r.tasks_pending) + "]";
     }
