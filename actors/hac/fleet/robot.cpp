@@ -433,6 +433,12 @@ void Robot::start_leg(Context& ctx, CellIndex target, Mode moving, bool around_t
   mode_ = moving;
   leg_target_ = target;
   env_.world->robot_record(id_).activity = RobotActivity::moving;
+  // Besides this plan's cells to avoid, the cells that stopped us for good lately (a body
+  // that never moved: out of battery, crashed, or parked beyond reach of any push).
+  const std::uint64_t tick = now_tick(ctx);
+  std::erase_if(stuck_cells_, [&](const auto& s) { return s.second <= tick; });
+  for (const auto& [cell, until] : stuck_cells_)
+    if (cell != target && std::find(avoid_.begin(), avoid_.end(), cell) == avoid_.end()) avoid_.push_back(cell);
   path_ = env_.world->plan(driver_->position(), target, class_->aerial, avoid_, around_traffic);
   if (path_.empty() && !avoid_.empty()) path_ = env_.world->plan(driver_->position(), target, class_->aerial, {});
   avoid_.clear();
@@ -936,6 +942,13 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
     }
     last_progress_ = tick;
     const CellIndex blocked_cell = path_[path_pos_ + 1];
+    auto known = std::find_if(stuck_cells_.begin(), stuck_cells_.end(), [&](const auto& s) { return s.first == blocked_cell; });
+    if (known == stuck_cells_.end()) {
+      if (stuck_cells_.size() >= max_stuck_cells) stuck_cells_.erase(stuck_cells_.begin());
+      stuck_cells_.emplace_back(blocked_cell, 0);
+      known = stuck_cells_.end() - 1;
+    }
+    known->second = tick + stuck_memory * std::uint64_t{p.stuck_ticks};
     if (mode_ == Mode::to_charger) {  // that charger is taken: pick another free one
       go_charge(ctx, leg_target_);
       return;
@@ -1195,6 +1208,30 @@ bool Robot::step_aside(Context& ctx, std::span<const CellIndex> avoid, CellIndex
   return true;
 }
 
+CellIndex Robot::way_to_room(CellIndex behind) const {
+  const mapping::GridMap& m = class_->aerial ? env_.world->air_map() : env_.world->map();
+  const CellIndex start = driver_->position();
+  constexpr std::size_t max_nodes = 96;
+  thread_local std::vector<std::pair<CellIndex, std::uint32_t>> nodes;  // (cell, parent index)
+  nodes.clear();
+  nodes.emplace_back(start, 0);
+  for (std::size_t head = 0; head < nodes.size() && nodes.size() < max_nodes; ++head) {
+    std::array<CellIndex, 4> nb{};
+    const std::size_t n = m.neighbours(nodes[head].first, nb);
+    for (std::size_t i = 0; i < n; ++i) {
+      const CellIndex c = nb[i];
+      if (c == behind || std::any_of(nodes.begin(), nodes.end(), [&](const auto& x) { return x.first == c; })) continue;
+      nodes.emplace_back(c, static_cast<std::uint32_t>(head));
+      if (env_.world->occupied(c, class_->aerial)) continue;  // a robot: go on through it
+      // Room: walk back to the first step.
+      std::size_t k = nodes.size() - 1;
+      while (nodes[k].second != 0) k = nodes[k].second;
+      return head == 0 ? mapping::invalid_cell : nodes[k].first;
+    }
+  }
+  return mapping::invalid_cell;
+}
+
 CellIndex Robot::parking_cell(std::span<const CellIndex> avoid, CellIndex also_avoid) const {
   const mapping::GridMap& m = class_->aerial ? env_.world->air_map() : env_.world->map();
   const CellIndex start = driver_->position();
@@ -1255,10 +1292,16 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   // the requester: pushed on until a side opens (as in PIBT).
   if (step_aside(ctx, avoid, m.from_cell) || step_aside(ctx, {}, m.from_cell)) return;
   // Boxed in: pass the request on, with the same priority, to a neighbour other than the
-  // requester (it inherits the priority).
+  // requester (it inherits the priority): the one on the shortest way through the robots
+  // round us to a free cell, so that a push through a crowd heads for room.
   const mapping::GridMap& map = class_->aerial ? env_.world->air_map() : env_.world->map();
   std::array<CellIndex, 4> nb{};
-  const std::size_t n = map.neighbours(driver_->position(), nb);
+  std::size_t n = map.neighbours(driver_->position(), nb);
+  const CellIndex toward = way_to_room(m.from_cell);
+  if (toward != mapping::invalid_cell) {
+    nb[0] = toward;
+    n = 1;
+  }
   for (std::size_t i = 0; i < n && m.retries == 0; ++i) {  // a re-try only looks for room
     if (nb[i] == m.from_cell) continue;
     const RobotId occupant = env_.world->occupant(nb[i], class_->aerial);

@@ -171,6 +171,13 @@ class Robot {
   bool yielded_to_near(CellIndex exit);
   static constexpr std::uint32_t max_make_way_retries = 1;
   static constexpr std::uint32_t max_make_way_hops = 8;
+  /// Boxed in: the neighbour (a robot's cell) on the shortest way through other robots to a
+  /// free cell, not through `behind`; invalid_cell if there is none within a few dozen cells.
+  CellIndex way_to_room(CellIndex behind) const;
+  /// Cells where a livelock stopped us, and the tick until which plans go round them.
+  std::vector<std::pair<CellIndex, std::uint64_t>> stuck_cells_;
+  static constexpr std::size_t max_stuck_cells = 8;
+  static constexpr std::uint64_t stuck_memory = 10;  ///< in livelock windows (stuck_ticks)
   /// The nearest plain floor cell nobody stands in, off `avoid`, searched through occupied
   /// cells too (the way there is reserved like any other); invalid_cell if none is close.
   CellIndex parking_cell(std::span<const CellIndex> avoid, CellIndex also_avoid) const;
