@@ -1134,6 +1134,12 @@ void Robot::on(Context& ctx, const BackoffOver& b) {
   }
 }
 
+std::uint64_t Robot::remembers_stuck(CellIndex c) const {
+  for (std::size_t i = 0; i < stuck_cells_.size(); ++i)
+    if (stuck_cells_[i].first == c) return stuck_cells_[i].second;
+  return 0;
+}
+
 bool Robot::yielded_to_near(CellIndex exit) {
   const mapping::GridMap& m = env_.world->map();
   const mapping::Cell e = m.cell(exit);

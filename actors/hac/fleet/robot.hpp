@@ -109,6 +109,8 @@ class Robot {
   std::uint32_t block_epoch() const { return block_epoch_; }
   std::uint64_t lamport() const { return lamport_; }
   bool holds(CellIndex c) const;
+  /// A cell where a livelock stopped it, that its plans go round until `tick` (0 if none).
+  std::uint64_t remembers_stuck(CellIndex c) const;
 
  private:
   /// A cell of the path ahead: requested, and perhaps granted.

@@ -152,5 +152,49 @@ TEST(Deadlock, ResolutionIsDeterministicAcrossWorkerCounts) {
   EXPECT_EQ(run(1), run(2));
 }
 
+// A robot that crashed in the gap on the shortest way is a body that never moves. After one
+// livelock window the loaded robot behind it goes round, and it remembers the cell for ten
+// windows (later plans, a re-route round traffic or the next leg, avoid it).
+TEST(Livelock, ABodyThatNeverMovesIsRememberedAndPlannedRound) {
+  Harness h({"........",
+             "@.@@@@.@",
+             "........"},
+            {{0, 0}, {1, 1}, {0, 4}});
+  h.sys->send(h.robots[1], Crash{});
+  h.award(0, {0, 0}, {2, 0});  // loaded at once: a livelock report cannot hand it over
+  const CellIndex body = h.map->index({1, 1});
+  for (int k = 0; k < 200 && h.world->livelocks() == 0; ++k) h.run_ticks(1);
+  ASSERT_EQ(h.world->livelocks(), 1u);
+  EXPECT_EQ(h.robot(0).remembers_stuck(body), h.tick + 10 * h.cfg.reservation.stuck_ticks);
+  ASSERT_TRUE(h.run_until_delivered(1, 200));
+  EXPECT_EQ(h.world->livelocks(), 1u);
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+  // Two livelock windows later, a leg from the drop back past the body: no second livelock.
+  h.run_ticks(2 * h.cfg.reservation.stuck_ticks);
+  h.award(0, {0, 0}, {0, 0});
+  ASSERT_TRUE(h.run_until_delivered(2, 30));
+  EXPECT_EQ(h.world->livelocks(), 1u);
+}
+
+// Boxed in: robot 1 stands on robot 0's pickup with robots above (2, in a dead-end pocket)
+// and to its right (3, with room beside it). It passes the MakeWay on towards the room, to 3,
+// not to the first neighbour it finds (2, up, who can go nowhere); 3 steps right, 1 follows,
+// and 0 gets in.
+TEST(MakeWay, ABoxedInRobotPassesTheRequestOnTowardsFreeRoom) {
+  Harness h({"@@@@@@@@@",
+             "@@@@.@@@@",
+             "@@@@...@@",
+             "@@@@.@@@@",
+             "@@@@.@@@@"},
+            {{4, 4}, {2, 4}, {1, 4}, {2, 5}});
+  h.award(0, {2, 4}, {2, 4}, 0.9f);
+  ASSERT_TRUE(h.run_until_delivered(1, 30));  // passed to robot 2 instead, it takes a livelock window (40 ticks)
+  EXPECT_EQ(h.world->livelocks(), 0u);
+  EXPECT_EQ(h.at(2), h.map->index({1, 4}));  // the one in the pocket never had to move
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+}
+
 }  // namespace
 }  // namespace hac::fleet
