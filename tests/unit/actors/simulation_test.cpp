@@ -51,6 +51,21 @@ TEST(Simulation, EveryTaskIsAccountedFor) {
   }
 }
 
+// A task nobody hears (R_b of one cell: only an adjacent robot could bid) widens its call,
+// doubling R_b with each unanswered round, until robots hear it. Without that, nearly every
+// task here would wait for a robot to pass next to its pickup, and expire.
+TEST(Simulation, ATaskNobodyTakesCallsFartherUntilSomeoneDoes) {
+  FleetConfig cfg = small(3, 1);
+  cfg.auction.r_max = 1;
+  cfg.auction.r_min = 1;
+  auto out = run_simulation(cfg);
+  ASSERT_TRUE(out.has_value()) << out.error().message;
+  const Results& r = out->results;
+  EXPECT_EQ(r.tasks_pending, 0u);
+  EXPECT_GE(r.tasks_completed_on_time + r.tasks_completed_late, r.tasks_created * 95 / 100);
+  EXPECT_GT(r.announcements, r.tasks_created);  // re-announced, wider each time
+}
+
 TEST(Simulation, SameSeedSameResultsAndTraceAtOneAndTwoThreads) {
   const auto dir = std::filesystem::temp_directory_path() / "hacfrl_determinism";
   std::filesystem::create_directories(dir);
