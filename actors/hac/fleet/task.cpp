@@ -57,6 +57,7 @@ void Task::announce(Context& ctx) {
   const auto congestion = static_cast<float>(congestion_ratio(*auction_, in_rmax));
   thread_local std::vector<RobotId> hearers;
   world_->robots_within(info_.pickup, radius, hearers);
+  last_hearers_ = hearers.size();
   const Announce a{info_, congestion, round_};
   for (RobotId r : hearers) world_->radio_send(ctx, world_->robot_ref(r), a, info_.pickup, world_->position(r));
   TaskRecord& rec = world_->task_record(info_.id);
@@ -150,7 +151,7 @@ void Task::on(Context& ctx, const AwardReply& r) {
 }
 
 void Task::backoff(Context& ctx) {
-  ++unanswered_;
+  if (last_hearers_ < few_hearers) ++unanswered_;
   ctx.schedule(secs(backoff_), Reannounce{round_});
   backoff_ = std::min(backoff_ * 2, auction_->backoff_max);
 }

@@ -74,9 +74,13 @@ class Task {
   static constexpr std::uint32_t max_hold_attempts = 5;
   static constexpr std::uint32_t max_award_attempts = 10;  ///< the load is on a robot declared failed: expire at the deadline
   double backoff_ = 0;
-  /// Rounds in a row that ended with nobody taking the task: each doubles R_b (up to the whole
-  /// map), or a task in a crowd far from any robot free to take it would call to nobody forever.
+  /// Rounds in a row that ended with nobody taking the task while fewer than
+  /// `few_hearers` robots heard it: each doubles R_b (up to the whole map), or a task in a
+  /// crowd with no robot near would call to nobody forever. Heard by more, nobody took it
+  /// because they are busy: the call does not widen (that would be the bid storm R_b avoids).
   std::uint32_t unanswered_ = 0;
+  std::size_t last_hearers_ = 0;
+  static constexpr std::size_t few_hearers = 4;
   std::vector<Bid> bids_;       ///< this round's bids
   std::size_t next_bid_ = 0;    ///< the next one to award after a decline
 };
