@@ -52,7 +52,7 @@ TEST(Simulation, EveryTaskIsAccountedFor) {
 }
 
 // A task nobody hears (R_b of one cell: only an adjacent robot could bid) widens its call,
-// doubling R_b with each unanswered round, until robots hear it. Without that, nearly every
+// doubling R_b with each round nobody took while fewer than 4 robots heard it. Without that, nearly every
 // task here would wait for a robot to pass next to its pickup, and expire.
 TEST(Simulation, ATaskNobodyTakesCallsFartherUntilSomeoneDoes) {
   FleetConfig cfg = small(3, 1);
