@@ -1035,6 +1035,10 @@ void Robot::on(Context& ctx, const Probe& p) {
   }
   for (std::uint32_t i = 1; i < n; ++i)
     if (p.path[i].robot == id_) return;  // a cycle not through the initiator: ours will find it
+  // Full: past max_probe_path members a revisit can no longer be seen, and a probe from a
+  // robot outside a longer cycle would go round it for ever. Such a cycle is never verified
+  // anyway (the livelock rule handles it).
+  if (p.length >= max_probe_path) return;
   Probe q = p;
   if (q.length < max_probe_path)
     q.path[q.length] = member();

@@ -123,6 +123,39 @@ TEST(Deadlock, TwentyCycleOnAFullRingIsDetected) {
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }
 
+// Forty robots fill a one-wide ring (a cycle longer than a probe can record), and a queue of
+// 36 more waits to enter it from a spur. A probe from far down the queue is full before it
+// reaches the ring: it could not see when it came round again, and must die instead of
+// circling for ever. Probes stay of the order of the ring's own.
+TEST(Deadlock, ProbesIntoACycleLongerThanAProbeCanRecordDie) {
+  constexpr int queue = 36;
+  auto run = [](bool with_queue) {
+    std::vector<std::string> rows(11 + queue, std::string(11, '@'));
+    for (int c = 0; c < 11; ++c) rows[0][c] = rows[10][c] = '.';
+    for (int r = 0; r < 11; ++r) rows[r][0] = rows[r][10] = '.';
+    for (int r = 11; r < 11 + queue; ++r) rows[r][5] = '.';
+    std::vector<mapping::Cell> ring;
+    for (int c = 0; c < 11; ++c) ring.push_back({0, c});
+    for (int r = 1; r < 11; ++r) ring.push_back({r, 10});
+    for (int c = 9; c >= 0; --c) ring.push_back({10, c});
+    for (int r = 9; r >= 1; --r) ring.push_back({r, 0});
+    std::vector<mapping::Cell> starts = ring;
+    if (with_queue)
+      for (int r = 11; r < 11 + queue; ++r) starts.push_back({r, 5});
+    Harness h(rows, starts);
+    const auto n = static_cast<RobotId>(ring.size());
+    for (RobotId r = 0; r < n; ++r) h.award(r, ring[(r + 1) % n], ring[(r + 1) % n], 0.5f);
+    if (with_queue)
+      for (RobotId r = n; r < n + queue; ++r) h.award(r, {0, 5}, {0, 5}, 0.5f);  // into the ring
+    h.run_ticks(60);
+    EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+    return h.world->probes();
+  };
+  const std::uint64_t ring_only = run(false), with_queue = run(true);
+  EXPECT_GT(ring_only, 0u);
+  EXPECT_LT(with_queue, 4 * ring_only);
+}
+
 // A chain is not a cycle: robots queue behind an idle robot in a corridor. It is asked to
 // step aside (into the pocket) and does; no deadlock is ever reported.
 TEST(Deadlock, ChainBehindAnIdleRobotIsNotADeadlock) {
