@@ -910,16 +910,21 @@ int run_policy(const ExperimentOptions& o, const FleetConfig& base, const std::s
       if (!write_csv(out_file, csv_of(results, key_names, metrics))) return exit_runtime;
     }
   }
+  // Success, completion time, energy per task and deadlock frequency, as the tables print them.
+  auto outcome_cells = [&](const Point& p) {
+    auto e = [&](std::string_view name) { return p.get(metrics, name); };
+    return std::vector<std::string>{with_ci(e("success_rate"), [](double x) { return fixed(100 * x, 2); }),
+                                    with_ci(e("completion_time"), [](double x) { return fixed(x, 2); }),
+                                    with_ci(e("energy_per_task_j"), [](double x) { return fixed(x, 0); }),
+                                    with_ci(e("deadlock_frequency"), [](double x) { return fixed(x, 2); })};
+  };
   std::vector<std::vector<std::string>> rows = {
       {"layout", "variant", "robots", "success %", "completion s", "energy/task J", "deadlock %", "conflicts"}};
   for (const Point& p : results) {
-    auto e = [&](std::string_view name) { return p.get(metrics, name); };
-    rows.push_back({p.keys[0].second, p.keys[1].second, p.keys[2].second,
-                    with_ci(e("success_rate"), [](double x) { return fixed(100 * x, 2); }),
-                    with_ci(e("completion_time"), [](double x) { return fixed(x, 2); }),
-                    with_ci(e("energy_per_task_j"), [](double x) { return fixed(x, 0); }),
-                    with_ci(e("deadlock_frequency"), [](double x) { return fixed(x, 2); }),
-                    short_number(e("vertex_conflicts").mean + e("edge_conflicts").mean)});
+    std::vector<std::string> row{p.keys[0].second, p.keys[1].second, p.keys[2].second};
+    for (std::string& cell : outcome_cells(p)) row.push_back(std::move(cell));
+    row.push_back(short_number(p.get(metrics, "vertex_conflicts").mean + p.get(metrics, "edge_conflicts").mean));
+    rows.push_back(std::move(row));
   }
   std::string text = head + "\n" + format_table(rows, 3) + "\n" + ci_note(seeds);
   // Paired by seed: each policy's run minus phi = 0's on the same seed and layout. The seeds
@@ -939,19 +944,15 @@ int run_policy(const ExperimentOptions& o, const FleetConfig& base, const std::s
           delta.push_back(p.samples[m][k] - base_point.samples[m][k]);
         d.samples.push_back(std::move(delta));
       }
-      auto e = [&](std::string_view name) { return d.get(metrics, name); };
-      diff_rows.push_back({p.keys[0].second, p.keys[1].second,
-                           with_ci(e("success_rate"), [](double x) { return fixed(100 * x, 2); }),
-                           with_ci(e("completion_time"), [](double x) { return fixed(x, 2); }),
-                           with_ci(e("energy_per_task_j"), [](double x) { return fixed(x, 0); }),
-                           with_ci(e("deadlock_frequency"), [](double x) { return fixed(x, 2); })});
+      std::vector<std::string> row{p.keys[0].second, p.keys[1].second};
+      for (std::string& cell : outcome_cells(d)) row.push_back(std::move(cell));
+      diff_rows.push_back(std::move(row));
       paired.push_back(std::move(d));
     }
   }
   std::string paired_file;
   if (!paired.empty()) {
-    const std::filesystem::path out_path(out_file);
-    paired_file = (out_path.parent_path() / (out_path.stem().string() + ".paired.csv")).string();
+    paired_file = hac::fleet::beside(out_file, ".paired.csv").string();
     if (!write_csv(paired_file, csv_of(paired, key_names, metrics))) return exit_runtime;
     text += "\nPaired by seed (a policy's run minus phi = 0's on the same seed and layout; an interval that "
             "does not contain 0 is a difference):\n" +

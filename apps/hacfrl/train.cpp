@@ -19,12 +19,6 @@ constexpr int exit_input = 2;
 
 void complain(const std::string& message) { std::fprintf(stderr, "hacfrl: %s\n", message.c_str()); }
 
-std::filesystem::path beside(const std::filesystem::path& p, const std::string& suffix) {
-  std::filesystem::path q = p;
-  q.replace_extension();
-  return q.string() + suffix;
-}
-
 }  // namespace
 
 void add_train_options(CLI::App& sub, TrainOptions& o) {
@@ -59,10 +53,10 @@ int run_train(const TrainOptions& o) {
     return exit_input;
   }
   const std::filesystem::path out = o.out;
-  const std::filesystem::path curve = o.curve.empty() ? beside(out, ".curve.csv") : std::filesystem::path(o.curve);
-  const std::filesystem::path png = beside(curve, ".png");
-  const std::filesystem::path log_path = o.log.empty() ? beside(out, ".log") : std::filesystem::path(o.log);
-  const std::filesystem::path mba_out = beside(out, ".mba.bin");
+  const std::filesystem::path curve = o.curve.empty() ? hac::fleet::beside(out, ".curve.csv") : std::filesystem::path(o.curve);
+  const std::filesystem::path png = hac::fleet::beside(curve, ".png");
+  const std::filesystem::path log_path = o.log.empty() ? hac::fleet::beside(out, ".log") : std::filesystem::path(o.log);
+  const std::filesystem::path mba_out = hac::fleet::beside(out, ".mba.bin");
   for (const auto& f : {out, curve, log_path})
     if (auto ok = hac::fleet::check_writable(f.string()); !ok) {
       complain(ok.error());
@@ -81,7 +75,7 @@ int run_train(const TrainOptions& o) {
     tc.mba.exploration_iterations = 1;
     tc.ppo_iterations = 2;
     tc.ppo_episodes = 1;
-    tc.score_seeds = {101};
+    tc.score_seeds = hac::fleet::TrainConfig::score_seeds_for(1);
   }
   if (o.robots) tc.episode.robots = o.robots;
   if (o.tasks) tc.episode.tasks.count = o.tasks;
@@ -92,10 +86,7 @@ int run_train(const TrainOptions& o) {
   }
   if (o.ppo_iterations) tc.ppo_iterations = o.ppo_iterations;
   if (o.ppo_episodes) tc.ppo_episodes = o.ppo_episodes;
-  if (o.score_episodes) {
-    tc.score_seeds.clear();
-    for (std::size_t i = 0; i < o.score_episodes; ++i) tc.score_seeds.push_back(101 + i);
-  }
+  if (o.score_episodes) tc.score_seeds = hac::fleet::TrainConfig::score_seeds_for(o.score_episodes);
   tc.mba.seed = o.seed;
   tc.ppo.seed = o.seed;
 

@@ -19,12 +19,10 @@ learning::StateScales state_scales_for(std::int32_t rows, std::int32_t cols, con
 }
 
 RewardScales reward_scales_for(std::int32_t rows, std::int32_t cols, const std::vector<RobotClass>& classes) {
-  const double diameter = std::max(1.0, static_cast<double>(rows + cols));
-  double fastest = 0;
-  for (const RobotClass& c : classes) fastest = std::max(fastest, c.speed);
+  const learning::StateScales s = state_scales_for(rows, cols, classes);  // diameter, fastest speed
   RewardScales r;
-  r.time_s = diameter / (fastest > 0 ? fastest : 1.0);
-  if (!classes.empty()) r.energy_j = std::max(1e-6, move_energy(classes.front(), diameter, 0.0));
+  r.time_s = s.distance / s.speed;
+  if (!classes.empty()) r.energy_j = std::max(1e-6, move_energy(classes.front(), s.distance, 0.0));
   return r;
 }
 

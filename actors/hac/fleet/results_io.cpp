@@ -523,11 +523,13 @@ std::string summary_table(const Results& r, const WallStats& w) {
   return t.text();
 }
 
-std::filesystem::path wall_stats_path(const std::filesystem::path& output) {
-  std::filesystem::path p = output;
-  p.replace_filename(output.stem().string() + ".wall.json");
+std::filesystem::path beside(const std::filesystem::path& file, std::string_view suffix) {
+  std::filesystem::path p = file;
+  p.replace_filename(file.stem().string() + std::string(suffix));
   return p;
 }
+
+std::filesystem::path wall_stats_path(const std::filesystem::path& output) { return beside(output, ".wall.json"); }
 
 std::expected<void, std::string> check_writable(const std::filesystem::path& file) {
   if (file.empty()) return std::unexpected("no file name given");

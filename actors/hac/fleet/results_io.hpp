@@ -47,6 +47,10 @@ std::ostream& write_series_csv(std::span<const TickSample> series, std::ostream&
 /// spaces; ends with a newline.
 std::string summary_table(const Results& r, const WallStats& w);
 
+/// A file beside `file`, named by its stem and `suffix` ("out/run.json", ".wall.json" ->
+/// "out/run.wall.json").
+std::filesystem::path beside(const std::filesystem::path& file, std::string_view suffix);
+
 /// Where the wall statistics of results file `output` go: beside it, `<stem>.wall.json`
 /// ("out/run.json" -> "out/run.wall.json").
 std::filesystem::path wall_stats_path(const std::filesystem::path& output);

@@ -1306,13 +1306,12 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   // round us to a free cell, so that a push through a crowd heads for room.
   const mapping::GridMap& map = class_->aerial ? env_.world->air_map() : env_.world->map();
   std::array<CellIndex, 4> nb{};
-  std::size_t n = map.neighbours(driver_->position(), nb);
-  const CellIndex toward = way_to_room(m.from_cell);
-  if (toward != mapping::invalid_cell) {
+  std::size_t n = m.retries == 0 ? map.neighbours(driver_->position(), nb) : 0;  // a re-try only looks for room
+  if (const CellIndex toward = n > 0 ? way_to_room(m.from_cell) : mapping::invalid_cell; toward != mapping::invalid_cell) {
     nb[0] = toward;
     n = 1;
   }
-  for (std::size_t i = 0; i < n && m.retries == 0; ++i) {  // a re-try only looks for room
+  for (std::size_t i = 0; i < n; ++i) {
     if (nb[i] == m.from_cell) continue;
     const RobotId occupant = env_.world->occupant(nb[i], class_->aerial);
     if (occupant == no_robot || occupant == id_ || occupant == m.from) continue;

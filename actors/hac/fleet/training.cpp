@@ -30,6 +30,12 @@ FleetConfig TrainConfig::training_episode() {
   return c;
 }
 
+std::vector<std::uint64_t> TrainConfig::score_seeds_for(std::size_t n) {
+  std::vector<std::uint64_t> seeds(n);
+  for (std::size_t i = 0; i < n; ++i) seeds[i] = 101 + i;
+  return seeds;
+}
+
 learning::MineBlastConfig TrainConfig::default_mba() {
   learning::MineBlastConfig m;
   m.population = 12;

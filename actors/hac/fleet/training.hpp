@@ -25,7 +25,7 @@ namespace hac::fleet {
 struct TrainConfig {
   FleetConfig episode = training_episode();  ///< map, fleet and tasks of every episode
   /// MBA: each candidate runs these seeds (12: with 3 the search fitted the noise of those runs).
-  std::vector<std::uint64_t> score_seeds{101, 102, 103, 104, 105, 106, 107, 108, 109, 110, 111, 112};
+  std::vector<std::uint64_t> score_seeds = score_seeds_for(12);
   learning::PolicyConfig policy;             ///< shape; state scales are set from the map
   bool use_mba = true;
   learning::MineBlastConfig mba = default_mba();
@@ -42,6 +42,8 @@ struct TrainConfig {
   /// second.
   static FleetConfig training_episode();
   static learning::MineBlastConfig default_mba();
+  /// `n` score seeds: 101, 102, ... (evaluations use 500 onwards, so `n` < 400).
+  static std::vector<std::uint64_t> score_seeds_for(std::size_t n);
   static learning::PpoConfig default_ppo();
 };
 
