@@ -254,7 +254,13 @@ std::uint64_t Robot::now_tick(const Context& ctx) const {
 
 double Robot::battery_fraction() const { return driver_->battery() / class_->battery_capacity; }
 
-float Robot::priority() const { return current_ ? current_->info.priority : 0.0f; }
+float Robot::priority() const {
+  if (current_) return current_->info.priority;
+  // On the way to a charger: as urgent as any task (a robot that runs dry on the way is an
+  // obstacle for good), not the lowest, which yields to everyone and backs off longest.
+  if (mode_ == Mode::to_charger || (mode_ == Mode::making_way && resume_ == Mode::to_charger)) return 1.0f;
+  return 0.0f;
+}
 
 float Robot::effective_priority(std::uint64_t tick) const {
   // Ageing while waiting, so that every waiting robot in time outranks the others (as
@@ -414,12 +420,7 @@ void Robot::start_next(Context& ctx) {
     } else {
       mode_ = Mode::idle;
       env_.world->robot_record(id_).activity = RobotActivity::idle;
-      // Nothing to do: do not wait on a station (others need it, and a station at a dead
-      // end would box us in behind the next robot that comes for it). Park on plain floor.
-      if (reserving() && (class_->aerial ? env_.world->air_map() : env_.world->map()).terrain(driver_->position()) != mapping::Terrain::free) {
-        const CellIndex spot = parking_cell({}, mapping::invalid_cell);
-        if (spot != mapping::invalid_cell) park(ctx, spot);
-      }
+      leave_station(ctx);
     }
     return;
   }
@@ -600,7 +601,9 @@ void Robot::on(Context& ctx, const Step& s) {
       }
       return;
     }
-    case Mode::idle:
+    case Mode::idle:  // waiting on a station to be pushed on (leave_station)
+      if (!current_ && queue_.empty()) leave_station(ctx);
+      return;
     case Mode::dead:
       return;
   }
@@ -622,7 +625,6 @@ void Robot::arrive(Context& ctx) {
       if (handling == 0) {  // no handling time (LoRR errands): on at once
         load_kg_ = current_->info.payload;
         env_.world->robot_record(id_).carrying = current_->info.id;
-      env_.world->robot_record(id_).carrying = current_->info.id;
         start_leg(ctx, current_->info.drop, Mode::to_drop);
         if (env_.faults && env_.faults->heartbeats) send_heartbeat(ctx);
       } else {
@@ -640,6 +642,17 @@ void Robot::arrive(Context& ctx) {
       }
       return;
     case Mode::to_charger:
+      // Charge only on a charger (a map without chargers charges on its drops). A leg that
+      // ends elsewhere goes on to the nearest one, or gives up if none can be reached.
+      if (const std::uint32_t d = env_.world->charger_distance(driver_->position(), class_->aerial); d != 0) {
+        if (d != planning::unreachable_distance) {
+          start_leg(ctx, env_.world->nearest_charger(driver_->position(), class_->aerial), Mode::to_charger);
+        } else {
+          mode_ = Mode::idle;
+          env_.world->robot_record(id_).activity = RobotActivity::idle;
+        }
+        return;
+      }
       mode_ = Mode::charging;
       env_.world->robot_record(id_).activity = RobotActivity::charging;
       schedule_step(ctx, 4);
@@ -942,13 +955,7 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
     }
     last_progress_ = tick;
     const CellIndex blocked_cell = path_[path_pos_ + 1];
-    auto known = std::find_if(stuck_cells_.begin(), stuck_cells_.end(), [&](const auto& s) { return s.first == blocked_cell; });
-    if (known == stuck_cells_.end()) {
-      if (stuck_cells_.size() >= max_stuck_cells) stuck_cells_.erase(stuck_cells_.begin());
-      stuck_cells_.emplace_back(blocked_cell, 0);
-      known = stuck_cells_.end() - 1;
-    }
-    known->second = tick + stuck_memory * std::uint64_t{p.stuck_ticks};
+    remember_stuck(blocked_cell, tick);
     if (mode_ == Mode::to_charger) {  // that charger is taken: pick another free one
       go_charge(ctx, leg_target_);
       return;
@@ -1071,8 +1078,13 @@ void Robot::on(Context& ctx, const Yield& y) {
     }
   extra_waits_ = 0;
   if (!current_ || mode_ == Mode::making_way || mode_ == Mode::idle) {
-    // Nothing to resume: step out of the cycle at once rather than wait in it.
-    if (mode_ != Mode::making_way) resume_ = mode_;
+    // Nothing to resume: step out of the cycle at once rather than wait in it. (On the way
+    // to a charger there is a leg to resume: before its target was kept here, the robot went
+    // on to the target of an older leg, a drop say, and charged there, or ran dry on it.)
+    if (mode_ != Mode::making_way) {
+      resume_ = mode_;
+      resume_target_ = leg_target_;
+    }
     if (!step_aside(ctx, cycle_cells, mapping::invalid_cell)) schedule_step(ctx, 1);
     return;
   }
@@ -1136,6 +1148,16 @@ void Robot::on(Context& ctx, const BackoffOver& b) {
   } else if (mode_ == Mode::idle && !current_) {
     start_next(ctx);
   }
+}
+
+void Robot::remember_stuck(CellIndex cell, std::uint64_t tick) {
+  auto known = std::find_if(stuck_cells_.begin(), stuck_cells_.end(), [&](const auto& s) { return s.first == cell; });
+  if (known == stuck_cells_.end()) {
+    if (stuck_cells_.size() >= max_stuck_cells) stuck_cells_.erase(stuck_cells_.begin());
+    stuck_cells_.emplace_back(cell, 0);
+    known = stuck_cells_.end() - 1;
+  }
+  known->second = tick + stuck_memory * std::uint64_t{env_.reservation->stuck_ticks};
 }
 
 std::uint64_t Robot::remembers_stuck(CellIndex c) const {
@@ -1218,7 +1240,7 @@ bool Robot::step_aside(Context& ctx, std::span<const CellIndex> avoid, CellIndex
   return true;
 }
 
-CellIndex Robot::way_to_room(CellIndex behind) const {
+CellIndex Robot::way_to_room(CellIndex behind, std::uint64_t tick) const {
   const mapping::GridMap& m = class_->aerial ? env_.world->air_map() : env_.world->map();
   const CellIndex start = driver_->position();
   constexpr std::size_t max_nodes = 96;
@@ -1231,6 +1253,7 @@ CellIndex Robot::way_to_room(CellIndex behind) const {
     for (std::size_t i = 0; i < n; ++i) {
       const CellIndex c = nb[i];
       if (c == behind || std::any_of(nodes.begin(), nodes.end(), [&](const auto& x) { return x.first == c; })) continue;
+      if (remembers_stuck(c) > tick) continue;  // a body that did not move when pushed
       nodes.emplace_back(c, static_cast<std::uint32_t>(head));
       if (env_.world->occupied(c, class_->aerial)) continue;  // a robot: go on through it
       // Room: walk back to the first step.
@@ -1242,10 +1265,10 @@ CellIndex Robot::way_to_room(CellIndex behind) const {
   return mapping::invalid_cell;
 }
 
-CellIndex Robot::parking_cell(std::span<const CellIndex> avoid, CellIndex also_avoid) const {
+CellIndex Robot::parking_cell(CellIndex wall, std::uint32_t min_charger_distance) const {
   const mapping::GridMap& m = class_->aerial ? env_.world->air_map() : env_.world->map();
   const CellIndex start = driver_->position();
-  constexpr std::size_t max_nodes = 256;
+  const std::size_t max_nodes = min_charger_distance > 0 ? 1024 : 256;
   thread_local std::vector<CellIndex> seen;
   seen.assign(1, start);
   for (std::size_t head = 0; head < seen.size() && seen.size() < max_nodes; ++head) {
@@ -1253,14 +1276,39 @@ CellIndex Robot::parking_cell(std::span<const CellIndex> avoid, CellIndex also_a
     const std::size_t n = m.neighbours(seen[head], nb);
     for (std::size_t i = 0; i < n; ++i) {
       const CellIndex c = nb[i];
-      if (std::find(seen.begin(), seen.end(), c) != seen.end()) continue;
+      if (c == wall || std::find(seen.begin(), seen.end(), c) != seen.end()) continue;
       seen.push_back(c);
-      if (c != also_avoid && m.terrain(c) == mapping::Terrain::free && !env_.world->occupied(c, class_->aerial) &&
-          std::find(avoid.begin(), avoid.end(), c) == avoid.end())
+      if (m.terrain(c) == mapping::Terrain::free && !env_.world->occupied(c, class_->aerial) &&
+          (min_charger_distance == 0 || env_.world->charger_distance(c, class_->aerial) >= min_charger_distance))
         return c;
     }
   }
-  return mapping::invalid_cell;
+  return min_charger_distance > 0 ? parking_cell(wall, 0) : mapping::invalid_cell;
+}
+
+void Robot::leave_station(Context& ctx) {
+  // Nothing to do: do not wait on a station (others need it, and a station at a dead end
+  // would box us in behind the next robot that comes for it). Park on plain floor.
+  if (!reserving() || (class_->aerial ? env_.world->air_map() : env_.world->map()).terrain(driver_->position()) ==
+                          mapping::Terrain::free)
+    return;
+  // Not back through a robot we have just made way for: it is coming this way and would
+  // meet us head on (it yields, we follow, it pushes us back here: a livelock on a one-wide
+  // ring). With no other way, wait to be pushed on, and look again when that is over.
+  const std::uint64_t tick = now_tick(ctx);
+  const CellIndex wall =
+      made_way_for_ != no_robot && tick <= made_way_until_ ? env_.world->position(made_way_for_) : mapping::invalid_cell;
+  // Off a charger: park clear of the chargers' lane, or the robots that charged fill it
+  // and those that come to charge must push through them (some run dry on the way).
+  const bool on_charger = (class_->aerial ? env_.world->air_map() : env_.world->map()).terrain(driver_->position()) ==
+                          mapping::Terrain::charger;
+  const CellIndex spot = parking_cell(wall, on_charger ? charger_clearance : 0);
+  if (spot != mapping::invalid_cell) {
+    if (wall != mapping::invalid_cell) avoid_.assign(1, wall);
+    park(ctx, spot);
+  } else if (wall != mapping::invalid_cell) {
+    schedule_step(ctx, made_way_until_ + 1 - tick);
+  }
 }
 
 void Robot::park(Context& ctx, CellIndex cell) {
@@ -1291,6 +1339,8 @@ void Robot::on(Context& ctx, const MakeWay& m) {
       mode_ != Mode::making_way)
     return;
   if (mode_ == Mode::making_way && !blocked_) return;  // already stepping aside
+  made_way_for_ = m.from;
+  made_way_until_ = tick + env_.reservation->stuck_ticks;
   std::vector<CellIndex> avoid(m.avoid, m.avoid + std::min<std::uint32_t>(m.avoid_count, 8));
   if (moving) {
     resume_ = mode_;
@@ -1307,12 +1357,23 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   const mapping::GridMap& map = class_->aerial ? env_.world->air_map() : env_.world->map();
   std::array<CellIndex, 4> nb{};
   std::size_t n = m.retries == 0 ? map.neighbours(driver_->position(), nb) : 0;  // a re-try only looks for room
-  if (const CellIndex toward = n > 0 ? way_to_room(m.from_cell) : mapping::invalid_cell; toward != mapping::invalid_cell) {
+  // A neighbour we passed a request to before and that is still there, as it was, after
+  // relay_patience requests: it cannot move (out of battery, crashed, or boxed in for
+  // good). Push round it instead, and plan round it (remember_stuck).
+  if (relayed_to_ != no_robot && tick >= relayed_tick_ + 2) {
+    if (env_.world->occupant(relayed_cell_, class_->aerial) == relayed_to_) {
+      if (++relay_failures_ >= relay_patience) remember_stuck(relayed_cell_, tick);
+    } else {
+      relay_failures_ = 0;
+    }
+    relayed_to_ = no_robot;
+  }
+  if (const CellIndex toward = n > 0 ? way_to_room(m.from_cell, tick) : mapping::invalid_cell; toward != mapping::invalid_cell) {
     nb[0] = toward;
     n = 1;
   }
   for (std::size_t i = 0; i < n; ++i) {
-    if (nb[i] == m.from_cell) continue;
+    if (nb[i] == m.from_cell || remembers_stuck(nb[i]) > tick) continue;
     const RobotId occupant = env_.world->occupant(nb[i], class_->aerial);
     if (occupant == no_robot || occupant == id_ || occupant == m.from) continue;
     MakeWay pass = m;
@@ -1322,6 +1383,10 @@ void Robot::on(Context& ctx, const MakeWay& m) {
     pass.retries = 0;
     if (++pass.hops > max_make_way_hops) break;
     radio(ctx, env_.world->robot_ref(occupant), pass, nb[i]);
+    if (relayed_cell_ != nb[i]) relay_failures_ = 0;
+    relayed_to_ = occupant;
+    relayed_cell_ = nb[i];
+    relayed_tick_ = tick;
     // Once the neighbour has moved, there is room: try again, once (a push along a corridor
     // of idle robots, one step per robot per try).
     if (m.retries < max_make_way_retries) {

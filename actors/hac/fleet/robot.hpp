@@ -175,14 +175,31 @@ class Robot {
   static constexpr std::uint32_t max_make_way_hops = 8;
   /// Boxed in: the neighbour (a robot's cell) on the shortest way through other robots to a
   /// free cell, not through `behind`; invalid_cell if there is none within a few dozen cells.
-  CellIndex way_to_room(CellIndex behind) const;
+  CellIndex way_to_room(CellIndex behind, std::uint64_t tick) const;
+  /// The last MakeWay we passed on: to whom, in which cell, when; and how many times in a row
+  /// that neighbour was still there two ticks later.
+  RobotId relayed_to_ = no_robot;
+  CellIndex relayed_cell_ = mapping::invalid_cell;
+  std::uint64_t relayed_tick_ = 0;
+  std::uint32_t relay_failures_ = 0;
+  static constexpr std::uint32_t relay_patience = 3;
   /// Cells where a livelock stopped us, and the tick until which plans go round them.
   std::vector<std::pair<CellIndex, std::uint64_t>> stuck_cells_;
+  /// Plans (and pushes) go round `cell` for the next stuck_memory livelock windows.
+  void remember_stuck(CellIndex cell, std::uint64_t tick);
   static constexpr std::size_t max_stuck_cells = 8;
   static constexpr std::uint64_t stuck_memory = 10;  ///< in livelock windows (stuck_ticks)
-  /// The nearest plain floor cell nobody stands in, off `avoid`, searched through occupied
-  /// cells too (the way there is reserved like any other); invalid_cell if none is close.
-  CellIndex parking_cell(std::span<const CellIndex> avoid, CellIndex also_avoid) const;
+  /// The nearest plain floor cell nobody stands in, searched through occupied cells too (the
+  /// way there is reserved like any other) but not through `wall`; invalid_cell if none is
+  /// close.
+  CellIndex parking_cell(CellIndex wall, std::uint32_t min_charger_distance = 0) const;
+  static constexpr std::uint32_t charger_clearance = 10;  ///< cells from any charger, leaving one
+  /// The robot we last made way for, and until which tick we do not park back through it.
+  RobotId made_way_for_ = no_robot;
+  std::uint64_t made_way_until_ = 0;
+  /// Idle on a station: parks on plain floor (parking_cell), not back through the robot we
+  /// last made way for.
+  void leave_station(Context& ctx);
   /// Drives to `cell` in making-way mode and turns idle there.
   void park(Context& ctx, CellIndex cell);
   static constexpr std::uint32_t max_extra_waits = 8;

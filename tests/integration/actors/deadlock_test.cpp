@@ -229,5 +229,48 @@ TEST(MakeWay, ABoxedInRobotPassesTheRequestOnTowardsFreeRoom) {
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }
 
+// Off a charger, a robot parks clear of the chargers (charger_clearance, 10 cells), not on
+// the nearest plain cell: there it stood in the way of the next robot coming to charge, and
+// in the default warehouse the charged robots filled the lane along the chargers until some
+// of those coming to charge ran dry in the crowd (docs/design/phase2.md, "Parking").
+TEST(Parking, ARobotThatHasChargedParksClearOfTheChargers) {
+  RobotClass cls = Harness::unit_class();
+  cls.battery_capacity = 10000;
+  cls.energy_per_cell = 1;
+  cls.energy_per_load = 300;
+  Harness h({"C..............."}, {{0, 1}}, cls, 1, 1, [](FleetConfig& c) { c.sim.battery_low = 0.94; });
+  h.award(0, {0, 5}, {0, 1});  // two loads: 6% of the battery, below battery_low
+  ASSERT_TRUE(h.run_until_delivered(1, 20));
+  bool charged = false;
+  for (int k = 0; k < 200 && !(charged && h.robot(0).mode() == Robot::Mode::idle); ++k) {
+    h.run_ticks(1);
+    charged = charged || h.robot(0).mode() == Robot::Mode::charging;
+  }
+  ASSERT_TRUE(charged);
+  ASSERT_EQ(h.robot(0).mode(), Robot::Mode::idle);
+  EXPECT_EQ(h.at(0), h.map->index({0, 10}));
+}
+
+// A boxed-in robot passes a MakeWay on towards the nearest room, here through a robot that
+// crashed (2, on the right). The crashed one never moves; after three tries (relay_patience)
+// robot 1 remembers its cell, pushes down through 3 and 4 instead, and robot 0 gets in
+// before its livelock window (40 ticks). Before, every request went to the body, for ever.
+TEST(MakeWay, APushThatABodyNeverAnswersGoesRoundIt) {
+  Harness h({"@@@@@",
+             "....@",
+             "@.@@@",
+             "@.@@@",
+             "@.@@@"},
+            {{1, 0}, {1, 1}, {1, 2}, {2, 1}, {3, 1}});
+  h.sys->send(h.robots[2], Crash{});
+  h.award(0, {1, 1}, {1, 1}, 0.9f);
+  ASSERT_TRUE(h.run_until_delivered(1, 39));
+  EXPECT_EQ(h.world->livelocks(), 0u);
+  EXPECT_GT(h.robot(1).remembers_stuck(h.map->index({1, 2})), h.tick);
+  EXPECT_EQ(h.at(2), h.map->index({1, 2}));
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+}
+
 }  // namespace
 }  // namespace hac::fleet

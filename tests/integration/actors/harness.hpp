@@ -27,7 +27,7 @@ struct TaskSink {
 
 class Harness {
  public:
-  /// `rows`: '.' free, '@' obstacle. One robot of class `cls` per start cell. `tweak` edits
+  /// `rows`: '.' free, '@' obstacle, 'D' drop, 'C' charger, 'P' pick station. One robot of class `cls` per start cell. `tweak` edits
   /// the configuration before anything is built; `phantom_holds` (cell, robot) are cells
   /// that start held by a robot that does not stand there.
   Harness(const std::vector<std::string>& rows, const std::vector<mapping::Cell>& starts,
@@ -37,10 +37,16 @@ class Harness {
     auto m = std::make_shared<mapping::GridMap>(static_cast<std::int32_t>(rows.size()),
                                                 static_cast<std::int32_t>(rows[0].size()), "test");
     for (std::size_t r = 0; r < rows.size(); ++r)
-      for (std::size_t c = 0; c < rows[r].size(); ++c)
-        if (rows[r][c] == '@')
-          m->set_terrain(m->index({static_cast<std::int32_t>(r), static_cast<std::int32_t>(c)}),
-                         mapping::Terrain::obstacle);
+      for (std::size_t c = 0; c < rows[r].size(); ++c) {
+        const CellIndex i = m->index({static_cast<std::int32_t>(r), static_cast<std::int32_t>(c)});
+        switch (rows[r][c]) {
+          case '@': m->set_terrain(i, mapping::Terrain::obstacle); break;
+          case 'D': m->set_terrain(i, mapping::Terrain::drop); break;
+          case 'C': m->set_terrain(i, mapping::Terrain::charger); break;
+          case 'P': m->set_terrain(i, mapping::Terrain::pick); break;
+          default: break;
+        }
+      }
     map = m;
     cfg.robots = starts.size();
     cfg.classes = {cls};

@@ -348,12 +348,47 @@ RC_GTEST_PROP(FaultProperty, RandomFaultMixesKeepConservationSafetyAndDeterminis
   RC_ASSERT(json[0] == json[1]);
 }
 
+/// The smallest case the set below used to leave unfinished (case 6; docs/design/phase2.md):
+/// a 3 x 6 warehouse, a one-wide ring of 14 cells round one 1 x 4 shelf, 4 robots, 3 tasks.
+/// An idle robot pushed onto the drop parked back through the loaded robot that pushed it
+/// there; the two met head on every 36 ticks until the horizon, one task pending. Now every
+/// task ends, and soon.
+TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
+  FleetConfig cfg;
+  cfg.map.kind = MapSource::Kind::generated;
+  mapping::WarehouseParams& w = cfg.map.warehouse;
+  w.shelf_block_rows = w.shelf_block_cols = w.shelf_block_height = 1;
+  w.shelf_block_width = 4;
+  w.aisle_width = w.border_width = 1;
+  w.pick_stations = 3;
+  w.drop_stations = 1;
+  w.chargers = 3;
+  cfg.robots = 4;
+  cfg.tasks.count = 3;
+  cfg.tasks.rate = 20;
+  cfg.reservation.window = 3;
+  cfg.reservation.delta = 6;
+  cfg.reservation.zone_size = 8;
+  cfg.sim.seed = 535205;
+  cfg.sim.threads = 1;
+  cfg.sim.max_duration = 900;
+  cfg.output.clear();
+  auto out = run_simulation(cfg);
+  ASSERT_TRUE(out.has_value());
+  const Results& r = out->results;
+  EXPECT_EQ(r.tasks_pending, 0u);
+  EXPECT_EQ(r.tasks_completed_on_time, 3u);
+  EXPECT_LT(r.sim_seconds, 60.0);
+  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
+}
+
 /// Eventual completion, measured on a fixed set of cases. Phase 2 does not guarantee it on
-/// every map (docs/design/phase2.md, "Limits": one-wide rings and dead ends can keep a few
-/// robots giving way to each other until the horizon); this replays 300 generated
+/// every map (docs/design/phase2.md, "What this does not do": on one-wide rings a few robots
+/// can keep giving way to each other until the horizon); this replays 300 generated
 /// warehouses and fleets (the generators above, fixed seed) and requires every task to end
-/// (completed or expired) in at least 97% of them. Safety and conservation hold in all.
-TEST(ReservationCompletion, AtLeast97PercentOfFixedRandomWarehouseRunsEndEveryTask) {
+/// (completed or expired) in at least 99% of them (all 300 do at the time of writing; 97%
+/// was the bound before). Safety and conservation hold in all.
+TEST(ReservationCompletion, AtLeast99PercentOfFixedRandomWarehouseRunsEndEveryTask) {
   // HAC_COMPLETION_RUNS and HAC_COMPLETION_SEED measure on another or a larger set (the
   // figures in docs/design/phase2.md); the test's own set is 300 cases of seed 20261213.
   const char* runs_env = std::getenv("HAC_COMPLETION_RUNS");
@@ -387,7 +422,7 @@ TEST(ReservationCompletion, AtLeast97PercentOfFixedRandomWarehouseRunsEndEveryTa
   }
   fixed_rng = nullptr;
   std::printf("%d of %d runs ended every task; unfinished:%s\n", finished, runs, unfinished.c_str());
-  EXPECT_GE(finished * 100, runs * 97) << unfinished;
+  EXPECT_GE(finished * 100, runs * 99) << unfinished;
 }
 
 }  // namespace
