@@ -13,6 +13,7 @@ hac_add_module(learning
     hac/learning/policy_file.cpp
     hac/learning/ppo.cpp
     hac/learning/rng.cpp
+    hac/learning/stats.cpp
   PUBLIC_DEPS Eigen3::Eigen)
 
 # Lets GCC vectorise the clamps of the tanh kernel (no value changes: FP traps are never enabled).

@@ -16,6 +16,7 @@
 #include <hac/learning/policy_file.hpp>
 #include <hac/fleet/results_io.hpp>
 #include <hac/fleet/simulation.hpp>
+#include <hac/learning/stats.hpp>
 #include <hac/mapping/lorr.hpp>
 #include <hac/mapping/movingai.hpp>
 #include <hac/mapping/warehouse_generator.hpp>
@@ -45,42 +46,8 @@ void complain(const std::string& message) {
 // ---------------------------------------------------------------------------------------------
 // Statistics.
 
-/// Two-sided 95% critical value of Student's t with `df` degrees of freedom: the table for
-/// df <= 30, above it the Cornish-Fisher expansion around the normal quantile (error < 1e-3).
-double t_critical_95(std::size_t df) {
-  static constexpr std::array<double, 30> table = {
-      12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
-      2.201,  2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
-      2.080,  2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
-  if (df == 0) return std::nan("");
-  if (df <= table.size()) return table[df - 1];
-  const double z = 1.959964, n = static_cast<double>(df);
-  const double z3 = z * z * z, z5 = z3 * z * z;
-  return z + (z3 + z) / (4 * n) + (5 * z5 + 16 * z3 + 3 * z) / (96 * n * n);
-}
-
-/// Mean and the half-width of the 95% confidence interval of the mean (NaN for one value).
-struct Estimate {
-  double mean = 0;
-  double ci = std::nan("");
-};
-
-Estimate estimate(const std::vector<double>& v) {
-  Estimate e;
-  if (v.empty()) {
-    e.mean = std::nan("");
-    return e;
-  }
-  double sum = 0;
-  for (double x : v) sum += x;
-  e.mean = sum / static_cast<double>(v.size());
-  if (v.size() < 2) return e;
-  double ss = 0;
-  for (double x : v) ss += (x - e.mean) * (x - e.mean);
-  const double sd = std::sqrt(ss / static_cast<double>(v.size() - 1));
-  e.ci = t_critical_95(v.size() - 1) * sd / std::sqrt(static_cast<double>(v.size()));
-  return e;
-}
+using hac::learning::estimate;
+using hac::learning::Estimate;
 
 // ---------------------------------------------------------------------------------------------
 // Text.

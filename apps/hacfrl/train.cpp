@@ -22,7 +22,8 @@ void complain(const std::string& message) { std::fprintf(stderr, "hacfrl: %s\n",
 }  // namespace
 
 void add_train_options(CLI::App& sub, TrainOptions& o) {
-  sub.add_option("--out", o.out, "weights file to write; the MBA-only result goes to <stem>.mba.bin")
+  sub.add_option("--out", o.out,
+                 "weights file to write; the MBA-only result goes to <stem>.mba.bin and MBA + PPO to <stem>.mba-ppo.bin")
       ->type_name("FILE")
       ->capture_default_str();
   sub.add_option("--curve", o.curve, "learning curve CSV (a PNG plot beside it). Default: <stem>.curve.csv")
@@ -41,6 +42,11 @@ void add_train_options(CLI::App& sub, TrainOptions& o) {
                  "MBA: episodes (seeds 101, 102, ...) that score each candidate (default 12; at most 399, "
                  "so that no score seed is an evaluation seed, 500 onwards)")
       ->check(CLI::Range(1, 399));
+  sub.add_option("--validation-episodes", o.validation_episodes,
+                 "episodes (seeds 900001, 900002, ...) on which the MBA result and MBA + PPO are compared; "
+                 "the better is the policy, the other is written too (0: keep MBA + PPO)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000));
   sub.add_option("--ppo-episodes", o.ppo_episodes, "PPO: rollouts per update (default 4)")->check(CLI::Range(1, 1000));
   sub.add_flag("--no-mba", o.no_mba, "skip the Mine Blast initialisation (PPO from phi = 0)");
   sub.add_flag("--no-ppo", o.no_ppo, "skip PPO (the MBA result is the policy)");
@@ -57,6 +63,7 @@ int run_train(const TrainOptions& o) {
   const std::filesystem::path png = hac::fleet::beside(curve, ".png");
   const std::filesystem::path log_path = o.log.empty() ? hac::fleet::beside(out, ".log") : std::filesystem::path(o.log);
   const std::filesystem::path mba_out = hac::fleet::beside(out, ".mba.bin");
+  const std::filesystem::path both_out = hac::fleet::beside(out, ".mba-ppo.bin");
   for (const auto& f : {out, curve, log_path})
     if (auto ok = hac::fleet::check_writable(f.string()); !ok) {
       complain(ok.error());
@@ -77,6 +84,7 @@ int run_train(const TrainOptions& o) {
     tc.ppo_episodes = 1;
     tc.score_seeds = hac::fleet::TrainConfig::score_seeds_for(1);
   }
+  tc.validation_seeds = hac::fleet::TrainConfig::validation_seeds_for(o.quick ? std::min<std::size_t>(1, o.validation_episodes) : o.validation_episodes);
   if (o.robots) tc.episode.robots = o.robots;
   if (o.tasks) tc.episode.tasks.count = o.tasks;
   if (o.mba_population) tc.mba.population = o.mba_population;
@@ -128,6 +136,13 @@ int run_train(const TrainOptions& o) {
       return exit_runtime;
     }
     say("MBA-only weights: " + mba_out.string());
+  }
+  if (result->after_ppo && result->after_mba) {
+    if (auto ok = hac::learning::save_policy(*result->after_ppo, both_out); !ok) {
+      complain(ok.error().message);
+      return exit_runtime;
+    }
+    say("MBA + PPO weights: " + both_out.string() + (result->kept_mba ? " (not kept: the MBA result validated better)" : ""));
   }
   if (auto ok = hac::learning::write_learning_curve(curve, png, result->curve); !ok) {
     // The CSV is written even when gnuplot fails; say so and carry on.

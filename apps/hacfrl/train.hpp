@@ -25,6 +25,7 @@ struct TrainOptions {
   std::size_t ppo_iterations = 0;
   std::size_t ppo_episodes = 0;
   std::size_t score_episodes = 0;
+  std::size_t validation_episodes = 12;  // 0: keep MBA + PPO whatever its score
   bool no_mba = false;
   bool no_ppo = false;
   bool quick = false;

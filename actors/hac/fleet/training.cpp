@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "hac/fleet/learned_bid.hpp"
+#include "hac/learning/stats.hpp"
 #include "hac/mapping/warehouse_generator.hpp"
 
 namespace hac::fleet {
@@ -33,6 +34,12 @@ FleetConfig TrainConfig::training_episode() {
 std::vector<std::uint64_t> TrainConfig::score_seeds_for(std::size_t n) {
   std::vector<std::uint64_t> seeds(n);
   for (std::size_t i = 0; i < n; ++i) seeds[i] = 101 + i;
+  return seeds;
+}
+
+std::vector<std::uint64_t> TrainConfig::validation_seeds_for(std::size_t n) {
+  std::vector<std::uint64_t> seeds(n);
+  for (std::size_t i = 0; i < n; ++i) seeds[i] = 900001 + i;
   return seeds;
 }
 
@@ -123,19 +130,26 @@ std::expected<TrainResult, RunError> train(const TrainConfig& tc, const std::fun
   if (!created) return std::unexpected(RunError{true, "policy: " + created.error().message});
   learning::BidPolicy policy = std::move(*created);
 
-  // The score of a policy: the mean over the score seeds, deterministic bids.
-  auto score = [&](const learning::BidPolicy& p) -> std::expected<double, RunError> {
+  // A policy's score on each of some seeds, bids deterministic.
+  auto scores = [&](const learning::BidPolicy& p,
+                    const std::vector<std::uint64_t>& seeds) -> std::expected<std::vector<double>, RunError> {
     auto shared = std::make_shared<learning::BidPolicy>(p);
-    double sum = 0;
-    for (std::uint64_t s : tc.score_seeds) {
+    std::vector<double> out;
+    for (std::uint64_t s : seeds) {
       auto e = run_episode(tc.episode, s, shared, LearnedAdjustment::Mode::deploy, tc, scales);
       if (!e) return std::unexpected(e.error());
-      sum += e->score;
+      out.push_back(e->score);
     }
-    return sum / static_cast<double>(tc.score_seeds.size());
+    return out;
+  };
+  // The score of a policy: its mean over the score seeds.
+  auto score = [&](const learning::BidPolicy& p) -> std::expected<double, RunError> {
+    auto s = scores(p, tc.score_seeds);
+    if (!s) return std::unexpected(s.error());
+    return learning::estimate(*s).mean;
   };
 
-  TrainResult result{policy, std::nullopt, {}, 0, 0, 0};
+  TrainResult result{policy, std::nullopt, std::nullopt, {}, 0, 0, 0, std::nullopt, std::nullopt, std::nullopt, false};
   auto initial = score(policy);
   if (!initial) return std::unexpected(initial.error());
   result.initial_score = *initial;
@@ -213,6 +227,31 @@ std::expected<TrainResult, RunError> train(const TrainConfig& tc, const std::fun
           std::to_string(stats->samples) + " transitions, policy loss " + fixed(stats->policy_loss) +
           ", value loss " + fixed(stats->value_loss) + ", kl " + fixed(stats->approx_kl, 5));
     }
+  }
+  // Model selection. PPO learns from the bids a robot won, with rewards as noisy as one
+  // task's outcome, and can undo what MBA found (docs/learning.md). So PPO's result is kept
+  // only if it beats the MBA result on seeds neither has seen, by more than the noise: the
+  // 95% interval of the paired difference lies above 0.
+  if (tc.use_ppo) result.after_ppo = policy;
+  if (result.after_mba && tc.use_ppo && !tc.validation_seeds.empty()) {
+    auto with_ppo = scores(policy, tc.validation_seeds);
+    if (!with_ppo) return std::unexpected(with_ppo.error());
+    auto mba_only = scores(*result.after_mba, tc.validation_seeds);
+    if (!mba_only) return std::unexpected(mba_only.error());
+    auto start = scores(result.policy, tc.validation_seeds);  // still the starting point (phi = 0)
+    if (!start) return std::unexpected(start.error());
+    result.validation_start = learning::estimate(*start).mean;
+    std::vector<double> gain(with_ppo->size());
+    for (std::size_t i = 0; i < gain.size(); ++i) gain[i] = (*with_ppo)[i] - (*mba_only)[i];
+    const learning::Estimate g = learning::estimate(gain);
+    result.validation_ppo = learning::estimate(*with_ppo).mean;
+    result.validation_mba = learning::estimate(*mba_only).mean;
+    result.kept_mba = !(gain.size() >= 2 && g.mean - g.ci > 0);
+    say("validation (" + std::to_string(tc.validation_seeds.size()) + " unseen seeds): start " +
+        fixed(*result.validation_start) + ", MBA " +
+        fixed(*result.validation_mba) + ", MBA + PPO " + fixed(*result.validation_ppo) + ", PPO's gain " +
+        fixed(g.mean) + " +- " + fixed(g.ci) + "; keeping " + (result.kept_mba ? "the MBA result" : "MBA + PPO"));
+    if (result.kept_mba) policy = *result.after_mba;
   }
   auto final_score = score(policy);
   if (!final_score) return std::unexpected(final_score.error());

@@ -31,6 +31,10 @@ struct TrainConfig {
   learning::MineBlastConfig mba = default_mba();
   bool use_ppo = true;
   learning::PpoConfig ppo = default_ppo();
+  /// MBA then PPO: both results are scored on these seeds, disjoint from the score seeds and
+  /// the evaluation's, and PPO's is the policy only if its paired gain's 95% interval lies
+  /// above 0 (PPO can undo what MBA found). Empty: the PPO result, whatever its score.
+  std::vector<std::uint64_t> validation_seeds = validation_seeds_for(12);
   std::size_t ppo_iterations = 30;
   std::size_t ppo_episodes = 4;              ///< rollouts per PPO update
   std::uint64_t ppo_seed_base = 1000;        ///< rollout seeds: base, base + 1, ...
@@ -44,16 +48,23 @@ struct TrainConfig {
   static learning::MineBlastConfig default_mba();
   /// `n` score seeds: 101, 102, ... (evaluations use 500 onwards, so `n` < 400).
   static std::vector<std::uint64_t> score_seeds_for(std::size_t n);
+  /// `n` validation seeds: 900001, 900002, ...
+  static std::vector<std::uint64_t> validation_seeds_for(std::size_t n);
   static learning::PpoConfig default_ppo();
 };
 
 struct TrainResult {
-  learning::BidPolicy policy;                     ///< MBA then PPO (or whichever ran)
+  learning::BidPolicy policy;                     ///< the better of MBA and MBA + PPO (or whichever ran)
   std::optional<learning::BidPolicy> after_mba;   ///< the MBA result, before PPO
+  std::optional<learning::BidPolicy> after_ppo;   ///< the PPO result (kept or not)
   std::vector<learning::LearningCurveRow> curve;  ///< one row per MBA iteration, then per PPO update
   double initial_score = 0;                       ///< score of phi = 0 on the score seeds
   double mba_score = 0;                           ///< score of the MBA result on the score seeds
   double final_score = 0;                         ///< score of the final policy on the score seeds
+  /// With MBA, PPO and validation seeds: the two results' mean scores there, and whether the
+  /// MBA result was kept (PPO's gain was not above the noise).
+  std::optional<double> validation_start, validation_mba, validation_ppo;  ///< start: the initial policy
+  bool kept_mba = false;
 };
 
 /// Runs Algorithm 2. `log` receives one line per iteration (may be empty).

@@ -8,6 +8,7 @@ hac_add_gtest(test_learning
     policy_file_test.cpp
     ppo_test.cpp
     rng_test.cpp
+    stats_test.cpp
   LIBS hac::learning
   LABELS "unit;learning")
 
