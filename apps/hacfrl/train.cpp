@@ -1,10 +1,15 @@
 #include "train.hpp"
 
 #include <CLI/CLI.hpp>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <expected>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <hac/fleet/config_io.hpp>
 #include <hac/fleet/results_io.hpp>
 #include <hac/fleet/training.hpp>
 #include <hac/learning/learning_curve.hpp>
@@ -19,6 +24,25 @@ constexpr int exit_input = 2;
 
 void complain(const std::string& message) { std::fprintf(stderr, "hacfrl: %s\n", message.c_str()); }
 
+/// "alpha,beta,gamma": three finite numbers >= 0, not all 0.
+std::expected<hac::learning::RewardWeights, std::string> parse_reward_weights(const std::string& text) {
+  std::array<double, 3> v{};
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::size_t end = i < 2 ? text.find(',', at) : text.size();
+    if (end == std::string::npos) return std::unexpected("expected three numbers alpha,beta,gamma");
+    const std::string part = text.substr(at, end - at);
+    const char* first = part.data();
+    const char* last = part.data() + part.size();
+    auto [ptr, ec] = std::from_chars(first, last, v[i]);
+    if (part.empty() || ec != std::errc() || ptr != last || !std::isfinite(v[i]) || v[i] < 0)
+      return std::unexpected("\"" + part + "\" is not a number >= 0 (expected alpha,beta,gamma)");
+    at = end + 1;
+  }
+  if (v[0] + v[1] + v[2] <= 0) return std::unexpected("the weights are all 0: nothing to learn");
+  return hac::learning::RewardWeights{v[0], v[1], v[2]};
+}
+
 }  // namespace
 
 void add_train_options(CLI::App& sub, TrainOptions& o) {
@@ -29,6 +53,12 @@ void add_train_options(CLI::App& sub, TrainOptions& o) {
   sub.add_option("--curve", o.curve, "learning curve CSV (a PNG plot beside it). Default: <stem>.curve.csv")
       ->type_name("FILE.csv");
   sub.add_option("--log", o.log, "progress log (also printed on stderr). Default: <stem>.log")->type_name("FILE");
+  sub.add_option("--config", o.config,
+                 "the training episode as a `hacfrl run` configuration (map, fleet, tasks, Phase 2 settings; "
+                 "docs/config.md). Default: a generated 8 x 4-block warehouse, 60 robots, 360 tasks")
+      ->type_name("FILE.yaml");
+  sub.add_option("--reward", o.reward, "Eq. 7 weights alpha,beta,gamma of time, energy and deadlocks (default 0.5,0.3,0.2)")
+      ->type_name("A,B,G");
   sub.add_option("--seed", o.seed, "seed of the initialisation, the search and the exploration")
       ->capture_default_str();
   sub.add_option("--robots", o.robots, "robots per training episode (default 60)")->check(CLI::Range(1, 100000));
@@ -50,7 +80,9 @@ void add_train_options(CLI::App& sub, TrainOptions& o) {
   sub.add_option("--ppo-episodes", o.ppo_episodes, "PPO: rollouts per update (default 4)")->check(CLI::Range(1, 1000));
   sub.add_flag("--no-mba", o.no_mba, "skip the Mine Blast initialisation (PPO from phi = 0)");
   sub.add_flag("--no-ppo", o.no_ppo, "skip PPO (the MBA result is the policy)");
-  sub.add_flag("--quick", o.quick, "tiny sizes for smoke tests (20 robots, 60 tasks, K 4, 2 + 2 iterations)");
+  sub.add_flag("--quick", o.quick,
+               "tiny sizes for smoke tests (K 4, 2 + 2 iterations, one score and one validation episode; without "
+               "--config 20 robots and 60 tasks)");
 }
 
 int run_train(const TrainOptions& o) {
@@ -71,12 +103,31 @@ int run_train(const TrainOptions& o) {
     }
 
   hac::fleet::TrainConfig tc;
+  if (!o.config.empty()) {
+    auto loaded = hac::fleet::load_config_yaml(o.config);
+    if (!loaded) {
+      complain(loaded.error().message());
+      return exit_input;
+    }
+    tc.episode = std::move(*loaded);
+    tc.episode.sim.threads = 1;  // episodes are small: one worker each (results are the same at any count)
+  }
+  if (!o.reward.empty()) {
+    auto w = parse_reward_weights(o.reward);
+    if (!w) {
+      complain("--reward " + o.reward + ": " + w.error());
+      return exit_input;
+    }
+    tc.weights = *w;
+  }
   tc.seed = o.seed;
   tc.use_mba = !o.no_mba;
   tc.use_ppo = !o.no_ppo;
   if (o.quick) {
-    tc.episode.robots = 20;
-    tc.episode.tasks.count = 60;
+    if (o.config.empty()) {  // a configuration keeps its own fleet
+      tc.episode.robots = 20;
+      tc.episode.tasks.count = 60;
+    }
     tc.mba.population = 4;
     tc.mba.iterations = 2;
     tc.mba.exploration_iterations = 1;
@@ -113,8 +164,12 @@ int run_train(const TrainOptions& o) {
     std::fprintf(stderr, "%s%s\n", stamp, line.c_str());
   };
   say("training episode: " + std::to_string(tc.episode.robots) + " robots, " + std::to_string(tc.episode.tasks.count) +
-      " tasks at " + std::to_string(tc.episode.tasks.rate) + "/s on the generated layout " +
-      tc.episode.map.warehouse.name + "; MBA " + (tc.use_mba ? "K " + std::to_string(tc.mba.population) + ", " +
+      " tasks at " + std::to_string(tc.episode.tasks.rate) + "/s on " +
+      (tc.episode.map.kind == hac::fleet::MapSource::Kind::generated
+           ? "the generated layout " + tc.episode.map.warehouse.name
+           : tc.episode.map.path) +
+      "; Eq. 7 weights " + std::to_string(tc.weights.alpha) + ", " + std::to_string(tc.weights.beta) + ", " +
+      std::to_string(tc.weights.gamma) + "; MBA " + (tc.use_mba ? "K " + std::to_string(tc.mba.population) + ", " +
                                                                   std::to_string(tc.mba.iterations) + " iterations"
                                                             : std::string("off")) +
       "; PPO " + (tc.use_ppo ? std::to_string(tc.ppo_iterations) + " updates of " + std::to_string(tc.ppo_episodes) +

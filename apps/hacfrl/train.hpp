@@ -17,6 +17,8 @@ struct TrainOptions {
   std::string out = "policy.bin";  ///< weights; the MBA result goes to <stem>.mba.bin
   std::string curve;               ///< CSV; "" = <stem>.curve.csv (PNG beside it)
   std::string log;                 ///< "" = <stem>.log
+  std::string config;              ///< "" = the built-in training episode; else a `hacfrl run` YAML
+  std::string reward;              ///< "" = Eq. 7's defaults; else "alpha,beta,gamma"
   std::uint64_t seed = 1;
   std::size_t robots = 0;          ///< 0 = the training episode's default
   std::size_t tasks = 0;

@@ -452,12 +452,13 @@ TEST_F(Cli, ExperimentBadOptionsExitWithTwo) {
 TEST_F(Cli, TrainWritesWeightsCurveAndLogThatRunAndEvaluationUse) {
   const Outcome t = hacfrl("train --quick --out phi.bin");
   ASSERT_EQ(t.code, 0) << t.err;
-  for (const char* f : {"phi.bin", "phi.mba.bin", "phi.curve.csv", "phi.log"})
+  for (const char* f : {"phi.bin", "phi.mba.bin", "phi.mba-ppo.bin", "phi.curve.csv", "phi.log"})
     EXPECT_TRUE(std::filesystem::exists(dir() / f)) << f;
   const auto curve = read_csv(dir() / "phi.curve.csv");
   ASSERT_GE(curve.size(), 2u);
   EXPECT_EQ(curve[0][0], "iteration");
   EXPECT_NE(read_file(dir() / "phi.log").find("final: score"), std::string::npos);
+  EXPECT_NE(read_file(dir() / "phi.log").find("validation (1 unseen seeds)"), std::string::npos);
   // The same seed gives the same weights file.
   ASSERT_EQ(hacfrl("train --quick --out again.bin").code, 0);
   EXPECT_EQ(read_file(dir() / "phi.bin"), read_file(dir() / "again.bin"));
@@ -469,6 +470,28 @@ TEST_F(Cli, TrainWritesWeightsCurveAndLogThatRunAndEvaluationUse) {
   EXPECT_NE(e.out.find("Eq. 8 behaviour"), std::string::npos);
   const auto rows = read_csv(dir() / "e.csv");
   ASSERT_EQ(rows.size(), 1u + 2u * 2u);  // header, 2 layouts x (phi = 0, learned)
+}
+
+// The training episode from a `hacfrl run` configuration (here a MovingAI map), and Eq. 7's
+// weights: both change what is learned, and the log says what was used.
+TEST_F(Cli, TrainTakesItsEpisodeFromAConfigAndItsRewardWeights) {
+  write_file(dir() / "m.map", "type octile\nheight 6\nwidth 8\nmap\n........\n.@@..@@.\n........\n........\n.@@..@@.\n........\n");
+  write_file(dir() / "ep.yaml", "map:\n  kind: movingai\n  path: m.map\nrobots: 6\ntasks:\n  count: 20\n  rate: 2\n");
+  const Outcome a = hacfrl("train --quick --config ep.yaml --out a.bin");
+  ASSERT_EQ(a.code, 0) << a.err;
+  EXPECT_NE(read_file(dir() / "a.log").find("on m.map"), std::string::npos) << read_file(dir() / "a.log");
+  const Outcome b = hacfrl("train --quick --config ep.yaml --reward 1,0,0 --out b.bin");
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_NE(read_file(dir() / "b.log").find("Eq. 7 weights 1.000000, 0.000000, 0.000000"), std::string::npos);
+  const Outcome c = hacfrl("train --quick --out c.bin");
+  ASSERT_EQ(c.code, 0) << c.err;
+  EXPECT_NE(read_file(dir() / "a.bin"), read_file(dir() / "c.bin"));  // another episode, other weights
+  expect_bad_input("train --quick --reward 1,2", "expected three numbers");
+  expect_bad_input("train --quick --reward 1,-2,0", "\"-2\" is not a number >= 0");
+  expect_bad_input("train --quick --reward 0,0,0", "all 0");
+  expect_bad_input("train --quick --config missing.yaml", "missing.yaml");
+  write_file(dir() / "bad.yaml", "robots: many\n");
+  expect_bad_input("train --quick --config bad.yaml", "robots");
 }
 
 TEST_F(Cli, BadPolicyFilesAreBadInputNamingTheFile) {
