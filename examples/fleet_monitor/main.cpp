@@ -87,6 +87,7 @@ int main(int argc, char** argv) {
       if (t.flags & hacfrl_telemetry::Tick::flag_last) {
         print("final", t);
         std::printf("samples %llu\n", samples);
+        std::fflush(stdout);  // before the runtime's teardown (a run of the test once lost this line)
         return 0;
       }
       if (t.tick % every == 0) print("live ", t);

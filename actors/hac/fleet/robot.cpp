@@ -436,11 +436,18 @@ void Robot::start_leg(Context& ctx, CellIndex target, Mode moving, bool around_t
   env_.world->robot_record(id_).activity = RobotActivity::moving;
   // Besides this plan's cells to avoid, the cells that stopped us for good lately (a body
   // that never moved: out of battery, crashed, or parked beyond reach of any push).
+  // If there is no way round both, the cells of this plan come first (a cycle we yielded
+  // to), then none.
   const std::uint64_t tick = now_tick(ctx);
   std::erase_if(stuck_cells_, [&](const auto& s) { return s.second <= tick; });
+  const std::size_t own = avoid_.size();
   for (const auto& [cell, until] : stuck_cells_)
     if (cell != target && std::find(avoid_.begin(), avoid_.end(), cell) == avoid_.end()) avoid_.push_back(cell);
   path_ = env_.world->plan(driver_->position(), target, class_->aerial, avoid_, around_traffic);
+  if (path_.empty() && avoid_.size() > own && own > 0) {
+    avoid_.resize(own);
+    path_ = env_.world->plan(driver_->position(), target, class_->aerial, avoid_, around_traffic);
+  }
   if (path_.empty() && !avoid_.empty()) path_ = env_.world->plan(driver_->position(), target, class_->aerial, {});
   avoid_.clear();
   path_pos_ = 0;

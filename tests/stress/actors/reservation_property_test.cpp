@@ -382,6 +382,39 @@ TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
   EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
 }
 
+/// Case 1576 of the 2000-case set of seed 2: a 4 x 7 warehouse, a one-wide ring of 18 cells
+/// round a 2 x 5 shelf block, 5 robots, 28 tasks. Two loaded robots met head on in the bottom
+/// row, bound for opposite sides, and swapped yield and push every 9 ticks until the horizon.
+/// The one that yielded planned round the cycle's cells, but also round the cells its
+/// livelock memory held, and with no way round both it dropped both, and went back into the
+/// cycle. The cycle's cells now outrank the memory: it goes the other way round the ring.
+TEST(ReservationCompletion, TheEighteenCellRingCaseEnds) {
+  FleetConfig cfg;
+  cfg.map.kind = MapSource::Kind::generated;
+  mapping::WarehouseParams& w = cfg.map.warehouse;
+  w.shelf_block_rows = w.shelf_block_cols = 1;
+  w.shelf_block_width = 5;
+  w.border_width = 1;
+  w.pick_stations = 3;
+  w.drop_stations = 1;
+  w.chargers = 1;
+  cfg.robots = 5;
+  cfg.tasks.count = 28;
+  cfg.tasks.rate = 20;
+  cfg.reservation.window = 2;
+  cfg.reservation.zone_size = 4;
+  cfg.sim.seed = 492298;
+  cfg.sim.threads = 1;
+  cfg.sim.max_duration = 900;
+  cfg.output.clear();
+  auto out = run_simulation(cfg);
+  ASSERT_TRUE(out.has_value());
+  const Results& r = out->results;
+  EXPECT_EQ(r.tasks_pending, 0u);
+  EXPECT_LT(r.sim_seconds, 900.0);
+  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
+}
+
 /// Eventual completion, measured on a fixed set of cases. Phase 2 does not guarantee it on
 /// every map (docs/design/phase2.md, "What this does not do": on one-wide rings a few robots
 /// can keep giving way to each other until the horizon); this replays 300 generated
