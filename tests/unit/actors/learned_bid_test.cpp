@@ -202,9 +202,9 @@ TEST(Training, IsDeterministicWithItsSeedAndNeverWorseThanItsStartOnTheScoreSeed
 // The paper's Eq. 8 behaviour, checked on the policy that `hacfrl train` writes (its default
 // configuration and seed: about 100 s on one core): a higher adjustment in a congested zone
 // than in an empty one, a lower one for the closest idle robot. Measured (docs/learning.md):
-// MBA found both signs in all five trainings so far (seeds 1 to 3 here, two earlier
-// simulators), PPO turned the second round in all three where it ran, and the validation
-// step keeps PPO's result only if it scores better beyond the noise (it did not).
+// MBA found both signs in all five trainings so far (seeds 1 to 3 here, two on earlier
+// simulators), PPO after it got at least one wrong every time, and the validation step keeps
+// PPO's result only if it scores better beyond the noise (it did not).
 TEST(Training, TheDefaultTrainingFindsTheSignsOfEq8) {
   auto r = train(TrainConfig{}, {});
   ASSERT_TRUE(r.has_value()) << r.error().message;
