@@ -188,6 +188,13 @@ void Task::on(Context& ctx, const GiveBack& g) {
   unanswered_ = 0;
   rec.state = TaskRecord::State::open;
   rec.robot = no_robot;
+  // Past the deadline nobody holds it any more: it expires, as an open task does at its
+  // deadline. (Before, it went back to the market with its DeadlineReached already spent, and
+  // a task that nobody bid for was announced until the horizon.)
+  if (now_s(ctx) >= info_.deadline) {
+    expire(ctx);
+    return;
+  }
   backoff_ = auction_->backoff_initial;
   if (dispatcher_) {
     ctx.send(dispatcher_, TaskOpen{info_});

@@ -134,5 +134,32 @@ TEST(TaskActor, ExpiresAtTheDeadlineWhenUnassigned) {
   EXPECT_EQ(s.world->tasks_expired(), 1u);
 }
 
+// A task given back after its deadline has passed expires there and then. Before, it went
+// back to the market with its deadline already spent, and one that nobody bid for (robots in
+// range that cannot carry it) was announced until the horizon: pending for ever.
+TEST(TaskActor, GivenBackAfterItsDeadlineItExpires) {
+  Bench s({2});
+  TaskInfo t = s.task(0);
+  t.deadline = 2.0;
+  const ActorRef task = s.fx.spawn<Task>(s.world.get(), &s.cfg.auction, ActorRef{}, t);
+  s.fx.run();
+  s.fx.sys.send(task, Bid{0, 0, 1, 1.0});
+  s.fx.run();
+  s.fx.advance_time(20ms);
+  s.fx.run();
+  s.fx.sys.send(task, AwardReply{0, 0, true});
+  s.fx.run();
+  ASSERT_EQ(s.world->task_record(0).robot, 0u);
+  for (int i = 0; i < 30; ++i) {  // past the deadline, still held: it waits for a late delivery
+    s.fx.advance_time(100ms);
+    s.fx.run();
+  }
+  EXPECT_NE(s.world->task_record(0).state, TaskRecord::State::expired);
+  s.fx.sys.send(task, GiveBack{0, 0});
+  s.fx.run();
+  EXPECT_EQ(s.world->task_record(0).state, TaskRecord::State::expired);
+  EXPECT_EQ(s.world->tasks_expired(), 1u);
+}
+
 }  // namespace
 }  // namespace hac::fleet
