@@ -1296,9 +1296,8 @@ CellIndex Robot::parking_cell(CellIndex wall, std::uint32_t min_charger_distance
 void Robot::leave_station(Context& ctx) {
   // Nothing to do: do not wait on a station (others need it, and a station at a dead end
   // would box us in behind the next robot that comes for it). Park on plain floor.
-  if (!reserving() || (class_->aerial ? env_.world->air_map() : env_.world->map()).terrain(driver_->position()) ==
-                          mapping::Terrain::free)
-    return;
+  const mapping::Terrain here = (class_->aerial ? env_.world->air_map() : env_.world->map()).terrain(driver_->position());
+  if (!reserving() || here == mapping::Terrain::free) return;
   // Not back through a robot we have just made way for: it is coming this way and would
   // meet us head on (it yields, we follow, it pushes us back here: a livelock on a one-wide
   // ring). With no other way, wait to be pushed on, and look again when that is over.
@@ -1307,9 +1306,7 @@ void Robot::leave_station(Context& ctx) {
       made_way_for_ != no_robot && tick <= made_way_until_ ? env_.world->position(made_way_for_) : mapping::invalid_cell;
   // Off a charger: park clear of the chargers' lane, or the robots that charged fill it
   // and those that come to charge must push through them (some run dry on the way).
-  const bool on_charger = (class_->aerial ? env_.world->air_map() : env_.world->map()).terrain(driver_->position()) ==
-                          mapping::Terrain::charger;
-  const CellIndex spot = parking_cell(wall, on_charger ? charger_clearance : 0);
+  const CellIndex spot = parking_cell(wall, here == mapping::Terrain::charger ? charger_clearance : 0);
   if (spot != mapping::invalid_cell) {
     if (wall != mapping::invalid_cell) avoid_.assign(1, wall);
     park(ctx, spot);

@@ -283,6 +283,12 @@ struct Split {
 
 }  // namespace
 
+std::expected<std::shared_ptr<const mapping::GridMap>, std::string> load_run_map(const FleetConfig& cfg) {
+  auto loaded = load_map(cfg);
+  if (!loaded) return std::unexpected(std::move(loaded.error()));
+  return loaded->map;
+}
+
 std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const RunHooks& hooks) {
   const auto wall_start = std::chrono::steady_clock::now();
   auto bad = [](std::string m) { return std::unexpected(RunError{true, std::move(m)}); };

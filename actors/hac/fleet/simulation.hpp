@@ -21,6 +21,7 @@
 #include "hac/runtime/actor_system.hpp"
 #include "hac/runtime/process_group.hpp"
 #include "hac/fleet/results.hpp"
+#include "hac/mapping/grid_map.hpp"
 
 namespace hac::fleet {
 
@@ -82,5 +83,9 @@ struct RunError {
 
 /// Builds the world from `cfg` and runs it.
 std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const RunHooks& hooks = {});
+
+/// The run's map, generated or loaded exactly as run_simulation does; the error names the key
+/// or the file.
+std::expected<std::shared_ptr<const mapping::GridMap>, std::string> load_run_map(const FleetConfig& cfg);
 
 }  // namespace hac::fleet

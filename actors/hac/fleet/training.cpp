@@ -6,9 +6,6 @@
 
 #include "hac/fleet/learned_bid.hpp"
 #include "hac/learning/stats.hpp"
-#include "hac/mapping/lorr.hpp"
-#include "hac/mapping/movingai.hpp"
-#include "hac/mapping/warehouse_generator.hpp"
 
 namespace hac::fleet {
 
@@ -65,26 +62,11 @@ learning::PpoConfig TrainConfig::default_ppo() {
 
 namespace {
 
-/// The map's size, for the state and reward scales.
+/// The map's size, for the state and reward scales: the map the episodes run on.
 std::expected<std::pair<std::int32_t, std::int32_t>, RunError> map_size(const FleetConfig& cfg) {
-  switch (cfg.map.kind) {
-    case MapSource::Kind::generated: {
-      auto m = mapping::generate_warehouse(cfg.map.warehouse);
-      if (!m) return std::unexpected(RunError{true, "map.warehouse: " + m.error().message()});
-      return std::pair{m->rows(), m->cols()};
-    }
-    case MapSource::Kind::movingai: {
-      auto m = mapping::load_movingai_map(cfg.map.path);
-      if (!m) return std::unexpected(RunError{true, m.error().message()});
-      return std::pair{m->rows(), m->cols()};
-    }
-    case MapSource::Kind::lorr: {
-      auto inst = mapping::load_lorr_instance(cfg.map.path);
-      if (!inst) return std::unexpected(RunError{true, inst.error().message()});
-      return std::pair{inst->map.rows(), inst->map.cols()};
-    }
-  }
-  return std::unexpected(RunError{true, "map.kind: unknown"});
+  auto m = load_run_map(cfg);
+  if (!m) return std::unexpected(RunError{true, m.error()});
+  return std::pair{(*m)->rows(), (*m)->cols()};
 }
 
 struct EpisodeOutcome {

@@ -348,21 +348,33 @@ RC_GTEST_PROP(FaultProperty, RandomFaultMixesKeepConservationSafetyAndDeterminis
   RC_ASSERT(json[0] == json[1]);
 }
 
+/// The fixed cases below: one shelf block of `height` x `width` in a one-cell border (a
+/// one-wide ring), 3 picks, 1 drop, one worker, a 15-minute horizon.
+FleetConfig ring_case(std::int32_t height, std::int32_t width, std::int32_t chargers) {
+  FleetConfig cfg;
+  cfg.map.kind = MapSource::Kind::generated;
+  mapping::WarehouseParams& w = cfg.map.warehouse;
+  w.shelf_block_rows = w.shelf_block_cols = 1;
+  w.shelf_block_height = height;
+  w.shelf_block_width = width;
+  w.border_width = 1;
+  w.pick_stations = 3;
+  w.drop_stations = 1;
+  w.chargers = chargers;
+  cfg.sim.threads = 1;
+  cfg.sim.max_duration = 900;
+  cfg.output.clear();
+  return cfg;
+}
+
 /// The smallest case the set below used to leave unfinished (case 6; docs/design/phase2.md):
 /// a 3 x 6 warehouse, a one-wide ring of 14 cells round one 1 x 4 shelf, 4 robots, 3 tasks.
 /// An idle robot pushed onto the drop parked back through the loaded robot that pushed it
 /// there; the two met head on every 36 ticks until the horizon, one task pending. Now every
 /// task ends, and soon.
 TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
-  FleetConfig cfg;
-  cfg.map.kind = MapSource::Kind::generated;
-  mapping::WarehouseParams& w = cfg.map.warehouse;
-  w.shelf_block_rows = w.shelf_block_cols = w.shelf_block_height = 1;
-  w.shelf_block_width = 4;
-  w.aisle_width = w.border_width = 1;
-  w.pick_stations = 3;
-  w.drop_stations = 1;
-  w.chargers = 3;
+  FleetConfig cfg = ring_case(1, 4, 3);
+  cfg.map.warehouse.aisle_width = 1;
   cfg.robots = 4;
   cfg.tasks.count = 3;
   cfg.tasks.rate = 20;
@@ -370,16 +382,13 @@ TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
   cfg.reservation.delta = 6;
   cfg.reservation.zone_size = 8;
   cfg.sim.seed = 535205;
-  cfg.sim.threads = 1;
-  cfg.sim.max_duration = 900;
-  cfg.output.clear();
-  auto out = run_simulation(cfg);
+  const auto out = run_simulation(cfg);
   ASSERT_TRUE(out.has_value());
   const Results& r = out->results;
+  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
   EXPECT_EQ(r.tasks_pending, 0u);
   EXPECT_EQ(r.tasks_completed_on_time, 3u);
   EXPECT_LT(r.sim_seconds, 60.0);
-  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
 }
 
 /// Case 1576 of the 2000-case set of seed 2: a 4 x 7 warehouse, a one-wide ring of 18 cells
@@ -389,30 +398,19 @@ TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
 /// livelock memory held, and with no way round both it dropped both, and went back into the
 /// cycle. The cycle's cells now outrank the memory: it goes the other way round the ring.
 TEST(ReservationCompletion, TheEighteenCellRingCaseEnds) {
-  FleetConfig cfg;
-  cfg.map.kind = MapSource::Kind::generated;
-  mapping::WarehouseParams& w = cfg.map.warehouse;
-  w.shelf_block_rows = w.shelf_block_cols = 1;
-  w.shelf_block_width = 5;
-  w.border_width = 1;
-  w.pick_stations = 3;
-  w.drop_stations = 1;
-  w.chargers = 1;
+  FleetConfig cfg = ring_case(2, 5, 1);  // the default block height, 2
   cfg.robots = 5;
   cfg.tasks.count = 28;
   cfg.tasks.rate = 20;
   cfg.reservation.window = 2;
   cfg.reservation.zone_size = 4;
   cfg.sim.seed = 492298;
-  cfg.sim.threads = 1;
-  cfg.sim.max_duration = 900;
-  cfg.output.clear();
-  auto out = run_simulation(cfg);
+  const auto out = run_simulation(cfg);
   ASSERT_TRUE(out.has_value());
   const Results& r = out->results;
+  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
   EXPECT_EQ(r.tasks_pending, 0u);
   EXPECT_LT(r.sim_seconds, 900.0);
-  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
 }
 
 /// Eventual completion, measured on a fixed set of cases. Phase 2 does not guarantee it on
