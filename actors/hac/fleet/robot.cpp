@@ -452,6 +452,11 @@ void Robot::start_leg(Context& ctx, CellIndex target, Mode moving, bool around_t
   avoid_.clear();
   path_pos_ = 0;
   if (path_.empty()) path_.push_back(driver_->position());  // unreachable: arrive at once, it fails there
+  if (moving != Mode::making_way && target != goal_) {
+    goal_ = target;
+    goal_best_ = path_.size() - 1;
+    goal_since_ = tick;
+  }
   if (reserving()) {
     release_claims(ctx, true);
     unblock(ctx);
@@ -565,6 +570,10 @@ void Robot::on(Context& ctx, const Step& s) {
       }
       ++path_pos_;
       last_move_tick_ = s.tick;
+      if (mode_ != Mode::making_way && leg_target_ == goal_ && path_.size() - 1 - path_pos_ < goal_best_) {
+        goal_best_ = path_.size() - 1 - path_pos_;
+        goal_since_ = s.tick;
+      }
       if (reserving()) {
         // Leave the old cell behind: release it; the claim we moved into is now our cell.
         send_release(ctx, from, current_ticket_);
@@ -954,7 +963,10 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
   // may give our task to another robot), step aside if we can, and plan again around the
   // cell that blocks us after a backoff. Again every K ticks while it lasts (what blocks us
   // may be a body that will never move: a robot out of battery, or crashed).
-  if (tick - last_progress_ >= p.stuck_ticks) {
+  // Moving without coming closer counts too, over a longer window: pushed back and forth.
+  const bool going = mode_ == Mode::to_pickup || mode_ == Mode::to_drop || mode_ == Mode::to_charger;
+  if (tick - last_progress_ >= p.stuck_ticks || (going && leg_target_ == goal_ && tick - goal_since_ >= 2 * std::uint64_t{p.stuck_ticks})) {
+    goal_since_ = tick;
     env_.world->count_livelock();
     if (current_ && current_->task && mode_ == Mode::to_pickup) {
       DeadlockReport r{id_, current_->info, current_->task, 0};
@@ -1337,6 +1349,30 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   const std::uint64_t tick = now_tick(ctx);
   const bool idle = mode_ == Mode::idle && !current_ && queue_.empty();
   const bool moving = mode_ == Mode::to_pickup || mode_ == Mode::to_drop || mode_ == Mode::to_charger;
+  // Waiting in a queue for the very cell the requester needs after ours: stepping aside
+  // would not let the requester pass (it would wait for that cell next, and the two of us
+  // would take turns at the head of the queue, pushing each other back for ever). Pass the
+  // push on to the robot that stands in that cell (priority inheritance, as in PIBT), or,
+  // if nobody does, wait: our way is clearing.
+  if (moving && blocked_ && !refuge_in_the_way && path_pos_ + 1 < path_.size()) {
+    const CellIndex next = path_[path_pos_ + 1];
+    const CellIndex* end = m.avoid + std::min<std::uint32_t>(m.avoid_count, 8);
+    const RobotId ahead = env_.world->occupant(next, class_->aerial);
+    if (ahead != m.from && std::find(m.avoid, end, next) != end && remembers_stuck(next) <= tick) {
+      if (ahead != no_robot && ahead != id_ && m.hops < max_make_way_hops && tick >= forwarded_tick_ + 2) {
+        MakeWay pass;
+        pass.from = id_;
+        pass.from_cell = driver_->position();
+        pass.priority = std::max(m.priority, effective_priority(tick));
+        for (std::size_t i = path_pos_ + 1; i < path_.size() && pass.avoid_count < 8; ++i)
+          pass.avoid[pass.avoid_count++] = path_[i];
+        pass.hops = m.hops + 1;
+        radio(ctx, env_.world->robot_ref(ahead), pass, next);
+        forwarded_tick_ = tick;
+      }
+      return;
+    }
+  }
   // A busy robot that is on its way leaves by itself; one that waits, and ranks below the
   // request, gives way (priority inheritance); handling and charging robots stay.
   if (!idle && !refuge_in_the_way && !(moving && blocked_ && m.priority > effective_priority(tick)) &&

@@ -183,6 +183,8 @@ class Robot {
   std::uint64_t relayed_tick_ = 0;
   std::uint32_t relay_failures_ = 0;
   static constexpr std::uint32_t relay_patience = 3;
+  /// When we last passed a push from behind on to the robot that holds us up (MakeWay).
+  std::uint64_t forwarded_tick_ = 0;
   /// Cells where a livelock stopped us, and the tick until which plans go round them.
   std::vector<std::pair<CellIndex, std::uint64_t>> stuck_cells_;
   /// Plans (and pushes) go round `cell` for the next stuck_memory livelock windows.
@@ -248,6 +250,12 @@ class Robot {
   std::uint64_t blocked_since_ = 0;  ///< tick
   double blocked_since_s_ = 0;
   std::uint64_t last_progress_ = 0;  ///< tick of the last move (or leg start)
+  /// Progress toward the goal (a pickup, a drop or a charger), which moves alone do not
+  /// show: two robots can push each other back and forth for ever. The goal, the fewest cells
+  /// left to it so far, and the tick that record was set.
+  CellIndex goal_ = mapping::invalid_cell;
+  std::size_t goal_best_ = 0;
+  std::uint64_t goal_since_ = 0;
   bool probed_ = false;
   bool asked_way_ = false;
   bool rerouted_ = false;

@@ -272,5 +272,33 @@ TEST(MakeWay, APushThatABodyNeverAnswersGoesRoundIt) {
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }
 
+// A queue: robot 1 waits on robot 2 (idle) for the cell before the pickup; robot 0, of
+// higher priority and bound for the same pickup, waits on robot 1. Stepping aside into the
+// pocket above would not let robot 0 through (it would wait on robot 2 next, and the two
+// took turns at the head of the queue, pushing each other back, in one warehouse until the
+// horizon). So robot 1 passes robot 0's push on to robot 2, keeps its place, and delivers
+// first (then steps on, out of robot 0's way).
+TEST(MakeWay, ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead) {
+  Harness h({"@@@@.@.@@",
+             "........."},
+            {{1, 2}, {1, 4}, {1, 5}});
+  h.award(0, {1, 6}, {1, 6}, 0.9f);
+  h.award(1, {1, 6}, {1, 6}, 0.2f);
+  bool robot1_stepped_aside = false;
+  std::vector<RobotId> order;
+  for (int k = 0; k < 60 && order.size() < 2; ++k) {
+    h.run_ticks(1);
+    robot1_stepped_aside = robot1_stepped_aside || h.at(1) == h.map->index({0, 4});
+    for (const Delivered& d : h.delivered)
+      if (std::find(order.begin(), order.end(), d.robot) == order.end()) order.push_back(d.robot);
+  }
+  ASSERT_EQ(order.size(), 2u);
+  EXPECT_FALSE(robot1_stepped_aside);
+  EXPECT_EQ(order[0], 1u);
+  EXPECT_EQ(h.at(2), h.map->index({0, 6}));  // robot 2 made way into its pocket
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+}
+
 }  // namespace
 }  // namespace hac::fleet

@@ -413,6 +413,60 @@ TEST(ReservationCompletion, TheEighteenCellRingCaseEnds) {
   EXPECT_LT(r.sim_seconds, 900.0);
 }
 
+/// Case 1269 of the 2000-case set of seed 1: a 5 x 10 warehouse, three 2 x 3 shelf blocks
+/// stacked in a one-wide ring with one-wide aisles, 9 ground robots, 22 tasks. Two robots
+/// bound for the one pickup queued behind an idle robot parked next to it, and took turns at
+/// the head of the queue: the one behind pushed the one ahead aside, stepped up, and was
+/// pushed back in its turn, every 8 ticks until the horizon, and the idle robot was never
+/// asked to move. Either rule of this stop alone ends it: a robot in a queue passes a push
+/// from behind on to the robot ahead (MakeWay.ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead),
+/// and moving without coming closer to the goal is a livelock (the next case).
+TEST(ReservationCompletion, TheQueueThatTookTurnsCaseEnds) {
+  FleetConfig cfg = ring_case(2, 3, 1);
+  cfg.map.warehouse.shelf_block_rows = 3;
+  cfg.map.warehouse.aisle_width = 1;
+  cfg.map.warehouse.pick_stations = 1;
+  cfg.classes = ground_classes();
+  cfg.robots = 9;
+  cfg.tasks.count = 22;
+  cfg.tasks.rate = 20;
+  cfg.reservation.window = 2;
+  cfg.reservation.zone_size = 8;
+  cfg.sim.seed = 739653;
+  const auto out = run_simulation(cfg);
+  ASSERT_TRUE(out.has_value());
+  const Results& r = out->results;
+  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
+  EXPECT_EQ(r.tasks_pending, 0u);
+  EXPECT_LT(r.sim_seconds, 900.0);
+}
+
+/// Case 695 of the 2000-case set of seed 3: a 3 x 8 warehouse, a one-wide ring of 18 cells
+/// round a 1 x 6 shelf, 4 robots, 4 tasks. Two loaded robots met head on, bound for opposite
+/// ends; the weaker yielded a step, came back, and was pushed back again, until the horizon.
+/// Each move reset the livelock clock (no progress for K ticks), so no livelock was ever
+/// reported. Now moving without coming closer to the goal for 2 K ticks is a livelock too:
+/// the weaker remembers the cell that stops it and goes the other way round the ring.
+TEST(ReservationCompletion, TheHeadOnPushBackCaseEnds) {
+  FleetConfig cfg = ring_case(1, 6, 3);
+  cfg.map.warehouse.aisle_width = 1;
+  cfg.map.warehouse.pick_stations = 5;
+  cfg.robots = 4;
+  cfg.tasks.count = 4;
+  cfg.tasks.rate = 2;
+  cfg.reservation.window = 2;
+  cfg.reservation.delta = 2;
+  cfg.reservation.zone_size = 8;
+  cfg.sim.seed = 417106;
+  const auto out = run_simulation(cfg);
+  ASSERT_TRUE(out.has_value());
+  const Results& r = out->results;
+  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
+  EXPECT_EQ(r.tasks_pending, 0u);
+  EXPECT_GE(r.livelocks, 1u);
+  EXPECT_LT(r.sim_seconds, 900.0);
+}
+
 /// Eventual completion, measured on a fixed set of cases. Phase 2 does not guarantee it on
 /// every map (docs/design/phase2.md, "What this does not do": on one-wide rings a few robots
 /// can keep giving way to each other until the horizon); this replays 300 generated

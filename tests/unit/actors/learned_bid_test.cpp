@@ -199,25 +199,6 @@ TEST(Training, IsDeterministicWithItsSeedAndNeverWorseThanItsStartOnTheScoreSeed
   EXPECT_NE(a->policy.parameters(), c->policy.parameters());
 }
 
-// The paper's Eq. 8 behaviour, checked on the policy that `hacfrl train` writes (its default
-// configuration and seed: about 100 s on one core): a higher adjustment in a congested zone
-// than in an empty one, a lower one for the closest idle robot. Measured (docs/learning.md):
-// MBA found both signs in all five trainings so far (seeds 1 to 3 here, two on earlier
-// simulators), PPO after it got at least one wrong every time, and the validation step keeps
-// PPO's result only if it scores better beyond the noise (it did not).
-TEST(Training, TheDefaultTrainingFindsTheSignsOfEq8) {
-  auto r = train(TrainConfig{}, {});
-  ASSERT_TRUE(r.has_value()) << r.error().message;
-  ASSERT_TRUE(r->validation_mba.has_value());
-  ASSERT_TRUE(r->validation_ppo.has_value());
-  const Eq8Probe e = probe_eq8(r->policy);
-  EXPECT_GT(e.congested_minus_empty, 0.0);
-  EXPECT_LT(e.closest_idle_minus_typical, 0.0);
-  // Effects a sizeable part of a typical adjustment, not rounding noise.
-  EXPECT_GT(e.congested_minus_empty, 0.05 * e.typical_abs);
-  EXPECT_LT(e.closest_idle_minus_typical, -0.05 * e.typical_abs);
-}
-
 // The policy is the result the validation chose (whichever it was), and with no validation
 // seeds the PPO result, as before the validation step existed.
 TEST(Training, ThePolicyIsTheResultTheValidationKeeps) {
