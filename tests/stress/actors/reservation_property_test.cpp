@@ -348,9 +348,19 @@ RC_GTEST_PROP(FaultProperty, RandomFaultMixesKeepConservationSafetyAndDeterminis
   RC_ASSERT(json[0] == json[1]);
 }
 
+/// The fleet of one of the fixed cases below.
+struct CaseFleet {
+  std::size_t robots;
+  std::size_t tasks;
+  double rate;
+  std::uint32_t window;
+  std::uint32_t zone_size;
+  std::uint64_t seed;
+};
+
 /// The fixed cases below: one shelf block of `height` x `width` in a one-cell border (a
 /// one-wide ring), 3 picks, 1 drop, one worker, a 15-minute horizon.
-FleetConfig ring_case(std::int32_t height, std::int32_t width, std::int32_t chargers) {
+FleetConfig ring_case(std::int32_t height, std::int32_t width, std::int32_t chargers, const CaseFleet& f) {
   FleetConfig cfg;
   cfg.map.kind = MapSource::Kind::generated;
   mapping::WarehouseParams& w = cfg.map.warehouse;
@@ -361,10 +371,28 @@ FleetConfig ring_case(std::int32_t height, std::int32_t width, std::int32_t char
   w.pick_stations = 3;
   w.drop_stations = 1;
   w.chargers = chargers;
+  cfg.robots = f.robots;
+  cfg.tasks.count = f.tasks;
+  cfg.tasks.rate = f.rate;
+  cfg.reservation.window = f.window;
+  cfg.reservation.zone_size = f.zone_size;
+  cfg.sim.seed = f.seed;
   cfg.sim.threads = 1;
   cfg.sim.max_duration = 900;
   cfg.output.clear();
   return cfg;
+}
+
+/// Runs a fixed case: no conflict, every task ended before the horizon.
+Results expect_every_task_ends(const FleetConfig& cfg) {
+  const auto out = run_simulation(cfg);
+  EXPECT_TRUE(out.has_value());
+  if (!out) return {};
+  const Results& r = out->results;
+  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
+  EXPECT_EQ(r.tasks_pending, 0u);
+  EXPECT_LT(r.sim_seconds, 900.0);
+  return r;
 }
 
 /// The smallest case the set below used to leave unfinished (case 6; docs/design/phase2.md):
@@ -373,20 +401,10 @@ FleetConfig ring_case(std::int32_t height, std::int32_t width, std::int32_t char
 /// there; the two met head on every 36 ticks until the horizon, one task pending. Now every
 /// task ends, and soon.
 TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
-  FleetConfig cfg = ring_case(1, 4, 3);
+  FleetConfig cfg = ring_case(1, 4, 3, {.robots = 4, .tasks = 3, .rate = 20, .window = 3, .zone_size = 8, .seed = 535205});
   cfg.map.warehouse.aisle_width = 1;
-  cfg.robots = 4;
-  cfg.tasks.count = 3;
-  cfg.tasks.rate = 20;
-  cfg.reservation.window = 3;
   cfg.reservation.delta = 6;
-  cfg.reservation.zone_size = 8;
-  cfg.sim.seed = 535205;
-  const auto out = run_simulation(cfg);
-  ASSERT_TRUE(out.has_value());
-  const Results& r = out->results;
-  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
-  EXPECT_EQ(r.tasks_pending, 0u);
+  const Results r = expect_every_task_ends(cfg);
   EXPECT_EQ(r.tasks_completed_on_time, 3u);
   EXPECT_LT(r.sim_seconds, 60.0);
 }
@@ -398,19 +416,8 @@ TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
 /// livelock memory held, and with no way round both it dropped both, and went back into the
 /// cycle. The cycle's cells now outrank the memory: it goes the other way round the ring.
 TEST(ReservationCompletion, TheEighteenCellRingCaseEnds) {
-  FleetConfig cfg = ring_case(2, 5, 1);  // the default block height, 2
-  cfg.robots = 5;
-  cfg.tasks.count = 28;
-  cfg.tasks.rate = 20;
-  cfg.reservation.window = 2;
-  cfg.reservation.zone_size = 4;
-  cfg.sim.seed = 492298;
-  const auto out = run_simulation(cfg);
-  ASSERT_TRUE(out.has_value());
-  const Results& r = out->results;
-  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
-  EXPECT_EQ(r.tasks_pending, 0u);
-  EXPECT_LT(r.sim_seconds, 900.0);
+  // The default block height, 2.
+  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 492298}));
 }
 
 /// Case 1269 of the 2000-case set of seed 1: a 5 x 10 warehouse, three 2 x 3 shelf blocks
@@ -422,23 +429,12 @@ TEST(ReservationCompletion, TheEighteenCellRingCaseEnds) {
 /// from behind on to the robot ahead (MakeWay.ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead),
 /// and moving without coming closer to the goal is a livelock (the next case).
 TEST(ReservationCompletion, TheQueueThatTookTurnsCaseEnds) {
-  FleetConfig cfg = ring_case(2, 3, 1);
+  FleetConfig cfg = ring_case(2, 3, 1, {.robots = 9, .tasks = 22, .rate = 20, .window = 2, .zone_size = 8, .seed = 739653});
   cfg.map.warehouse.shelf_block_rows = 3;
   cfg.map.warehouse.aisle_width = 1;
   cfg.map.warehouse.pick_stations = 1;
   cfg.classes = ground_classes();
-  cfg.robots = 9;
-  cfg.tasks.count = 22;
-  cfg.tasks.rate = 20;
-  cfg.reservation.window = 2;
-  cfg.reservation.zone_size = 8;
-  cfg.sim.seed = 739653;
-  const auto out = run_simulation(cfg);
-  ASSERT_TRUE(out.has_value());
-  const Results& r = out->results;
-  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
-  EXPECT_EQ(r.tasks_pending, 0u);
-  EXPECT_LT(r.sim_seconds, 900.0);
+  expect_every_task_ends(cfg);
 }
 
 /// Case 695 of the 2000-case set of seed 3: a 3 x 8 warehouse, a one-wide ring of 18 cells
@@ -448,23 +444,11 @@ TEST(ReservationCompletion, TheQueueThatTookTurnsCaseEnds) {
 /// reported. Now moving without coming closer to the goal for 2 K ticks is a livelock too:
 /// the weaker remembers the cell that stops it and goes the other way round the ring.
 TEST(ReservationCompletion, TheHeadOnPushBackCaseEnds) {
-  FleetConfig cfg = ring_case(1, 6, 3);
+  FleetConfig cfg = ring_case(1, 6, 3, {.robots = 4, .tasks = 4, .rate = 2, .window = 2, .zone_size = 8, .seed = 417106});
   cfg.map.warehouse.aisle_width = 1;
   cfg.map.warehouse.pick_stations = 5;
-  cfg.robots = 4;
-  cfg.tasks.count = 4;
-  cfg.tasks.rate = 2;
-  cfg.reservation.window = 2;
   cfg.reservation.delta = 2;
-  cfg.reservation.zone_size = 8;
-  cfg.sim.seed = 417106;
-  const auto out = run_simulation(cfg);
-  ASSERT_TRUE(out.has_value());
-  const Results& r = out->results;
-  EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
-  EXPECT_EQ(r.tasks_pending, 0u);
-  EXPECT_GE(r.livelocks, 1u);
-  EXPECT_LT(r.sim_seconds, 900.0);
+  EXPECT_GE(expect_every_task_ends(cfg).livelocks, 1u);
 }
 
 /// Eventual completion, measured on a fixed set of cases. Phase 2 does not guarantee it on
