@@ -320,4 +320,10 @@ void EdgeServer::finish(Context& ctx) {
   start(ctx);
 }
 
+void EdgeServer::on(Context& ctx, const BodyQuery& q) {
+  const auto it = watched_.find(q.robot);
+  const bool failed = it != watched_.end() && it->second.failed;
+  radio(ctx, world_->robot_ref(q.asker), BodyReply{q.robot, q.task, failed}, world_->position(q.asker));
+}
+
 }  // namespace hac::fleet

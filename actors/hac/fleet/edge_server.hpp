@@ -33,7 +33,7 @@ class World;
 class EdgeServer {
  public:
   using Handles = hac::Handles<DeadlockReport, CostReply, AwardReply, CostDeadline, RevokeReply, Heartbeat, MonitorTick,
-                               EdgeTimeout, TaskAck, EdgeRetry, RobotLost, AlsoHeld>;
+                               EdgeTimeout, TaskAck, EdgeRetry, RobotLost, AlsoHeld, BodyQuery>;
 
   EdgeServer(World* world, std::uint32_t zone) : world_(world), zone_(zone) {}
 
@@ -58,6 +58,8 @@ class EdgeServer {
   void on(Context& ctx, const RobotLost& l);
   /// The task source's answer to a verdict's HeldBy: tasks the last heartbeat did not list.
   void on(Context& ctx, const AlsoHeld& a);
+  /// Is this robot (one of ours) declared failed? Asked by a robot waiting for its cell.
+  void on(Context& ctx, const BodyQuery& q);
 
   std::uint64_t reallocated() const { return reallocated_; }
   /// Reallocations undone: the victim had loaded the task before the Revoke came.

@@ -83,6 +83,9 @@ struct GiveBack {
   static constexpr std::string_view hac_type_name = "fleet.GiveBack";
   TaskId task = 0;
   RobotId robot = no_robot;
+  /// Its pickup or drop is held by a body (a robot that stayed there for blocked_windows
+  /// livelock windows): nobody can do it; it expires.
+  bool blocked = false;
 };
 
 /// Robot -> Task: delivered at `time` (s), having spent `energy` (J) on it.
@@ -372,6 +375,21 @@ struct HoldReply {
   TaskId task = 0;
   RobotId robot = no_robot;
   bool held = false;
+};
+
+/// Robot -> the monitor (Phase 3) of the robot it has seen standing on its pickup or drop
+/// for blocked_windows livelock windows: has that robot been declared failed?
+struct BodyQuery {
+  static constexpr std::string_view hac_type_name = "fleet.BodyQuery";
+  RobotId robot = no_robot;  ///< the one on the cell
+  RobotId asker = no_robot;
+  TaskId task = 0;           ///< the asker's job, echoed back
+};
+struct BodyReply {
+  static constexpr std::string_view hac_type_name = "fleet.BodyReply";
+  RobotId robot = no_robot;
+  TaskId task = 0;
+  bool failed = false;
 };
 
 /// Fault injection (the simulation -> a robot, not over the radio).

@@ -45,6 +45,7 @@ struct Results {
   std::uint64_t tasks_completed_on_time = 0;
   std::uint64_t tasks_completed_late = 0;  ///< delivered after the deadline (a miss)
   std::uint64_t tasks_expired = 0;         ///< never delivered, deadline passed
+  std::uint64_t tasks_expired_blocked = 0; ///< of which: the pickup or drop was held by a body
   std::uint64_t tasks_pending = 0;         ///< still open when the run ended
   double success_rate = 0;                 ///< on time / created
   std::uint64_t deadline_misses = 0;       ///< late + expired

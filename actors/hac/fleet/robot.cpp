@@ -968,6 +968,7 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
   if (tick - last_progress_ >= p.stuck_ticks || (going && leg_target_ == goal_ && tick - goal_since_ >= 2 * std::uint64_t{p.stuck_ticks})) {
     goal_since_ = tick;
     env_.world->count_livelock();
+    watch_destination(ctx, tick);
     if (current_ && current_->task && mode_ == Mode::to_pickup) {
       DeadlockReport r{id_, current_->info, current_->task, 0};
       radio(ctx, env_.world->edge_ref(driver_->position()), r, env_.world->edge_cell(driver_->position()));
@@ -1167,6 +1168,62 @@ void Robot::on(Context& ctx, const BackoffOver& b) {
   } else if (mode_ == Mode::idle && !current_) {
     start_next(ctx);
   }
+}
+
+void Robot::watch_destination(Context& ctx, std::uint64_t tick) {
+  // Only the failure detector can tell a body from a robot that is merely boxed in.
+  if (!current_ || (mode_ != Mode::to_pickup && mode_ != Mode::to_drop) || env_.faults == nullptr ||
+      !env_.faults->heartbeats)
+    return;
+  const mapping::GridMap& map = env_.world->map();
+  const mapping::Cell a = map.cell(driver_->position());
+  const mapping::Cell b = map.cell(leg_target_);
+  const RobotId occupant = env_.world->occupant(leg_target_, class_->aerial);
+  if (std::abs(a.row - b.row) + std::abs(a.col - b.col) > body_sight || occupant == no_robot || occupant == id_) {
+    watched_target_ = mapping::invalid_cell;
+    return;
+  }
+  if (watched_target_ != leg_target_ || target_occupant_ != occupant) {
+    watched_target_ = leg_target_;
+    target_occupant_ = occupant;
+    target_occupied_since_ = tick;
+    return;
+  }
+  if (tick - target_occupied_since_ >= std::uint64_t{blocked_windows} * env_.reservation->stuck_ticks)
+    radio(ctx, env_.world->monitor_ref(occupant), BodyQuery{occupant, id_, current_->info.id},
+          env_.world->zone_center(env_.world->home_zone(occupant)));
+}
+
+void Robot::on(Context& ctx, const BodyReply& r) {
+  // Still on that job (maybe stepping aside on the way), and the failed robot still on its
+  // pickup or drop?
+  const Mode going = mode_ == Mode::making_way ? resume_ : mode_;
+  if (!r.failed || !current_ || current_->info.id != r.task || (going != Mode::to_pickup && going != Mode::to_drop) ||
+      watched_target_ == mapping::invalid_cell || env_.world->occupant(watched_target_, class_->aerial) != r.robot)
+    return;
+  give_up_blocked_job(ctx);
+}
+
+void Robot::give_up_blocked_job(Context& ctx) {
+  // Nobody can do this job while the body is there: the task expires (Task, GiveBack). A
+  // load on board is set down here for the site to collect; then the next job.
+  if (current_->task)
+    send_to_task(ctx, current_->task, current_->info.pickup, current_->info.id, GiveBack{current_->info.id, id_, true});
+  current_.reset();
+  load_kg_ = 0;
+  env_.world->robot_record(id_).carrying = no_task;
+  watched_target_ = mapping::invalid_cell;
+  path_.resize(path_pos_ + 1);
+  if (reserving()) {
+    release_claims(ctx, false);
+    unblock(ctx);
+  }
+  backing_off_ = false;
+  ++backoff_epoch_;  // a pending BackoffOver is void
+  resume_ = Mode::idle;
+  mode_ = Mode::idle;
+  start_next(ctx);
+  report_status(ctx);
 }
 
 void Robot::remember_stuck(CellIndex cell, std::uint64_t tick) {

@@ -55,7 +55,7 @@ class Robot {
   using Handles = hac::Handles<Announce, Award, Step, DriverEvent, Granted, Waiting, Probe, Yield, MakeWay,
                                BackoffOver, CostQuery, Revoke, HeartbeatTick, Crash, Drain,
                                DeclaredFailed, TaskAck, ReleaseAck, RetryTick, HoldQuery, CellsReplaced,
-                               HeartbeatAck>;  // and it sends GiveBack to tasks
+                               HeartbeatAck, BodyReply>;  // and it sends GiveBack to tasks
 
   /// `incarnation` > 0: the robot comes back after a crash, holding only its body's cell.
   Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver, std::uint32_t incarnation = 0);
@@ -74,6 +74,8 @@ class Robot {
   void on(Context& ctx, const RetryTick&);
   /// A task past its deadline asks whether we still hold it (a dead robot does not).
   void on(Context& ctx, const HoldQuery& q);
+  /// The monitor's answer about the robot on our pickup or drop: failed, so give the job up.
+  void on(Context& ctx, const BodyReply& r);
   /// A split run lost a member: the cells of its zones are new actors (CellsReplaced).
   void on(Context& ctx, const CellsReplaced&);
 
@@ -185,6 +187,17 @@ class Robot {
   static constexpr std::uint32_t relay_patience = 3;
   /// When we last passed a push from behind on to the robot that holds us up (MakeWay).
   std::uint64_t forwarded_tick_ = 0;
+  /// A destination held by a body. At each livelock of a leg to a pickup or drop in sight
+  /// (within body_sight cells), the robot standing on it, and since when that same robot
+  /// has been seen there; after blocked_windows livelock windows, ask its monitor whether it
+  /// has been declared failed (BodyQuery); if so, the job is given up (BodyReply).
+  void watch_destination(Context& ctx, std::uint64_t tick);
+  void give_up_blocked_job(Context& ctx);
+  CellIndex watched_target_ = mapping::invalid_cell;
+  RobotId target_occupant_ = no_robot;
+  std::uint64_t target_occupied_since_ = 0;
+  static constexpr std::uint32_t blocked_windows = 3;
+  static constexpr std::int32_t body_sight = 8;
   /// Cells where a livelock stopped us, and the tick until which plans go round them.
   std::vector<std::pair<CellIndex, std::uint64_t>> stuck_cells_;
   /// Plans (and pushes) go round `cell` for the next stuck_memory livelock windows.

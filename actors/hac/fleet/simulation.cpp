@@ -828,7 +828,10 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     switch (t.state) {
       case TaskRecord::State::on_time: ++r.tasks_completed_on_time; break;
       case TaskRecord::State::late: ++r.tasks_completed_late; break;
-      case TaskRecord::State::expired: ++r.tasks_expired; break;
+      case TaskRecord::State::expired:
+        ++r.tasks_expired;
+        if (t.blocked) ++r.tasks_expired_blocked;
+        break;
       default: ++r.tasks_pending; break;
     }
     if (t.completed >= 0) {

@@ -183,6 +183,12 @@ void Task::on(Context& ctx, const GiveBack& g) {
     world_->radio_send(ctx, ctx.sender(), TaskAck{info_.id}, info_.pickup, world_->position(g.robot));
   TaskRecord& rec = world_->task_record(info_.id);
   if (done_ || !awarded_ || rec.robot != g.robot) return;
+  // A robot in front of its pickup or drop found it held by a body: every robot would.
+  if (g.blocked) {
+    rec.blocked = true;
+    expire(ctx);
+    return;
+  }
   // Back to the market: a fresh round, as if it had just arrived.
   awarded_ = false;
   unanswered_ = 0;

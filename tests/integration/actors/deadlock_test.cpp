@@ -300,5 +300,56 @@ TEST(MakeWay, ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead) {
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }
 
+// A drop held by a body: robot 1 crashed on it. Robot 0, loaded, waits in front of it. At
+// each livelock window it sees the same robot there; after three (3 K ticks) it asks robot
+// 1's monitor, which has declared it failed (its heartbeats stopped), and gives the job up as
+// blocked (its task expires: TaskActor.GivenBackAsBlockedItExpires), sets the load down and
+// is free for the next job. Before, it waited there until the horizon.
+TEST(Livelock, ADropHeldByABodyIsGivenUpAsBlocked) {
+  Harness h({"......D"}, {{0, 0}, {0, 6}}, Harness::unit_class(), 1, 1,
+            [](FleetConfig& c) { c.faults.heartbeats = true; });
+  h.sys->send(h.robots[1], Crash{});
+  h.award(0, {0, 1}, {0, 6});
+  const std::uint64_t k = h.cfg.reservation.stuck_ticks;
+  for (std::uint64_t i = 0; i < 6 * k && h.given_back.empty(); ++i) h.run_ticks(1);
+  ASSERT_EQ(h.given_back.size(), 1u);
+  EXPECT_TRUE(h.given_back[0].blocked);
+  EXPECT_GE(h.tick, 4 * k);  // the first sighting is at the first livelock, K ticks in
+  EXPECT_TRUE(h.delivered.empty());
+  EXPECT_EQ(h.robot(0).queued(), 0u);
+  EXPECT_EQ(h.world->robot_record(0).carrying, no_task);
+  EXPECT_EQ(h.world->vertex_conflicts() + h.world->edge_conflicts(), 0u);
+}
+
+// Without a failure detector (no heartbeats) a robot cannot tell a body from a robot that
+// is merely boxed in: it never gives the job up.
+TEST(Livelock, WithoutAFailureDetectorADropHeldByABodyIsNotGivenUp) {
+  Harness h({"......D"}, {{0, 0}, {0, 6}});
+  h.sys->send(h.robots[1], Crash{});
+  h.award(0, {0, 1}, {0, 6});
+  h.run_ticks(10 * h.cfg.reservation.stuck_ticks);
+  EXPECT_TRUE(h.given_back.empty());
+  EXPECT_EQ(h.world->robot_record(0).carrying, 0u);  // task 0 still on board
+}
+
+// Not a body: the drop is held by a robot handling a load there for 100 ticks (more than two
+// livelock windows). The loaded robot waiting in front of it reports a livelock and sees it
+// there, but it leaves (into the pocket below) before three windows have passed; the loaded
+// robot delivers, and gives nothing back.
+TEST(Livelock, ADropHeldByARobotHandlingThereIsNotGivenUp) {
+  Harness h({".......D",
+             "@@@@@@@."},
+            {{0, 0}, {0, 6}}, Harness::unit_class(), 1, 1, [](FleetConfig& c) {
+              c.tasks.handling_time = 100;
+              c.faults.heartbeats = true;
+            });
+  h.award(0, {0, 1}, {0, 7});
+  h.award(1, {0, 6}, {0, 7});
+  ASSERT_TRUE(h.run_until_delivered(2, 400));
+  EXPECT_TRUE(h.given_back.empty());
+  EXPECT_GE(h.world->livelocks(), 1u);  // so it did look
+  EXPECT_EQ(h.world->vertex_conflicts() + h.world->edge_conflicts(), 0u);
+}
+
 }  // namespace
 }  // namespace hac::fleet

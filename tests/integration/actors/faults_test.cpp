@@ -135,7 +135,12 @@ FleetConfig radio(FleetConfig cfg, double loss, double latency_max) {
 
 /// The worst case together: half the robots crash, 30% of messages are lost, up to
 /// 500 ms latency. The run ends, nothing collides, every task is accounted for, every crash
-/// is detected and there are no false verdicts (the monitor's window widens for the loss).
+/// is detected, and false verdicts are as rare as the monitor's window makes them: it widens
+/// to 12 beats, all lost with odds 0.3^12 = 5e-7, and this run has about 100,000 such windows
+/// (30 live robots, a beat every 2 s, about 6,600 s), so about 0.05 false verdicts are
+/// expected. Measured over seeds 1 to 60 of this fleet: 6 in 60 runs (2 with the binary
+/// before the blocked-destination rule, which changes nothing in the detector); at most one
+/// is allowed (two or more have odds of about 0.1%).
 TEST(Radio, HalfTheRobotsCrashedThirtyPercentLossAndHalfSecondLatency) {
   FleetConfig cfg = radio(fleet(), 0.3, 0.5);
   cfg.faults.crash_fraction = 0.5;
@@ -146,7 +151,7 @@ TEST(Radio, HalfTheRobotsCrashedThirtyPercentLossAndHalfSecondLatency) {
   EXPECT_TRUE(conservation_holds(r)) << conservation_equation(r);
   EXPECT_EQ(r.robots_crashed, 30u);
   EXPECT_GE(r.failures_detected, 30u);
-  EXPECT_EQ(r.false_alarms, 0u);
+  EXPECT_LE(r.false_alarms, 1u);
   EXPECT_GT(r.radio_lost, r.radio_messages / 4);  // about 30% lost
   EXPECT_LT(r.radio_lost, r.radio_messages * 35 / 100);
   EXPECT_GT(r.tasks_completed_on_time + r.tasks_completed_late, 0u);

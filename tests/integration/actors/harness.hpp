@@ -20,9 +20,10 @@ namespace hac::fleet::testing {
 struct TaskSink {
   using Handles = hac::Handles<Delivered, AwardReply, GiveBack>;
   std::vector<Delivered>* delivered;
+  std::vector<GiveBack>* given_back;
   void on(const Delivered& d) { delivered->push_back(d); }
   void on(const AwardReply&) {}
-  void on(const GiveBack&) {}
+  void on(const GiveBack& g) { given_back->push_back(g); }
 };
 
 class Harness {
@@ -52,7 +53,7 @@ class Harness {
     cfg.classes = {cls};
     cfg.tasks.handling_time = 0;
     cfg.reservation.zone_size = 8;
-    cfg.faults.heartbeats = false;  // the robots here send none (no faults in their RobotEnv)
+    cfg.faults.heartbeats = false;  // no failure detector, unless `tweak` turns it on
     if (tweak) tweak(cfg);
     std::vector<CellIndex> start_cells;
     for (const auto& s : starts) start_cells.push_back(map->index(s));
@@ -70,8 +71,9 @@ class Harness {
     }
     for (std::uint32_t z = 0; z < world->zone_count(); ++z)
       world->set_edge_ref(z, sys->spawn<EdgeServer>(world.get(), z));
-    sink = sys->spawn<TaskSink>(&delivered);
-    env = RobotEnv{world.get(), &cfg.auction, &cfg.reservation, &cfg.sim, &cfg.tasks, &zero, ActorRef{}};
+    sink = sys->spawn<TaskSink>(&delivered, &given_back);
+    env = RobotEnv{world.get(), &cfg.auction, &cfg.reservation, &cfg.sim, &cfg.tasks, &zero, ActorRef{},
+                   cfg.faults.heartbeats ? &cfg.faults : nullptr};
     for (RobotId r = 0; r < starts.size(); ++r) {
       robots.push_back(sys->spawn<Robot>(env, r, std::make_unique<SimDriver>(*world, r, start_cells[r])));
       world->set_robot_ref(r, robots.back());
@@ -126,6 +128,7 @@ class Harness {
   std::vector<ActorRef> robots;
   ActorRef sink;
   std::vector<Delivered> delivered;
+  std::vector<GiveBack> given_back;
   std::uint64_t tick = 0;
 
  private:

@@ -39,6 +39,18 @@ struct Bench {
       world->set_robot_ref(r, robots.back());
     }
   }
+  /// A task actor of `t`, awarded to robot 0 (its only bid), as the auction leaves it.
+  ActorRef awarded(const TaskInfo& t) {
+    const ActorRef task = fx.spawn<Task>(world.get(), &cfg.auction, ActorRef{}, t);
+    fx.run();
+    fx.sys.send(task, Bid{0, 0, 1, 1.0});
+    fx.run();
+    fx.advance_time(std::chrono::milliseconds(20));
+    fx.run();
+    fx.sys.send(task, AwardReply{0, 0, true});
+    fx.run();
+    return task;
+  }
   TaskInfo task(CellIndex pickup) {
     TaskInfo t;
     t.id = 0;
@@ -141,14 +153,7 @@ TEST(TaskActor, GivenBackAfterItsDeadlineItExpires) {
   Bench s({2});
   TaskInfo t = s.task(0);
   t.deadline = 2.0;
-  const ActorRef task = s.fx.spawn<Task>(s.world.get(), &s.cfg.auction, ActorRef{}, t);
-  s.fx.run();
-  s.fx.sys.send(task, Bid{0, 0, 1, 1.0});
-  s.fx.run();
-  s.fx.advance_time(20ms);
-  s.fx.run();
-  s.fx.sys.send(task, AwardReply{0, 0, true});
-  s.fx.run();
+  const ActorRef task = s.awarded(t);
   ASSERT_EQ(s.world->task_record(0).robot, 0u);
   for (int i = 0; i < 30; ++i) {  // past the deadline, still held: it waits for a late delivery
     s.fx.advance_time(100ms);
@@ -158,6 +163,21 @@ TEST(TaskActor, GivenBackAfterItsDeadlineItExpires) {
   s.fx.sys.send(task, GiveBack{0, 0});
   s.fx.run();
   EXPECT_EQ(s.world->task_record(0).state, TaskRecord::State::expired);
+  EXPECT_EQ(s.world->tasks_expired(), 1u);
+}
+
+// Given back as blocked (its pickup or drop is held by a body), a task expires at once, before
+// its deadline, and says why: every robot would find the same body there.
+TEST(TaskActor, GivenBackAsBlockedItExpires) {
+  Bench s({2});
+  const ActorRef task = s.awarded(s.task(0));
+  ASSERT_EQ(s.world->task_record(0).robot, 0u);
+  GiveBack g{0, 0};
+  g.blocked = true;
+  s.fx.sys.send(task, g);
+  s.fx.run();
+  EXPECT_EQ(s.world->task_record(0).state, TaskRecord::State::expired);
+  EXPECT_TRUE(s.world->task_record(0).blocked);
   EXPECT_EQ(s.world->tasks_expired(), 1u);
 }
 
