@@ -1211,6 +1211,7 @@ void Robot::give_up_blocked_job(Context& ctx) {
     send_to_task(ctx, current_->task, current_->info.pickup, current_->info.id, GiveBack{current_->info.id, id_, true});
   current_.reset();
   load_kg_ = 0;
+  charge_then_drop_ = false;
   env_.world->robot_record(id_).carrying = no_task;
   watched_target_ = mapping::invalid_cell;
   path_.resize(path_pos_ + 1);
