@@ -942,12 +942,7 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
     if (waited >= p.make_way_delay && (!asked_way_ || waited % (2 * p.make_way_delay) == 0)) {
       // The holder may be idle or waiting in our way: ask it to step aside; it gives way if
       // our priority is higher (or it has nothing to do), else it leaves by itself.
-      MakeWay m;
-      m.from = id_;
-      m.priority = effective_priority(tick);
-      m.from_cell = driver_->position();
-      for (std::size_t i = path_pos_ + 1; i < path_.size() && m.avoid_count < 8; ++i) m.avoid[m.avoid_count++] = path_[i];
-      radio(ctx, env_.world->robot_ref(blocker_), m, env_.world->position(blocker_));
+      radio(ctx, env_.world->robot_ref(blocker_), make_way_request(effective_priority(tick)), env_.world->position(blocker_));
       asked_way_ = true;
     }
     if (waited >= p.probe_delay && (!probed_ || waited % (2 * p.probe_delay) == 0)) {
@@ -1175,11 +1170,9 @@ void Robot::watch_destination(Context& ctx, std::uint64_t tick) {
   if (!current_ || (mode_ != Mode::to_pickup && mode_ != Mode::to_drop) || env_.faults == nullptr ||
       !env_.faults->heartbeats)
     return;
-  const mapping::GridMap& map = env_.world->map();
-  const mapping::Cell a = map.cell(driver_->position());
-  const mapping::Cell b = map.cell(leg_target_);
   const RobotId occupant = env_.world->occupant(leg_target_, class_->aerial);
-  if (std::abs(a.row - b.row) + std::abs(a.col - b.col) > body_sight || occupant == no_robot || occupant == id_) {
+  if (env_.world->map().manhattan(driver_->position(), leg_target_) > body_sight || occupant == no_robot ||
+      occupant == id_) {
     watched_target_ = mapping::invalid_cell;
     return;
   }
@@ -1214,17 +1207,8 @@ void Robot::give_up_blocked_job(Context& ctx) {
   charge_then_drop_ = false;
   env_.world->robot_record(id_).carrying = no_task;
   watched_target_ = mapping::invalid_cell;
-  path_.resize(path_pos_ + 1);
-  if (reserving()) {
-    release_claims(ctx, false);
-    unblock(ctx);
-  }
-  backing_off_ = false;
-  ++backoff_epoch_;  // a pending BackoffOver is void
   resume_ = Mode::idle;
-  mode_ = Mode::idle;
-  start_next(ctx);
-  report_status(ctx);
+  abandon_leg(ctx);
 }
 
 void Robot::remember_stuck(CellIndex cell, std::uint64_t tick) {
@@ -1392,6 +1376,15 @@ void Robot::park(Context& ctx, CellIndex cell) {
   start_leg(ctx, cell, Mode::making_way);
 }
 
+MakeWay Robot::make_way_request(float priority) const {
+  MakeWay m;
+  m.from = id_;
+  m.priority = priority;
+  m.from_cell = driver_->position();
+  for (std::size_t i = path_pos_ + 1; i < path_.size() && m.avoid_count < 8; ++i) m.avoid[m.avoid_count++] = path_[i];
+  return m;
+}
+
 void Robot::on(Context& ctx, const MakeWay& m) {
   if (mode_ == Mode::dead || m.from == id_) return;
   // Backing off after a yield, in the way of a robot we yielded to: the refuge was on its
@@ -1418,12 +1411,7 @@ void Robot::on(Context& ctx, const MakeWay& m) {
     const RobotId ahead = env_.world->occupant(next, class_->aerial);
     if (ahead != m.from && std::find(m.avoid, end, next) != end && remembers_stuck(next) <= tick) {
       if (ahead != no_robot && ahead != id_ && m.hops < max_make_way_hops && tick >= forwarded_tick_ + 2) {
-        MakeWay pass;
-        pass.from = id_;
-        pass.from_cell = driver_->position();
-        pass.priority = std::max(m.priority, effective_priority(tick));
-        for (std::size_t i = path_pos_ + 1; i < path_.size() && pass.avoid_count < 8; ++i)
-          pass.avoid[pass.avoid_count++] = path_[i];
+        MakeWay pass = make_way_request(std::max(m.priority, effective_priority(tick)));
         pass.hops = m.hops + 1;
         radio(ctx, env_.world->robot_ref(ahead), pass, next);
         forwarded_tick_ = tick;
@@ -1534,8 +1522,13 @@ bool Robot::drop_job(Context& ctx, TaskId t) {
     return true;
   }
   if (mode_ != Mode::to_pickup) return false;
-  ++backoff_epoch_;  // a pending BackoffOver is void
   current_.reset();
+  abandon_leg(ctx);
+  return true;
+}
+
+void Robot::abandon_leg(Context& ctx) {
+  ++backoff_epoch_;  // a pending BackoffOver is void
   path_.resize(path_pos_ + 1);
   if (reserving()) {
     release_claims(ctx, false);
@@ -1545,7 +1538,6 @@ bool Robot::drop_job(Context& ctx, TaskId t) {
   mode_ = Mode::idle;
   start_next(ctx);
   report_status(ctx);
-  return true;
 }
 
 }  // namespace hac::fleet

@@ -185,6 +185,8 @@ class Robot {
   std::uint64_t relayed_tick_ = 0;
   std::uint32_t relay_failures_ = 0;
   static constexpr std::uint32_t relay_patience = 3;
+  /// A MakeWay from us, at `priority`, with the next cells of our path to keep clear.
+  MakeWay make_way_request(float priority) const;
   /// When we last passed a push from behind on to the robot that holds us up (MakeWay).
   std::uint64_t forwarded_tick_ = 0;
   /// A destination held by a body. At each livelock of a leg to a pickup or drop in sight
@@ -221,6 +223,9 @@ class Robot {
   /// Drops task `t` if it is queued or not loaded yet; false if the load is on board (or the
   /// task is not ours).
   bool drop_job(Context& ctx, TaskId t);
+  /// The current job is gone (dropped or given up): stop this leg (its path, reservations and
+  /// any backoff) and take the next job.
+  void abandon_leg(Context& ctx);
   /// The current job's load is on board.
   bool loaded() const;
   /// Task `t` is ours: the current job or queued.
