@@ -231,6 +231,15 @@ struct MakeWay {
   std::uint32_t hops = 0;     ///< robots it has been passed through (bounded: no endless relay)
 };
 
+/// Robot -> the robot that passed it a MakeWay: heard, and free to move when there is room
+/// (idle, or already stepping aside). A body never answers, nor does a robot that stays put
+/// on purpose (handling, charging): after relay_patience unanswered pushes that left it in
+/// place, the pusher goes round that cell. A live chain that cannot move yet still answers.
+struct MakeWayHeard {
+  static constexpr std::string_view hac_type_name = "fleet.MakeWayHeard";
+  RobotId from = no_robot;
+};
+
 /// Resolver -> edge server of its zone: a long cycle; reallocate the victim's task.
 struct DeadlockReport {
   static constexpr std::string_view hac_type_name = "fleet.DeadlockReport";

@@ -1392,6 +1392,8 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   const bool refuge_in_the_way =
       backing_off_ && std::find(yielded_to_.begin(), yielded_to_.end(), m.from) != yielded_to_.end();
   if (backing_off_ && !refuge_in_the_way) return;
+  if (mode_ == Mode::idle || mode_ == Mode::making_way || refuge_in_the_way)  // alive, and free to move
+    radio(ctx, env_.world->robot_ref(m.from), MakeWayHeard{id_}, m.from_cell);
   if (refuge_in_the_way) {
     backing_off_ = false;
     ++backoff_epoch_;  // cancels the pending BackoffOver
@@ -1447,7 +1449,7 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   // relay_patience requests: it cannot move (out of battery, crashed, or boxed in for
   // good). Push round it instead, and plan round it (remember_stuck).
   if (relayed_to_ != no_robot && tick >= relayed_tick_ + 2) {
-    if (env_.world->occupant(relayed_cell_, class_->aerial) == relayed_to_) {
+    if (env_.world->occupant(relayed_cell_, class_->aerial) == relayed_to_ && !relay_heard_) {
       if (++relay_failures_ >= relay_patience) remember_stuck(relayed_cell_, tick);
     } else {
       relay_failures_ = 0;
@@ -1471,6 +1473,7 @@ void Robot::on(Context& ctx, const MakeWay& m) {
     radio(ctx, env_.world->robot_ref(occupant), pass, nb[i]);
     if (relayed_cell_ != nb[i]) relay_failures_ = 0;
     relayed_to_ = occupant;
+    relay_heard_ = false;
     relayed_cell_ = nb[i];
     relayed_tick_ = tick;
     // Once the neighbour has moved, there is room: try again, once (a push along a corridor
@@ -1492,6 +1495,10 @@ void Robot::on(Context& ctx, const MakeWay& m) {
     ctx.schedule(std::chrono::nanoseconds(static_cast<std::int64_t>(env_.world->tick_seconds() * 1e9)),
                  BackoffOver{++backoff_epoch_});
   }
+}
+
+void Robot::on(Context&, const MakeWayHeard& h) {
+  if (h.from == relayed_to_) relay_heard_ = true;
 }
 
 void Robot::on(Context& ctx, const CostQuery& q) {

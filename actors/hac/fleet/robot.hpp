@@ -55,7 +55,7 @@ class Robot {
   using Handles = hac::Handles<Announce, Award, Step, DriverEvent, Granted, Waiting, Probe, Yield, MakeWay,
                                BackoffOver, CostQuery, Revoke, HeartbeatTick, Crash, Drain,
                                DeclaredFailed, TaskAck, ReleaseAck, RetryTick, HoldQuery, CellsReplaced,
-                               HeartbeatAck, BodyReply>;  // and it sends GiveBack to tasks
+                               HeartbeatAck, BodyReply, MakeWayHeard>;  // and it sends GiveBack to tasks
 
   /// `incarnation` > 0: the robot comes back after a crash, holding only its body's cell.
   Robot(RobotEnv env, RobotId id, std::unique_ptr<Driver> driver, std::uint32_t incarnation = 0);
@@ -88,6 +88,7 @@ class Robot {
   void on(Context& ctx, const Probe& p);
   void on(Context& ctx, const Yield& y);
   void on(Context& ctx, const MakeWay& m);
+  void on(Context& ctx, const MakeWayHeard& h);
   void on(Context& ctx, const BackoffOver& b);
   void on(Context& ctx, const CostQuery& q);
   void on(Context& ctx, const Revoke& r);
@@ -178,9 +179,11 @@ class Robot {
   /// Boxed in: the neighbour (a robot's cell) on the shortest way through other robots to a
   /// free cell, not through `behind`; invalid_cell if there is none within a few dozen cells.
   CellIndex way_to_room(CellIndex behind, std::uint64_t tick) const;
-  /// The last MakeWay we passed on: to whom, in which cell, when; and how many times in a row
-  /// that neighbour was still there two ticks later.
+  /// The last MakeWay we passed on: to whom, in which cell, when, whether it answered
+  /// (MakeWayHeard); and how many times in a row that neighbour was still there two ticks
+  /// later without answering.
   RobotId relayed_to_ = no_robot;
+  bool relay_heard_ = false;
   CellIndex relayed_cell_ = mapping::invalid_cell;
   std::uint64_t relayed_tick_ = 0;
   std::uint32_t relay_failures_ = 0;

@@ -79,12 +79,18 @@ template <class S>
 struct VTableFor;
 }  // namespace detail
 
-/// A small, fast deterministic generator (splitmix64). Same seed, same sequence, on every
-/// platform, unlike the standard distributions.
+/// A small, fast deterministic generator (splitmix64, Steele, Lea and Flood 2014, as in
+/// Vigna's reference code). Same seed, same sequence, on every platform, unlike the standard
+/// distributions. Neighbouring seeds (1, 2, 3...) give unrelated streams.
 class SplitMix64 {
  public:
   explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
-  std::uint64_t next() { return detail::mix64(state_++ * 0x9E3779B97F4A7C15ull); }
+  std::uint64_t next() {
+    // mix64 adds the golden gamma itself: the k-th output is the finaliser of seed + k * gamma.
+    const std::uint64_t x = state_;
+    state_ += 0x9E3779B97F4A7C15ull;
+    return detail::mix64(x);
+  }
   /// Uniform in [0, 1).
   double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
   /// Uniform integer in [0, n), n > 0.

@@ -272,6 +272,29 @@ TEST(MakeWay, APushThatABodyNeverAnswersGoesRoundIt) {
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }
 
+// The other side of the rule above: a live robot that cannot move is not a body. In a
+// one-wide corridor robot 0 pushes robot 1, which passes the push on to robot 2, which
+// passes it on to robot 3, crashed. Robot 2 is idle and answers every push (MakeWayHeard),
+// so robot 1 never takes it for a body, though it stays put; robot 3 never answers, and
+// robot 2 remembers its cell. Judged by position alone, robot 1 took robot 2 for a body
+// after three pushes, and pushes stopped there (in generated warehouses, whole chains of
+// idle robots were taken for bodies that way).
+TEST(MakeWay, ALiveRobotThatCannotMoveYetIsNotTakenForABody) {
+  Harness h({"@@@@@@",
+             "......",
+             "@@@@@@"},
+            {{1, 0}, {1, 1}, {1, 2}, {1, 3}});
+  h.sys->send(h.robots[3], Crash{});
+  h.award(0, {1, 5}, {1, 5}, 0.9f);
+  h.run_ticks(30);
+  EXPECT_EQ(h.at(1), h.map->index({1, 1}));
+  EXPECT_EQ(h.at(2), h.map->index({1, 2}));
+  EXPECT_GT(h.robot(2).remembers_stuck(h.map->index({1, 3})), h.tick);
+  EXPECT_LE(h.robot(1).remembers_stuck(h.map->index({1, 2})), h.tick);
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+}
+
 // A queue: robot 1 waits on robot 2 (idle) for the cell before the pickup; robot 0, of
 // higher priority and bound for the same pickup, waits on robot 1. Stepping aside into the
 // pocket above would not let robot 0 through (it would wait on robot 2 next, and the two

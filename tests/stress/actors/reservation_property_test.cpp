@@ -356,22 +356,28 @@ struct CaseFleet {
   std::uint32_t window;
   std::uint32_t zone_size;
   std::uint64_t seed;
+  std::int32_t block_rows = 1;  ///< shelf blocks stacked, one-wide aisles between them
+  std::int32_t picks = 3;
+  bool ground_only = false;     ///< no drones
 };
 
-/// The fixed cases below: one shelf block of `height` x `width` in a one-cell border (a
-/// one-wide ring), 3 picks, 1 drop, one worker, a 15-minute horizon.
+/// The fixed cases below: `f.block_rows` shelf blocks of `height` x `width` stacked in a
+/// one-cell border (a one-wide ring), `f.picks` picks, 1 drop, one worker, a 15-minute horizon.
 FleetConfig ring_case(std::int32_t height, std::int32_t width, std::int32_t chargers, const CaseFleet& f) {
   FleetConfig cfg;
   cfg.map.kind = MapSource::Kind::generated;
   mapping::WarehouseParams& w = cfg.map.warehouse;
-  w.shelf_block_rows = w.shelf_block_cols = 1;
+  w.shelf_block_rows = f.block_rows;
+  w.shelf_block_cols = 1;
   w.shelf_block_height = height;
   w.shelf_block_width = width;
+  w.aisle_width = 1;
   w.border_width = 1;
-  w.pick_stations = 3;
+  w.pick_stations = f.picks;
   w.drop_stations = 1;
   w.chargers = chargers;
   cfg.robots = f.robots;
+  if (f.ground_only) cfg.classes = ground_classes();
   cfg.tasks.count = f.tasks;
   cfg.tasks.rate = f.rate;
   cfg.reservation.window = f.window;
@@ -395,60 +401,68 @@ Results expect_every_task_ends(const FleetConfig& cfg) {
   return r;
 }
 
-/// The smallest case the set below used to leave unfinished (case 6; docs/design/phase2.md):
-/// a 3 x 6 warehouse, a one-wide ring of 14 cells round one 1 x 4 shelf, 4 robots, 3 tasks.
-/// An idle robot pushed onto the drop parked back through the loaded robot that pushed it
-/// there; the two met head on every 36 ticks until the horizon, one task pending. Now every
-/// task ends, and soon.
+/// The fixed cases below each stand for one rule of Phase 2 and the generated warehouse
+/// whose run never ended without it (docs/design/phase2.md). The seeds were chosen again
+/// after the task generator's seeding was fixed (the scenarios the rules were found on came
+/// from the old streams): each is a seed at which the run, with that rule switched off in a
+/// temporary build, leaves tasks pending at the horizon, and with it ends every task.
+
+/// A 3 x 6 warehouse, a one-wide ring of 14 cells round one 1 x 4 shelf, 4 robots, 3 tasks.
+/// The rule: an idle robot pushed onto a station does not park back through the loaded
+/// robot that pushed it there (the two met head on every 36 ticks until the horizon in the
+/// case this came from). Without it, this seed leaves 2 tasks pending; with it every task
+/// ends, and soon.
 TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
-  FleetConfig cfg = ring_case(1, 4, 3, {.robots = 4, .tasks = 3, .rate = 20, .window = 3, .zone_size = 8, .seed = 535205});
-  cfg.map.warehouse.aisle_width = 1;
+  FleetConfig cfg = ring_case(1, 4, 3, {.robots = 4, .tasks = 3, .rate = 20, .window = 3, .zone_size = 8, .seed = 64});
   cfg.reservation.delta = 6;
   const Results r = expect_every_task_ends(cfg);
   EXPECT_EQ(r.tasks_completed_on_time, 3u);
   EXPECT_LT(r.sim_seconds, 60.0);
 }
 
-/// Case 1576 of the 2000-case set of seed 2: a 4 x 7 warehouse, a one-wide ring of 18 cells
-/// round a 2 x 5 shelf block, 5 robots, 28 tasks. Two loaded robots met head on in the bottom
-/// row, bound for opposite sides, and swapped yield and push every 9 ticks until the horizon.
-/// The one that yielded planned round the cycle's cells, but also round the cells its
-/// livelock memory held, and with no way round both it dropped both, and went back into the
-/// cycle. The cycle's cells now outrank the memory: it goes the other way round the ring.
+/// A 4 x 7 warehouse, a one-wide ring of 18 cells round a 2 x 5 shelf block, 5 robots, 28
+/// tasks. The rule: a robot that yielded plans round the cycle's cells, and if there is no
+/// way round those and the cells its livelock memory holds as well, the cycle's cells come
+/// first (it used to drop both and go back into the cycle: two loaded robots swapped yield
+/// and push every 9 ticks until the horizon). Without it, this seed leaves 2 tasks pending.
 TEST(ReservationCompletion, TheEighteenCellRingCaseEnds) {
   // The default block height, 2.
-  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 492298}));
+  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 5889}));
 }
 
-/// Case 1269 of the 2000-case set of seed 1: a 5 x 10 warehouse, three 2 x 3 shelf blocks
-/// stacked in a one-wide ring with one-wide aisles, 9 ground robots, 22 tasks. Two robots
-/// bound for the one pickup queued behind an idle robot parked next to it, and took turns at
-/// the head of the queue: the one behind pushed the one ahead aside, stepped up, and was
-/// pushed back in its turn, every 8 ticks until the horizon, and the idle robot was never
-/// asked to move. Either rule of this stop alone ends it: a robot in a queue passes a push
-/// from behind on to the robot ahead (MakeWay.ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead),
-/// and moving without coming closer to the goal is a livelock (the next case).
+/// A 5 x 10 warehouse, three 2 x 3 shelf blocks stacked in a one-wide ring with one-wide
+/// aisles, 9 ground robots, 22 tasks. The rule: a robot in a queue passes a push from behind
+/// on to the robot ahead (MakeWay.ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead), not
+/// stepping aside (two robots bound for one pickup took turns at the head of a queue behind
+/// an idle robot, every 8 ticks until the horizon). Without it, this seed (one of two in 30,000
+/// tried) leaves a task pending.
 TEST(ReservationCompletion, TheQueueThatTookTurnsCaseEnds) {
-  FleetConfig cfg = ring_case(2, 3, 1, {.robots = 9, .tasks = 22, .rate = 20, .window = 2, .zone_size = 8, .seed = 739653});
-  cfg.map.warehouse.shelf_block_rows = 3;
-  cfg.map.warehouse.aisle_width = 1;
-  cfg.map.warehouse.pick_stations = 1;
-  cfg.classes = ground_classes();
-  expect_every_task_ends(cfg);
+  expect_every_task_ends(ring_case(2, 3, 1, {.robots = 9, .tasks = 22, .rate = 20, .window = 2, .zone_size = 8, .seed = 23644,
+                                             .block_rows = 3, .picks = 1, .ground_only = true}));
 }
 
-/// Case 695 of the 2000-case set of seed 3: a 3 x 8 warehouse, a one-wide ring of 18 cells
-/// round a 1 x 6 shelf, 4 robots, 4 tasks. Two loaded robots met head on, bound for opposite
-/// ends; the weaker yielded a step, came back, and was pushed back again, until the horizon.
-/// Each move reset the livelock clock (no progress for K ticks), so no livelock was ever
-/// reported. Now moving without coming closer to the goal for 2 K ticks is a livelock too:
-/// the weaker remembers the cell that stops it and goes the other way round the ring.
+/// A 3 x 8 warehouse, a one-wide ring of 18 cells round a 1 x 6 shelf, 4 robots, 4 tasks.
+/// The rule: moving without coming closer to the goal for 2 K ticks is a livelock (two loaded
+/// robots met head on; the weaker yielded a step, came back and was pushed back again, and
+/// each move reset the K-tick clock, so no livelock was ever reported). Without it, this
+/// seed leaves all 4 tasks pending with no livelock reported; with it, the livelock is
+/// reported and the weaker goes the other way round the ring.
 TEST(ReservationCompletion, TheHeadOnPushBackCaseEnds) {
-  FleetConfig cfg = ring_case(1, 6, 3, {.robots = 4, .tasks = 4, .rate = 2, .window = 2, .zone_size = 8, .seed = 417106});
-  cfg.map.warehouse.aisle_width = 1;
-  cfg.map.warehouse.pick_stations = 5;
+  FleetConfig cfg = ring_case(1, 6, 3, {.robots = 4, .tasks = 4, .rate = 2, .window = 2, .zone_size = 8, .seed = 175, .picks = 5});
   cfg.reservation.delta = 2;
   EXPECT_GE(expect_every_task_ends(cfg).livelocks, 1u);
+}
+
+/// A 5 x 8 warehouse, two 1 x 6 shelves in a one-wide ring with a one-wide aisle, 8 ground
+/// robots, 19 tasks, whole-path reservation. The rule: a live robot answers a push
+/// (MakeWayHeard), and only a neighbour that neither moves nor answers is taken for a body
+/// and pushed round. A chain of idle robots that cannot move yet (the far end of the chain
+/// waits on a loaded robot coming the other way) used to be taken for bodies after three
+/// pushes, and every push then stopped at the first of them. Without it, this seed leaves a
+/// task pending, after 72 livelocks.
+TEST(ReservationCompletion, TheLiveChainTakenForBodiesCaseEnds) {
+  expect_every_task_ends(ring_case(1, 6, 4, {.robots = 8, .tasks = 19, .rate = 20, .window = 0, .zone_size = 32, .seed = 572267,
+                                             .block_rows = 2, .picks = 5, .ground_only = true}));
 }
 
 /// Eventual completion, measured on a fixed set of cases. Phase 2 does not guarantee it on

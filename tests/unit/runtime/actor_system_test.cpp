@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <latch>
+#include <set>
 #include <stdexcept>
 #include <thread>
 
@@ -268,6 +269,25 @@ TEST(ActorSystem, ManyActorsManyMessagesAllDelivered) {
   ASSERT_TRUE(sys.await_idle(20s));
   EXPECT_EQ(total.load(), 3L * 100 * 1000);
   EXPECT_EQ(sys.stats().dead_letters, 0u);
+}
+
+TEST(SplitMix64, GivesTheReferenceSequence) {
+  // The first outputs of Vigna's splitmix64.c seeded with 0.
+  SplitMix64 rng(0);
+  EXPECT_EQ(rng.next(), 0xE220A8397B1DCDAFull);
+  EXPECT_EQ(rng.next(), 0x6E789E6AA1B965F4ull);
+}
+
+TEST(SplitMix64, NeighbouringSeedsGiveUnrelatedStreams) {
+  // Seeds 1, 2, 3... are how runs are numbered. If the stream of one seed were the stream of
+  // another shifted by a few draws, "independent" runs would replay each other's draws.
+  std::set<std::uint64_t> seen;
+  constexpr int seeds = 64, draws = 256;
+  for (std::uint64_t s = 1; s <= seeds; ++s) {
+    SplitMix64 rng(s);
+    for (int k = 0; k < draws; ++k) seen.insert(rng.next());
+  }
+  EXPECT_EQ(seen.size(), std::size_t{seeds} * draws);
 }
 
 }  // namespace
