@@ -231,10 +231,11 @@ struct MakeWay {
   std::uint32_t hops = 0;     ///< robots it has been passed through (bounded: no endless relay)
 };
 
-/// Robot -> the robot that passed it a MakeWay: heard, and free to move when there is room
-/// (idle, or already stepping aside). A body never answers, nor does a robot that stays put
-/// on purpose (handling, charging): after relay_patience unanswered pushes that left it in
-/// place, the pusher goes round that cell. A live chain that cannot move yet still answers.
+/// Robot -> the robot that passed it a MakeWay: heard, and doing its part (stepping aside,
+/// passing the push on, or on its way and not stuck). A body never answers, nor does a robot
+/// that stays put on purpose (handling, charging) or is boxed in with nobody to pass the push
+/// to: after relay_patience unanswered pushes that left it in place, the pusher goes round
+/// that cell. A live chain that cannot move yet still answers.
 struct MakeWayHeard {
   static constexpr std::string_view hac_type_name = "fleet.MakeWayHeard";
   RobotId from = no_robot;

@@ -1392,8 +1392,6 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   const bool refuge_in_the_way =
       backing_off_ && std::find(yielded_to_.begin(), yielded_to_.end(), m.from) != yielded_to_.end();
   if (backing_off_ && !refuge_in_the_way) return;
-  if (mode_ == Mode::idle || mode_ == Mode::making_way || refuge_in_the_way)  // alive, and free to move
-    radio(ctx, env_.world->robot_ref(m.from), MakeWayHeard{id_}, m.from_cell);
   if (refuge_in_the_way) {
     backing_off_ = false;
     ++backoff_epoch_;  // cancels the pending BackoffOver
@@ -1402,6 +1400,11 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   const std::uint64_t tick = now_tick(ctx);
   const bool idle = mode_ == Mode::idle && !current_ && queue_.empty();
   const bool moving = mode_ == Mode::to_pickup || mode_ == Mode::to_drop || mode_ == Mode::to_charger;
+  // Tell the pusher we are doing our part: stepping aside, passing the push on, or on our
+  // way (we leave by ourselves). A body, a robot that stays put on purpose (handling,
+  // charging), or one boxed in with nobody to pass the push to says nothing, and after
+  // relay_patience pushes the pusher goes round it.
+  const auto heard = [&] { radio(ctx, env_.world->robot_ref(m.from), MakeWayHeard{id_}, m.from_cell); };
   // Waiting in a queue for the very cell the requester needs after ours: stepping aside
   // would not let the requester pass (it would wait for that cell next, and the two of us
   // would take turns at the head of the queue, pushing each other back for ever). Pass the
@@ -1418,15 +1421,21 @@ void Robot::on(Context& ctx, const MakeWay& m) {
         radio(ctx, env_.world->robot_ref(ahead), pass, next);
         forwarded_tick_ = tick;
       }
+      heard();
       return;
     }
   }
   // A busy robot that is on its way leaves by itself; one that waits, and ranks below the
   // request, gives way (priority inheritance); handling and charging robots stay.
   if (!idle && !refuge_in_the_way && !(moving && blocked_ && m.priority > effective_priority(tick)) &&
-      mode_ != Mode::making_way)
+      mode_ != Mode::making_way) {
+    if (moving && (!blocked_ || tick - blocked_since_ < env_.reservation->stuck_ticks)) heard();  // not stuck
     return;
-  if (mode_ == Mode::making_way && !blocked_) return;  // already stepping aside
+  }
+  if (mode_ == Mode::making_way && !blocked_) {  // already stepping aside
+    heard();
+    return;
+  }
   made_way_for_ = m.from;
   made_way_until_ = tick + env_.reservation->stuck_ticks;
   std::vector<CellIndex> avoid(m.avoid, m.avoid + std::min<std::uint32_t>(m.avoid_count, 8));
@@ -1438,7 +1447,10 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   }
   // Off the requester's path if possible; if not (a corridor), ahead along it, away from
   // the requester: pushed on until a side opens (as in PIBT).
-  if (step_aside(ctx, avoid, m.from_cell) || step_aside(ctx, {}, m.from_cell)) return;
+  if (step_aside(ctx, avoid, m.from_cell) || step_aside(ctx, {}, m.from_cell)) {
+    heard();
+    return;
+  }
   // Boxed in: pass the request on, with the same priority, to a neighbour other than the
   // requester (it inherits the priority): the one on the shortest way through the robots
   // round us to a free cell, so that a push through a crowd heads for room.
@@ -1472,6 +1484,7 @@ void Robot::on(Context& ctx, const MakeWay& m) {
     if (++pass.hops > max_make_way_hops) break;
     radio(ctx, env_.world->robot_ref(occupant), pass, nb[i]);
     if (relayed_cell_ != nb[i]) relay_failures_ = 0;
+    if (relay_failures_ == 0) heard();  // not if our own push there went unanswered: a chain ending in a body is silent
     relayed_to_ = occupant;
     relay_heard_ = false;
     relayed_cell_ = nb[i];

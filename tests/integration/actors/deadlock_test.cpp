@@ -272,25 +272,25 @@ TEST(MakeWay, APushThatABodyNeverAnswersGoesRoundIt) {
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }
 
-// The other side of the rule above: a live robot that cannot move is not a body. In a
-// one-wide corridor robot 0 pushes robot 1, which passes the push on to robot 2, which
-// passes it on to robot 3, crashed. Robot 2 is idle and answers every push (MakeWayHeard),
-// so robot 1 never takes it for a body, though it stays put; robot 3 never answers, and
-// robot 2 remembers its cell. Judged by position alone, robot 1 took robot 2 for a body
-// after three pushes, and pushes stopped there (in generated warehouses, whole chains of
-// idle robots were taken for bodies that way).
-TEST(MakeWay, ALiveRobotThatCannotMoveYetIsNotTakenForABody) {
-  Harness h({"@@@@@@",
-             "......",
-             "@@@@@@"},
-            {{1, 0}, {1, 1}, {1, 2}, {1, 3}});
-  h.sys->send(h.robots[3], Crash{});
-  h.award(0, {1, 5}, {1, 5}, 0.9f);
+// The other side of the rule above: a live robot that cannot move yet is not a body. In a
+// one-wide corridor robot 0 pushes idle robot 1, which passes the push on to idle robot 2,
+// which passes it on to robot 3, loaded and on its way, itself waiting behind robot 4,
+// crashed. Nobody moves, but 1 and 2 pass the push on and 3 is on its way, so each answers
+// (MakeWayHeard) and none is taken for a body. Judged by position alone, robot 1 took robot
+// 2 for a body after three pushes, and robot 2 took robot 3 (in generated warehouses,
+// whole chains of idle robots were taken for bodies that way, and pushes stopped there).
+TEST(MakeWay, ALiveChainThatCannotMoveYetIsNotTakenForBodies) {
+  Harness h({"@@@@@@@@",
+             "........",
+             "@@@@@@@@"},
+            {{1, 0}, {1, 1}, {1, 2}, {1, 3}, {1, 4}});
+  h.sys->send(h.robots[4], Crash{});
+  h.award(0, {1, 7}, {1, 7}, 0.3f);
+  h.award(3, {1, 7}, {1, 7}, 0.9f);
   h.run_ticks(30);
-  EXPECT_EQ(h.at(1), h.map->index({1, 1}));
-  EXPECT_EQ(h.at(2), h.map->index({1, 2}));
-  EXPECT_GT(h.robot(2).remembers_stuck(h.map->index({1, 3})), h.tick);
+  for (RobotId r = 0; r < 5; ++r) EXPECT_EQ(h.at(r), h.map->index({1, static_cast<std::int32_t>(r)}));
   EXPECT_LE(h.robot(1).remembers_stuck(h.map->index({1, 2})), h.tick);
+  EXPECT_LE(h.robot(2).remembers_stuck(h.map->index({1, 3})), h.tick);
   EXPECT_EQ(h.world->vertex_conflicts(), 0u);
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }

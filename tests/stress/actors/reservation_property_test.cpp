@@ -424,20 +424,20 @@ TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
 /// tasks. The rule: a robot that yielded plans round the cycle's cells, and if there is no
 /// way round those and the cells its livelock memory holds as well, the cycle's cells come
 /// first (it used to drop both and go back into the cycle: two loaded robots swapped yield
-/// and push every 9 ticks until the horizon). Without it, this seed leaves 2 tasks pending.
+/// and push every 9 ticks until the horizon). Without it, this seed leaves 5 tasks pending.
 TEST(ReservationCompletion, TheEighteenCellRingCaseEnds) {
   // The default block height, 2.
-  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 5889}));
+  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 9453}));
 }
 
 /// A 5 x 10 warehouse, three 2 x 3 shelf blocks stacked in a one-wide ring with one-wide
 /// aisles, 9 ground robots, 22 tasks. The rule: a robot in a queue passes a push from behind
 /// on to the robot ahead (MakeWay.ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead), not
 /// stepping aside (two robots bound for one pickup took turns at the head of a queue behind
-/// an idle robot, every 8 ticks until the horizon). Without it, this seed (one of two in 30,000
-/// tried) leaves a task pending.
+/// an idle robot, every 8 ticks until the horizon). Without it, this seed (the one of the
+/// first 30,000 where the rule matters) leaves 4 tasks pending.
 TEST(ReservationCompletion, TheQueueThatTookTurnsCaseEnds) {
-  expect_every_task_ends(ring_case(2, 3, 1, {.robots = 9, .tasks = 22, .rate = 20, .window = 2, .zone_size = 8, .seed = 23644,
+  expect_every_task_ends(ring_case(2, 3, 1, {.robots = 9, .tasks = 22, .rate = 20, .window = 2, .zone_size = 8, .seed = 29800,
                                              .block_rows = 3, .picks = 1, .ground_only = true}));
 }
 
