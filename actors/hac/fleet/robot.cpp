@@ -1398,6 +1398,12 @@ void Robot::on(Context& ctx, const MakeWay& m) {
     backoff_after_aside_ = env_.world->tick_seconds();
   }
   const std::uint64_t tick = now_tick(ctx);
+  // Sent before we moved (or re-tried after): we neither stand on nor hold any cell of the
+  // requester's way any more. Stepping aside now could only take us back into it.
+  const CellIndex* const way_end = m.avoid + std::min<std::uint32_t>(m.avoid_count, 8);
+  if (m.avoid_count > 0 && !refuge_in_the_way &&
+      std::none_of(m.avoid, way_end, [&](CellIndex c) { return c == driver_->position() || holds(c); }))
+    return;
   const bool idle = mode_ == Mode::idle && !current_ && queue_.empty();
   const bool moving = mode_ == Mode::to_pickup || mode_ == Mode::to_drop || mode_ == Mode::to_charger;
   // Tell the pusher we are doing our part: stepping aside, passing the push on, or on our

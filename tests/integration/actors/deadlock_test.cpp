@@ -295,6 +295,32 @@ TEST(MakeWay, ALiveChainThatCannotMoveYetIsNotTakenForBodies) {
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }
 
+// A push that reaches a robot after it has left the requester's way (it stands on none of
+// the cells sent, and holds none) is ignored: stepping aside again could only take it back
+// into the way. One that finds it on the way moves it.
+TEST(MakeWay, APushThatFindsItsRobotOffTheWayIsIgnored) {
+  Harness h({"@@@@@@",
+             "......",
+             "@@@@@@"},
+            {{1, 0}, {1, 2}});
+  MakeWay stale;
+  stale.from = 0;
+  stale.priority = 1;
+  stale.from_cell = h.map->index({1, 0});
+  stale.avoid[0] = h.map->index({1, 1});
+  stale.avoid_count = 1;
+  h.sys->send(h.robots[1], stale);
+  h.run_ticks(6);
+  EXPECT_EQ(h.at(1), h.map->index({1, 2}));
+  MakeWay fresh = stale;
+  fresh.avoid[1] = h.map->index({1, 2});
+  fresh.avoid[2] = h.map->index({1, 3});
+  fresh.avoid_count = 3;
+  h.sys->send(h.robots[1], fresh);
+  h.run_ticks(6);
+  EXPECT_EQ(h.at(1), h.map->index({1, 4}));
+}
+
 // A queue: robot 1 waits on robot 2 (idle) for the cell before the pickup; robot 0, of
 // higher priority and bound for the same pickup, waits on robot 1. Stepping aside into the
 // pocket above would not let robot 0 through (it would wait on robot 2 next, and the two

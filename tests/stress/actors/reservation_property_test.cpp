@@ -424,20 +424,20 @@ TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
 /// tasks. The rule: a robot that yielded plans round the cycle's cells, and if there is no
 /// way round those and the cells its livelock memory holds as well, the cycle's cells come
 /// first (it used to drop both and go back into the cycle: two loaded robots swapped yield
-/// and push every 9 ticks until the horizon). Without it, this seed leaves 5 tasks pending.
+/// and push every 9 ticks until the horizon). Without it, this seed leaves 4 tasks pending.
 TEST(ReservationCompletion, TheEighteenCellRingCaseEnds) {
   // The default block height, 2.
-  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 9453}));
+  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 36211}));
 }
 
 /// A 5 x 10 warehouse, three 2 x 3 shelf blocks stacked in a one-wide ring with one-wide
 /// aisles, 9 ground robots, 22 tasks. The rule: a robot in a queue passes a push from behind
 /// on to the robot ahead (MakeWay.ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead), not
 /// stepping aside (two robots bound for one pickup took turns at the head of a queue behind
-/// an idle robot, every 8 ticks until the horizon). Without it, this seed (the one of the
-/// first 30,000 where the rule matters) leaves 4 tasks pending.
+/// an idle robot, every 8 ticks until the horizon). Without it, this seed (the first of 3 in
+/// 80,000 where the rule matters) leaves a task pending.
 TEST(ReservationCompletion, TheQueueThatTookTurnsCaseEnds) {
-  expect_every_task_ends(ring_case(2, 3, 1, {.robots = 9, .tasks = 22, .rate = 20, .window = 2, .zone_size = 8, .seed = 29800,
+  expect_every_task_ends(ring_case(2, 3, 1, {.robots = 9, .tasks = 22, .rate = 20, .window = 2, .zone_size = 8, .seed = 31158,
                                              .block_rows = 3, .picks = 1, .ground_only = true}));
 }
 
@@ -458,11 +458,21 @@ TEST(ReservationCompletion, TheHeadOnPushBackCaseEnds) {
 /// (MakeWayHeard), and only a neighbour that neither moves nor answers is taken for a body
 /// and pushed round. A chain of idle robots that cannot move yet (the far end of the chain
 /// waits on a loaded robot coming the other way) used to be taken for bodies after three
-/// pushes, and every push then stopped at the first of them. Without it, this seed leaves a
-/// task pending, after 72 livelocks.
+/// pushes, and every push then stopped at the first of them. Without it, this seed leaves 3
+/// tasks pending.
 TEST(ReservationCompletion, TheLiveChainTakenForBodiesCaseEnds) {
-  expect_every_task_ends(ring_case(1, 6, 4, {.robots = 8, .tasks = 19, .rate = 20, .window = 0, .zone_size = 32, .seed = 572267,
+  expect_every_task_ends(ring_case(1, 6, 4, {.robots = 8, .tasks = 19, .rate = 20, .window = 0, .zone_size = 32, .seed = 574,
                                              .block_rows = 2, .picks = 5, .ground_only = true}));
+}
+
+/// The 18-cell ring of TheEighteenCellRingCaseEnds with another fleet. The rule: a push that
+/// finds its robot off the requester's way (on none of its cells, holding none) was sent
+/// before the robot moved, and is ignored. Three idle robots in the bottom row took turns
+/// being pushed: each stale push sent the one that had just stepped aside back into the
+/// requester's next cell, every 6 ticks until the horizon, and the loaded robot behind them
+/// never got through. Without it, this seed leaves a task pending.
+TEST(ReservationCompletion, TheStalePushCaseEnds) {
+  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 3495}));
 }
 
 /// Eventual completion, measured on a fixed set of cases. Phase 2 does not guarantee it on
