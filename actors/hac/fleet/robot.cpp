@@ -862,8 +862,9 @@ void Robot::on(Context& ctx, const Granted& g) {
   it->granted = true;
   it->replied = true;
   it->holder = id_;
+  const CellIndex cell = g.cell;  // reserve_ahead may grow claims_ and so move `it`
   if (!backing_off_) reserve_ahead(ctx);  // the next cell of the window
-  if (is_next(it->cell)) {
+  if (is_next(cell)) {
     unblock(ctx);
     if (!backing_off_) schedule_step(ctx, 1);
   }

@@ -403,9 +403,10 @@ Results expect_every_task_ends(const FleetConfig& cfg) {
 
 /// The fixed cases below each stand for one rule of Phase 2 and the generated warehouse
 /// whose run never ended without it (docs/design/phase2.md). The seeds were chosen again
-/// after the task generator's seeding was fixed (the scenarios the rules were found on came
-/// from the old streams): each is a seed at which the run, with that rule switched off in a
-/// temporary build, leaves tasks pending at the horizon, and with it ends every task.
+/// after the task generator's seeding was fixed and a use-after-free in Robot::on(Granted)
+/// that changed small runs was mended (the scenarios the rules were found on came from
+/// before): each is a seed at which the run, with that rule switched off in a temporary
+/// build, leaves tasks pending at the horizon, and with it ends every task.
 
 /// A 3 x 6 warehouse, a one-wide ring of 14 cells round one 1 x 4 shelf, 4 robots, 3 tasks.
 /// The rule: an idle robot pushed onto a station does not park back through the loaded
@@ -413,7 +414,7 @@ Results expect_every_task_ends(const FleetConfig& cfg) {
 /// case this came from). Without it, this seed leaves 2 tasks pending; with it every task
 /// ends, and soon.
 TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
-  FleetConfig cfg = ring_case(1, 4, 3, {.robots = 4, .tasks = 3, .rate = 20, .window = 3, .zone_size = 8, .seed = 64});
+  FleetConfig cfg = ring_case(1, 4, 3, {.robots = 4, .tasks = 3, .rate = 20, .window = 3, .zone_size = 8, .seed = 138});
   cfg.reservation.delta = 6;
   const Results r = expect_every_task_ends(cfg);
   EXPECT_EQ(r.tasks_completed_on_time, 3u);
@@ -424,20 +425,20 @@ TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
 /// tasks. The rule: a robot that yielded plans round the cycle's cells, and if there is no
 /// way round those and the cells its livelock memory holds as well, the cycle's cells come
 /// first (it used to drop both and go back into the cycle: two loaded robots swapped yield
-/// and push every 9 ticks until the horizon). Without it, this seed leaves 4 tasks pending.
+/// and push every 9 ticks until the horizon). Without it, this seed leaves 2 tasks pending.
 TEST(ReservationCompletion, TheEighteenCellRingCaseEnds) {
   // The default block height, 2.
-  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 36211}));
+  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 7866}));
 }
 
 /// A 5 x 10 warehouse, three 2 x 3 shelf blocks stacked in a one-wide ring with one-wide
 /// aisles, 9 ground robots, 22 tasks. The rule: a robot in a queue passes a push from behind
 /// on to the robot ahead (MakeWay.ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead), not
 /// stepping aside (two robots bound for one pickup took turns at the head of a queue behind
-/// an idle robot, every 8 ticks until the horizon). Without it, this seed (the first of 3 in
-/// 80,000 where the rule matters) leaves a task pending.
+/// an idle robot, every 8 ticks until the horizon). Without it, this seed leaves 11 tasks
+/// pending.
 TEST(ReservationCompletion, TheQueueThatTookTurnsCaseEnds) {
-  expect_every_task_ends(ring_case(2, 3, 1, {.robots = 9, .tasks = 22, .rate = 20, .window = 2, .zone_size = 8, .seed = 31158,
+  expect_every_task_ends(ring_case(2, 3, 1, {.robots = 9, .tasks = 22, .rate = 20, .window = 2, .zone_size = 8, .seed = 5307,
                                              .block_rows = 3, .picks = 1, .ground_only = true}));
 }
 
@@ -445,10 +446,10 @@ TEST(ReservationCompletion, TheQueueThatTookTurnsCaseEnds) {
 /// The rule: moving without coming closer to the goal for 2 K ticks is a livelock (two loaded
 /// robots met head on; the weaker yielded a step, came back and was pushed back again, and
 /// each move reset the K-tick clock, so no livelock was ever reported). Without it, this
-/// seed leaves all 4 tasks pending with no livelock reported; with it, the livelock is
+/// seed leaves 3 of the 4 tasks pending with no livelock reported; with it, the livelock is
 /// reported and the weaker goes the other way round the ring.
 TEST(ReservationCompletion, TheHeadOnPushBackCaseEnds) {
-  FleetConfig cfg = ring_case(1, 6, 3, {.robots = 4, .tasks = 4, .rate = 2, .window = 2, .zone_size = 8, .seed = 175, .picks = 5});
+  FleetConfig cfg = ring_case(1, 6, 3, {.robots = 4, .tasks = 4, .rate = 2, .window = 2, .zone_size = 8, .seed = 28, .picks = 5});
   cfg.reservation.delta = 2;
   EXPECT_GE(expect_every_task_ends(cfg).livelocks, 1u);
 }
@@ -458,21 +459,22 @@ TEST(ReservationCompletion, TheHeadOnPushBackCaseEnds) {
 /// (MakeWayHeard), and only a neighbour that neither moves nor answers is taken for a body
 /// and pushed round. A chain of idle robots that cannot move yet (the far end of the chain
 /// waits on a loaded robot coming the other way) used to be taken for bodies after three
-/// pushes, and every push then stopped at the first of them. Without it, this seed leaves 3
+/// pushes, and every push then stopped at the first of them. Without it, this seed leaves 6
 /// tasks pending.
 TEST(ReservationCompletion, TheLiveChainTakenForBodiesCaseEnds) {
-  expect_every_task_ends(ring_case(1, 6, 4, {.robots = 8, .tasks = 19, .rate = 20, .window = 0, .zone_size = 32, .seed = 574,
+  expect_every_task_ends(ring_case(1, 6, 4, {.robots = 8, .tasks = 19, .rate = 20, .window = 0, .zone_size = 32, .seed = 2334,
                                              .block_rows = 2, .picks = 5, .ground_only = true}));
 }
 
-/// The 18-cell ring of TheEighteenCellRingCaseEnds with another fleet. The rule: a push that
+/// The 18-cell ring of TheEighteenCellRingCaseEnds at another seed. The rule: a push that
 /// finds its robot off the requester's way (on none of its cells, holding none) was sent
 /// before the robot moved, and is ignored. Three idle robots in the bottom row took turns
 /// being pushed: each stale push sent the one that had just stepped aside back into the
 /// requester's next cell, every 6 ticks until the horizon, and the loaded robot behind them
-/// never got through. Without it, this seed leaves a task pending.
+/// never got through (seed 3495, before the use-after-free in Robot::on(Granted) was fixed).
+/// Without it, this seed leaves 2 tasks pending.
 TEST(ReservationCompletion, TheStalePushCaseEnds) {
-  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 3495}));
+  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 5058}));
 }
 
 /// Eventual completion, measured on a fixed set of cases. Phase 2 does not guarantee it on
