@@ -1399,11 +1399,11 @@ void Robot::on(Context& ctx, const MakeWay& m) {
     backoff_after_aside_ = env_.world->tick_seconds();
   }
   const std::uint64_t tick = now_tick(ctx);
+  const CellIndex* const way_end = m.avoid + std::min<std::uint32_t>(m.avoid_count, 8);  // the requester's way
   // Sent before we moved (or re-tried after): we neither stand on nor hold any cell of the
   // requester's way any more. Stepping aside now could only take us back into it.
-  const CellIndex* const way_end = m.avoid + std::min<std::uint32_t>(m.avoid_count, 8);
   if (m.avoid_count > 0 && !refuge_in_the_way &&
-      std::none_of(m.avoid, way_end, [&](CellIndex c) { return c == driver_->position() || holds(c); }))
+      std::none_of(m.avoid, way_end, [&](CellIndex c) { return holds(c); }))  // holds: our own cell too
     return;
   const bool idle = mode_ == Mode::idle && !current_ && queue_.empty();
   const bool moving = mode_ == Mode::to_pickup || mode_ == Mode::to_drop || mode_ == Mode::to_charger;
@@ -1419,9 +1419,8 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   // if nobody does, wait: our way is clearing.
   if (moving && blocked_ && !refuge_in_the_way && path_pos_ + 1 < path_.size()) {
     const CellIndex next = path_[path_pos_ + 1];
-    const CellIndex* end = m.avoid + std::min<std::uint32_t>(m.avoid_count, 8);
     const RobotId ahead = env_.world->occupant(next, class_->aerial);
-    if (ahead != m.from && std::find(m.avoid, end, next) != end && remembers_stuck(next) <= tick) {
+    if (ahead != m.from && std::find(m.avoid, way_end, next) != way_end && remembers_stuck(next) <= tick) {
       if (ahead != no_robot && ahead != id_ && m.hops < max_make_way_hops && tick >= forwarded_tick_ + 2) {
         MakeWay pass = make_way_request(std::max(m.priority, effective_priority(tick)));
         pass.hops = m.hops + 1;
@@ -1445,7 +1444,7 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   }
   made_way_for_ = m.from;
   made_way_until_ = tick + env_.reservation->stuck_ticks;
-  std::vector<CellIndex> avoid(m.avoid, m.avoid + std::min<std::uint32_t>(m.avoid_count, 8));
+  std::vector<CellIndex> avoid(m.avoid, way_end);
   if (moving) {
     resume_ = mode_;
     resume_target_ = leg_target_;
