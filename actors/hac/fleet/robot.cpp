@@ -349,6 +349,9 @@ void Robot::on(Context& ctx, const Award& a) {
   const bool accept = cost.has_value();
   reply(accept);
   if (!accept) return;
+  // Taken from us before and now ours again: a Revoke from here on is about this award, not
+  // a resend of the old one (whose "dropped" would now be false, with the load on board).
+  std::erase(revoked_, a.task.id);
   const World& w = *env_.world;
   const bool air = class_->aerial;
   Job j;

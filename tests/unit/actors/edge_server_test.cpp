@@ -575,22 +575,50 @@ TEST(Resend, ADuplicateAwardIsAcceptedAgainAndQueuedOnce) {
   for (const AwardReply& r : replies) EXPECT_TRUE(r.accepted);
 }
 
-/// A resent Revoke (the RevokeReply was lost) gets the same answer: dropped.
-TEST(Resend, ADuplicateRevokeGetsTheSameAnswer) {
-  Bench b({at(0, 8), at(0, 30)}, {1, 1}, {true, false});
+/// Robot 0 of `b` takes tasks 22 and 23 (23 queued behind 22); returns task 23.
+TaskInfo give_two_jobs(Bench& b) {
   const TaskInfo t = Bench::make_task(22, at(0, 12), at(0, 20));
   const TaskInfo other = Bench::make_task(23, at(0, 14), at(0, 20));
   b.fx.spawn<Awarder>(b.robots[0], t);
   b.fx.spawn<Awarder>(b.robots[0], other);
   b.fx.run();
-  ASSERT_EQ(b.robot(0).queued(), 2u);
-  const ActorRef asker = b.fx.spawn<RevokeAsker>(b.robots[0], TaskId{23});
+  EXPECT_EQ(b.robot(0).queued(), 2u);
+  return other;
+}
+
+/// Robot 0 of `b` gets the Revoke of `task` twice: both answers say dropped, and it is gone
+/// from the robot's jobs (one of two left).
+void expect_dropped_twice(Bench& b, TaskId task) {
+  const ActorRef asker = b.fx.spawn<RevokeAsker>(b.robots[0], task);
   b.fx.run();
   const auto& answers = b.fx.state<RevokeAsker>(asker).answers;
   ASSERT_EQ(answers.size(), 2u);
   EXPECT_TRUE(answers[0].dropped);
   EXPECT_TRUE(answers[1].dropped);
-  EXPECT_EQ(b.robot(0).queued(), 1u);
+  EXPECT_EQ(b.robot(0).queued(), 1u) << "answered dropped, yet still holds the task";
+}
+
+/// A resent Revoke (the RevokeReply was lost) gets the same answer: dropped.
+TEST(Resend, ADuplicateRevokeGetsTheSameAnswer) {
+  Bench b({at(0, 8), at(0, 30)}, {1, 1}, {true, false});
+  give_two_jobs(b);
+  expect_dropped_twice(b, 23);
+}
+
+/// A task taken from a robot (Revoke) and later awarded to it again: a Revoke of the new
+/// award is obeyed, not answered from the memory of the old one (the robot would keep the
+/// task while the edge server gives it to another: two robots on one task).
+TEST(Resend, ATaskAwardedAgainAfterARevokeIsRevokedAgain) {
+  Bench b({at(0, 8), at(0, 30)}, {1, 1}, {true, false});
+  const TaskInfo other = give_two_jobs(b);
+  b.fx.spawn<RevokeAsker>(b.robots[0], TaskId{23});
+  b.fx.run();
+  ASSERT_EQ(b.robot(0).queued(), 1u);
+  const ActorRef again = b.fx.spawn<Awarder>(b.robots[0], other);
+  b.fx.run();
+  ASSERT_TRUE(b.fx.state<Awarder>(again).replies.at(0).accepted);
+  ASSERT_EQ(b.robot(0).queued(), 2u);
+  expect_dropped_twice(b, 23);
 }
 
 /// A candidate that never answers its Award (it crashed after its cost reply) must not keep
