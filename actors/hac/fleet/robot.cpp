@@ -263,10 +263,14 @@ float Robot::priority() const {
 }
 
 float Robot::effective_priority(std::uint64_t tick) const {
-  // Ageing while waiting, so that every waiting robot in time outranks the others (as
-  // PIBT raises the priority of agents that have not reached their goal).
-  const std::uint64_t waited = blocked_ && tick > blocked_since_ ? tick - blocked_since_ : 0;
-  return priority() + 0.02f * static_cast<float>(waited);
+  // Ageing from the start of the leg (as PIBT raises the priority of agents that have not
+  // reached their goal yet, and resets it at the goal): every robot on its way in time
+  // outranks the others, and two robots on their way keep their order until one arrives.
+  // Ageing while blocked (reset at every move) swapped that order at every push, and two
+  // robots took turns pushing each other back (docs/design/phase2.md).
+  const bool pursuing = goal_ != mapping::invalid_cell && (going(mode_) || (mode_ == Mode::making_way && going(resume_)));
+  const std::uint64_t aged = pursuing && tick > goal_started_ ? tick - goal_started_ : 0;
+  return priority() + 0.02f * static_cast<float>(aged);
 }
 
 CellIndex Robot::available_at() const {
@@ -459,6 +463,7 @@ void Robot::start_leg(Context& ctx, CellIndex target, Mode moving, bool around_t
     goal_ = target;
     goal_best_ = path_.size() - 1;
     goal_since_ = tick;
+    goal_started_ = tick;
   }
   if (reserving()) {
     release_claims(ctx, true);
@@ -680,7 +685,7 @@ void Robot::arrive(Context& ctx) {
       const Mode resume = resume_;
       mode_ = Mode::idle;
       env_.world->robot_record(id_).activity = RobotActivity::idle;
-      if (resume == Mode::to_pickup || resume == Mode::to_drop || resume == Mode::to_charger) {
+      if (going(resume)) {
         if (backoff_after_aside_ > 0) {  // stepped aside to resolve a deadlock: now back off
           mode_ = resume;
           leg_target_ = resume_target_;
@@ -963,8 +968,7 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
   // cell that blocks us after a backoff. Again every K ticks while it lasts (what blocks us
   // may be a body that will never move: a robot out of battery, or crashed).
   // Moving without coming closer counts too, over a longer window: pushed back and forth.
-  const bool going = mode_ == Mode::to_pickup || mode_ == Mode::to_drop || mode_ == Mode::to_charger;
-  if (tick - last_progress_ >= p.stuck_ticks || (going && leg_target_ == goal_ && tick - goal_since_ >= 2 * std::uint64_t{p.stuck_ticks})) {
+  if (tick - last_progress_ >= p.stuck_ticks || (going(mode_) && leg_target_ == goal_ && tick - goal_since_ >= 2 * std::uint64_t{p.stuck_ticks})) {
     goal_since_ = tick;
     env_.world->count_livelock();
     watch_destination(ctx, tick);
@@ -1120,7 +1124,7 @@ void Robot::on(Context& ctx, const Yield& y) {
   release_claims(ctx, false);
   unblock(ctx);
   const double seconds = env_.reservation->gamma / std::max(0.05f, priority());
-  if (my_cell_wanted && (moving == Mode::to_pickup || moving == Mode::to_drop || moving == Mode::to_charger)) {
+  if (my_cell_wanted && going(moving)) {
     resume_ = moving;
     resume_target_ = target;
     backoff_after_aside_ = seconds;
@@ -1140,7 +1144,7 @@ void Robot::on(Context& ctx, const Yield& y) {
 void Robot::on(Context& ctx, const BackoffOver& b) {
   if (b.epoch != backoff_epoch_ || !backing_off_) return;
   backing_off_ = false;
-  if (mode_ == Mode::to_pickup || mode_ == Mode::to_drop || mode_ == Mode::to_charger || mode_ == Mode::making_way) {
+  if (going(mode_) || mode_ == Mode::making_way) {
     const std::vector<CellIndex> avoid = avoid_;
     start_leg(ctx, leg_target_, mode_);
     // Someone we yielded to is one step from our way out: it has not passed yet. Stay in
@@ -1194,8 +1198,8 @@ void Robot::watch_destination(Context& ctx, std::uint64_t tick) {
 void Robot::on(Context& ctx, const BodyReply& r) {
   // Still on that job (maybe stepping aside on the way), and the failed robot still on its
   // pickup or drop?
-  const Mode going = mode_ == Mode::making_way ? resume_ : mode_;
-  if (!r.failed || !current_ || current_->info.id != r.task || (going != Mode::to_pickup && going != Mode::to_drop) ||
+  const Mode leg = mode_ == Mode::making_way ? resume_ : mode_;
+  if (!r.failed || !current_ || current_->info.id != r.task || (leg != Mode::to_pickup && leg != Mode::to_drop) ||
       watched_target_ == mapping::invalid_cell || env_.world->occupant(watched_target_, class_->aerial) != r.robot)
     return;
   give_up_blocked_job(ctx);
@@ -1409,7 +1413,7 @@ void Robot::on(Context& ctx, const MakeWay& m) {
       std::none_of(m.avoid, way_end, [&](CellIndex c) { return holds(c); }))  // holds: our own cell too
     return;
   const bool idle = mode_ == Mode::idle && !current_ && queue_.empty();
-  const bool moving = mode_ == Mode::to_pickup || mode_ == Mode::to_drop || mode_ == Mode::to_charger;
+  const bool moving = going(mode_);
   // Tell the pusher we are doing our part: stepping aside, passing the push on, or on our
   // way (we leave by ourselves). A body, a robot that stays put on purpose (handling,
   // charging), or one boxed in with nobody to pass the push to says nothing, and after
@@ -1455,8 +1459,12 @@ void Robot::on(Context& ctx, const MakeWay& m) {
     resume_ = Mode::idle;
   }
   // Off the requester's path if possible; if not (a corridor), ahead along it, away from
-  // the requester: pushed on until a side opens (as in PIBT).
-  if (step_aside(ctx, avoid, m.from_cell) || step_aside(ctx, {}, m.from_cell)) {
+  // the requester: pushed on until a side opens (as in PIBT). Never back along it towards
+  // the requester: a refuge between it and us would leave us in its way, a cell nearer (in
+  // one corridor an idle robot did that to a loaded one until the horizon).
+  const CellIndex* const ours = std::find_if(m.avoid, way_end, [&](CellIndex c) { return holds(c); });
+  const std::span<const CellIndex> behind(m.avoid, ours == way_end ? m.avoid : ours);
+  if (step_aside(ctx, avoid, m.from_cell) || step_aside(ctx, behind, m.from_cell)) {
     heard();
     return;
   }

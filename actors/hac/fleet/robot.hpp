@@ -103,6 +103,8 @@ class Robot {
     idle, to_pickup, at_pickup, to_drop, at_drop, to_charger, charging, making_way, dead
   };
   Mode mode() const { return mode_; }
+  /// On the way to a pickup, a drop or a charger.
+  static constexpr bool going(Mode m) { return m == Mode::to_pickup || m == Mode::to_drop || m == Mode::to_charger; }
   std::size_t queued() const { return queue_.size() + (current_ ? 1 : 0); }
   RobotId id() const { return id_; }
   const Driver& driver() const { return *driver_; }
@@ -277,6 +279,7 @@ class Robot {
   CellIndex goal_ = mapping::invalid_cell;
   std::size_t goal_best_ = 0;
   std::uint64_t goal_since_ = 0;
+  std::uint64_t goal_started_ = 0;  ///< tick the goal was set (effective_priority ages from it)
   bool probed_ = false;
   bool asked_way_ = false;
   bool rerouted_ = false;

@@ -321,6 +321,60 @@ TEST(MakeWay, APushThatFindsItsRobotOffTheWayIsIgnored) {
   EXPECT_EQ(h.at(1), h.map->index({1, 4}));
 }
 
+// Pushed along a one-wide corridor with no refuge off the requester's way, a robot moves on
+// ahead along the way, never back towards the requester. Robot 0 (the requester, at the
+// right) sends its way, the four cells to its left; robot 1 stands on the third, robot 2 on
+// the fourth. Robot 1 passes the push on to robot 2, which steps on to the end, and follows
+// it. Before, robot 1's fallback was any free cell but the requester's: the one between them.
+TEST(MakeWay, APushedRobotMovesOnAheadNotBackTowardsTheRequester) {
+  Harness h({"@@@@@@@",
+             ".......",
+             "@@@@@@@"},
+            {{1, 5}, {1, 2}, {1, 1}});
+  MakeWay push;
+  push.from = 0;
+  push.priority = 1;
+  push.from_cell = h.map->index({1, 5});
+  for (std::int32_t k = 0; k < 4; ++k) push.avoid[k] = h.map->index({1, 4 - k});
+  push.avoid_count = 4;
+  h.sys->send(h.robots[1], push);
+  bool went_back = false;
+  for (int k = 0; k < 12; ++k) {
+    h.run_ticks(1);
+    went_back = went_back || h.at(1) == h.map->index({1, 3});
+  }
+  EXPECT_FALSE(went_back);
+  EXPECT_EQ(h.at(2), h.map->index({1, 0}));
+  EXPECT_EQ(h.at(1), h.map->index({1, 1}));
+  EXPECT_EQ(h.at(0), h.map->index({1, 5}));
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+}
+
+// Priority ages from the start of a leg, as in PIBT, not only while blocked. Robot 0 (task
+// priority 0.3) has been on its way along a one-wide corridor for 50 ticks when robot
+// 1 (0.9) leaves the pocket near the far end, heading the other way. They meet head on.
+// Robot 0 now outranks robot 1 (0.3 + 0.02 per tick on its way), so robot 1 backs into its
+// pocket and robot 0 delivers first. Ageing only while blocked, robot 1 outranked it, and
+// robot 0 was pushed back the length of the corridor.
+TEST(MakeWay, ARobotLongOnItsWayOutranksOneThatHasJustSetOut) {
+  Harness h({std::string(80, '.'), std::string(74, '@') + "." + std::string(5, '@')}, {{0, 0}, {1, 74}});
+  h.award(0, {0, 79}, {0, 79}, 0.3f);
+  h.run_ticks(50);
+  ASSERT_GT(h.map->cell(h.at(0)).col, 30);
+  ASSERT_LT(h.map->cell(h.at(0)).col, 60);
+  h.award(1, {0, 0}, {0, 0}, 0.9f);
+  std::vector<RobotId> order;
+  for (int k = 0; k < 300 && order.size() < 2; ++k) {
+    h.run_ticks(1);
+    for (const Delivered& d : h.delivered)
+      if (std::find(order.begin(), order.end(), d.robot) == order.end()) order.push_back(d.robot);
+  }
+  ASSERT_EQ(order.size(), 2u);
+  EXPECT_EQ(order[0], 0u);
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+}
+
 // A queue: robot 1 waits on robot 2 (idle) for the cell before the pickup; robot 0, of
 // higher priority and bound for the same pickup, waits on robot 1. Stepping aside into the
 // pocket above would not let robot 0 through (it would wait on robot 2 next, and the two
