@@ -1309,7 +1309,7 @@ bool Robot::step_aside(Context& ctx, std::span<const CellIndex> avoid, CellIndex
   return true;
 }
 
-CellIndex Robot::way_to_room(CellIndex behind, std::uint64_t tick) const {
+CellIndex Robot::way_to_room(CellIndex behind, std::uint64_t tick, std::span<const CellIndex> not_room) const {
   const mapping::GridMap& m = class_->aerial ? env_.world->air_map() : env_.world->map();
   const CellIndex start = driver_->position();
   constexpr std::size_t max_nodes = 96;
@@ -1322,6 +1322,7 @@ CellIndex Robot::way_to_room(CellIndex behind, std::uint64_t tick) const {
     for (std::size_t i = 0; i < n; ++i) {
       const CellIndex c = nb[i];
       if (c == behind || std::any_of(nodes.begin(), nodes.end(), [&](const auto& x) { return x.first == c; })) continue;
+      if (std::find(not_room.begin(), not_room.end(), c) != not_room.end()) continue;
       if (remembers_stuck(c) > tick) continue;  // a body that did not move when pushed
       nodes.emplace_back(c, static_cast<std::uint32_t>(head));
       if (env_.world->occupied(c, class_->aerial)) continue;  // a robot: go on through it
@@ -1462,9 +1463,14 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   // the requester: pushed on until a side opens (as in PIBT). Never back along it towards
   // the requester: a refuge between it and us would leave us in its way, a cell nearer (in
   // one corridor an idle robot did that to a loaded one until the horizon).
+  // Before going ahead, a neighbour with room behind it off the way is asked to move (the
+  // push is passed on, and re-tried once it has): ahead along the way may be a dead end, the
+  // requester's goal itself.
   const CellIndex* const ours = std::find_if(m.avoid, way_end, [&](CellIndex c) { return holds(c); });
   const std::span<const CellIndex> behind(m.avoid, ours == way_end ? m.avoid : ours);
-  if (step_aside(ctx, avoid, m.from_cell) || step_aside(ctx, behind, m.from_cell)) {
+  const bool aside = step_aside(ctx, avoid, m.from_cell);
+  const CellIndex off_way = !aside && m.retries == 0 ? way_to_room(m.from_cell, tick, avoid) : mapping::invalid_cell;
+  if (aside || (off_way == mapping::invalid_cell && step_aside(ctx, behind, m.from_cell))) {
     heard();
     return;
   }
@@ -1485,7 +1491,10 @@ void Robot::on(Context& ctx, const MakeWay& m) {
     }
     relayed_to_ = no_robot;
   }
-  if (const CellIndex toward = n > 0 ? way_to_room(m.from_cell, tick) : mapping::invalid_cell; toward != mapping::invalid_cell) {
+  const CellIndex toward = off_way != mapping::invalid_cell ? off_way
+                           : n > 0                           ? way_to_room(m.from_cell, tick)
+                                                             : mapping::invalid_cell;
+  if (toward != mapping::invalid_cell) {
     nb[0] = toward;
     n = 1;
   }

@@ -179,8 +179,9 @@ class Robot {
   static constexpr std::uint32_t max_make_way_retries = 1;
   static constexpr std::uint32_t max_make_way_hops = 8;
   /// Boxed in: the neighbour (a robot's cell) on the shortest way through other robots to a
-  /// free cell, not through `behind`; invalid_cell if there is none within a few dozen cells.
-  CellIndex way_to_room(CellIndex behind, std::uint64_t tick) const;
+  /// free cell, not through `behind` nor the cells `not_room`; invalid_cell if there is none
+  /// within a few dozen cells (or room is a free neighbour already).
+  CellIndex way_to_room(CellIndex behind, std::uint64_t tick, std::span<const CellIndex> not_room = {}) const;
   /// The last MakeWay we passed on: to whom, in which cell, when, whether it answered
   /// (MakeWayHeard); and how many times in a row that neighbour was still there two ticks
   /// later without answering.

@@ -375,6 +375,28 @@ TEST(MakeWay, ARobotLongOnItsWayOutranksOneThatHasJustSetOut) {
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }
 
+// Ahead along the way can be a dead end. Robot 0 comes down to its pickup, a dead end below
+// robot 1 (idle, at the junction); robot 1 has no refuge off robot 0's way, but robot 2
+// beside it has room behind it. Robot 1 passes the push on to robot 2, which moves over, and
+// steps aside after it; robot 0 gets in. Going ahead, robot 1 stepped into the dead end,
+// onto robot 0's pickup, and had to be pushed out again the way robot 0 came.
+TEST(MakeWay, APushedRobotAsksANeighbourWithRoomBeforeGoingAheadIntoADeadEnd) {
+  Harness h({"@@@@.@",
+             ".....@",
+             "@@@@.@"},
+            {{0, 4}, {1, 4}, {1, 3}});
+  h.award(0, {2, 4}, {2, 4}, 0.5f);
+  bool into_dead_end = false;
+  for (int k = 0; k < 40 && h.delivered.empty(); ++k) {
+    h.run_ticks(1);
+    into_dead_end = into_dead_end || h.at(1) == h.map->index({2, 4});
+  }
+  ASSERT_EQ(h.delivered.size(), 1u);
+  EXPECT_FALSE(into_dead_end);
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+}
+
 // A queue: robot 1 waits on robot 2 (idle) for the cell before the pickup; robot 0, of
 // higher priority and bound for the same pickup, waits on robot 1. Stepping aside into the
 // pocket above would not let robot 0 through (it would wait on robot 2 next, and the two
