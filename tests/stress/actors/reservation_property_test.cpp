@@ -406,7 +406,9 @@ Results expect_every_task_ends(const FleetConfig& cfg) {
 /// after the task generator's seeding was fixed and a use-after-free in Robot::on(Granted)
 /// that changed small runs was mended (the scenarios the rules were found on came from
 /// before): each is a seed at which the run, with that rule switched off in a temporary
-/// build, leaves tasks pending at the horizon, and with it ends every task.
+/// build, leaves tasks pending at the horizon, and with it ends every task. Checked again
+/// after the push rules of the stop that made priority age from a leg's start: the cases
+/// whose run then ended with their rule off were re-seeded the same way (each says so).
 
 /// A 3 x 6 warehouse, a one-wide ring of 14 cells round one 1 x 4 shelf, 4 robots, 3 tasks.
 /// The rule: an idle robot pushed onto a station does not park back through the loaded
@@ -425,20 +427,22 @@ TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
 /// tasks. The rule: a robot that yielded plans round the cycle's cells, and if there is no
 /// way round those and the cells its livelock memory holds as well, the cycle's cells come
 /// first (it used to drop both and go back into the cycle: two loaded robots swapped yield
-/// and push every 9 ticks until the horizon). Without it, this seed leaves 2 tasks pending.
+/// and push every 9 ticks until the horizon). Without it, this seed leaves 2 tasks pending
+/// (re-seeded after the push rules: at seed 7866 the run ended without it too).
 TEST(ReservationCompletion, TheEighteenCellRingCaseEnds) {
   // The default block height, 2.
-  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 7866}));
+  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 23104}));
 }
 
 /// A 5 x 10 warehouse, three 2 x 3 shelf blocks stacked in a one-wide ring with one-wide
 /// aisles, 9 ground robots, 22 tasks. The rule: a robot in a queue passes a push from behind
 /// on to the robot ahead (MakeWay.ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead), not
 /// stepping aside (two robots bound for one pickup took turns at the head of a queue behind
-/// an idle robot, every 8 ticks until the horizon). Without it, this seed leaves 11 tasks
-/// pending.
+/// an idle robot, every 8 ticks until the horizon). Without it, this seed leaves 5 tasks
+/// pending (re-seeded after the push rules: at seed 5307 the run ended without it too, and
+/// this is the only seed of 1 to 100,000 at which it does not).
 TEST(ReservationCompletion, TheQueueThatTookTurnsCaseEnds) {
-  expect_every_task_ends(ring_case(2, 3, 1, {.robots = 9, .tasks = 22, .rate = 20, .window = 2, .zone_size = 8, .seed = 5307,
+  expect_every_task_ends(ring_case(2, 3, 1, {.robots = 9, .tasks = 22, .rate = 20, .window = 2, .zone_size = 8, .seed = 55530,
                                              .block_rows = 3, .picks = 1, .ground_only = true}));
 }
 
@@ -459,10 +463,10 @@ TEST(ReservationCompletion, TheHeadOnPushBackCaseEnds) {
 /// (MakeWayHeard), and only a neighbour that neither moves nor answers is taken for a body
 /// and pushed round. A chain of idle robots that cannot move yet (the far end of the chain
 /// waits on a loaded robot coming the other way) used to be taken for bodies after three
-/// pushes, and every push then stopped at the first of them. Without it, this seed leaves 6
-/// tasks pending.
+/// pushes, and every push then stopped at the first of them. Without it, this seed leaves 4
+/// tasks pending (re-seeded after the push rules: at seed 2334 the run ended without it too).
 TEST(ReservationCompletion, TheLiveChainTakenForBodiesCaseEnds) {
-  expect_every_task_ends(ring_case(1, 6, 4, {.robots = 8, .tasks = 19, .rate = 20, .window = 0, .zone_size = 32, .seed = 2334,
+  expect_every_task_ends(ring_case(1, 6, 4, {.robots = 8, .tasks = 19, .rate = 20, .window = 0, .zone_size = 32, .seed = 727,
                                              .block_rows = 2, .picks = 5, .ground_only = true}));
 }
 
@@ -472,9 +476,10 @@ TEST(ReservationCompletion, TheLiveChainTakenForBodiesCaseEnds) {
 /// being pushed: each stale push sent the one that had just stepped aside back into the
 /// requester's next cell, every 6 ticks until the horizon, and the loaded robot behind them
 /// never got through (seed 3495, before the use-after-free in Robot::on(Granted) was fixed).
-/// Without it, this seed leaves 2 tasks pending.
+/// Without it, this seed leaves 3 tasks pending (re-seeded after the push rules: at seed 5058
+/// the run ended without it too).
 TEST(ReservationCompletion, TheStalePushCaseEnds) {
-  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 5058}));
+  expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 36496}));
 }
 
 /// Eventual completion, measured on a fixed set of cases. Phase 2 does not guarantee it on
