@@ -1219,21 +1219,25 @@ void Robot::give_up_blocked_job(Context& ctx) {
   abandon_leg(ctx);
 }
 
-void Robot::remember_stuck(CellIndex cell, std::uint64_t tick) {
-  auto known = std::find_if(stuck_cells_.begin(), stuck_cells_.end(), [&](const auto& s) { return s.first == cell; });
-  if (known == stuck_cells_.end()) {
-    if (stuck_cells_.size() >= max_stuck_cells) stuck_cells_.erase(stuck_cells_.begin());
-    stuck_cells_.emplace_back(cell, 0);
-    known = stuck_cells_.end() - 1;
+void Robot::remember(CellMemory& memory, CellIndex cell, std::uint64_t tick) const {
+  auto known = std::find_if(memory.begin(), memory.end(), [&](const auto& s) { return s.first == cell; });
+  if (known == memory.end()) {
+    if (memory.size() >= max_stuck_cells) memory.erase(memory.begin());
+    memory.emplace_back(cell, 0);
+    known = memory.end() - 1;
   }
   known->second = tick + stuck_memory * std::uint64_t{env_.reservation->stuck_ticks};
 }
 
-std::uint64_t Robot::remembers_stuck(CellIndex c) const {
-  for (std::size_t i = 0; i < stuck_cells_.size(); ++i)
-    if (stuck_cells_[i].first == c) return stuck_cells_[i].second;
+std::uint64_t Robot::recall(const CellMemory& memory, CellIndex c) {
+  for (const auto& [cell, until] : memory)
+    if (cell == c) return until;
   return 0;
 }
+
+void Robot::remember_stuck(CellIndex cell, std::uint64_t tick) { remember(stuck_cells_, cell, tick); }
+std::uint64_t Robot::remembers_stuck(CellIndex c) const { return recall(stuck_cells_, c); }
+std::uint64_t Robot::remembers_silent(CellIndex c) const { return recall(silent_cells_, c); }
 
 bool Robot::yielded_to_near(CellIndex exit) {
   const mapping::GridMap& m = env_.world->map();
@@ -1323,7 +1327,7 @@ CellIndex Robot::way_to_room(CellIndex behind, std::uint64_t tick, std::span<con
       const CellIndex c = nb[i];
       if (c == behind || std::any_of(nodes.begin(), nodes.end(), [&](const auto& x) { return x.first == c; })) continue;
       if (std::find(not_room.begin(), not_room.end(), c) != not_room.end()) continue;
-      if (remembers_stuck(c) > tick) continue;  // a body that did not move when pushed
+      if (remembers_silent(c) > tick) continue;  // a body that did not move when pushed
       nodes.emplace_back(c, static_cast<std::uint32_t>(head));
       if (env_.world->occupied(c, class_->aerial)) continue;  // a robot: go on through it
       // Room: walk back to the first step.
@@ -1428,7 +1432,7 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   if (moving && blocked_ && !refuge_in_the_way && path_pos_ + 1 < path_.size()) {
     const CellIndex next = path_[path_pos_ + 1];
     const RobotId ahead = env_.world->occupant(next, class_->aerial);
-    if (ahead != m.from && std::find(m.avoid, way_end, next) != way_end && remembers_stuck(next) <= tick) {
+    if (ahead != m.from && std::find(m.avoid, way_end, next) != way_end && remembers_silent(next) <= tick) {
       if (ahead != no_robot && ahead != id_ && m.hops < max_make_way_hops && tick >= forwarded_tick_ + 2) {
         MakeWay pass = make_way_request(std::max(m.priority, effective_priority(tick)));
         pass.hops = m.hops + 1;
@@ -1485,7 +1489,10 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   // good). Push round it instead, and plan round it (remember_stuck).
   if (relayed_to_ != no_robot && tick >= relayed_tick_ + 2) {
     if (env_.world->occupant(relayed_cell_, class_->aerial) == relayed_to_ && !relay_heard_) {
-      if (++relay_failures_ >= relay_patience) remember_stuck(relayed_cell_, tick);
+      if (++relay_failures_ >= relay_patience) {
+        remember_stuck(relayed_cell_, tick);
+        remember(silent_cells_, relayed_cell_, tick);
+      }
     } else {
       relay_failures_ = 0;
     }
@@ -1499,7 +1506,7 @@ void Robot::on(Context& ctx, const MakeWay& m) {
     n = 1;
   }
   for (std::size_t i = 0; i < n; ++i) {
-    if (nb[i] == m.from_cell || remembers_stuck(nb[i]) > tick) continue;
+    if (nb[i] == m.from_cell || remembers_silent(nb[i]) > tick) continue;
     const RobotId occupant = env_.world->occupant(nb[i], class_->aerial);
     if (occupant == no_robot || occupant == id_ || occupant == m.from) continue;
     MakeWay pass = m;

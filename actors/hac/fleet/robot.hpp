@@ -116,6 +116,9 @@ class Robot {
   bool holds(CellIndex c) const;
   /// A cell where a livelock stopped it, that its plans go round until `tick` (0 if none).
   std::uint64_t remembers_stuck(CellIndex c) const;
+  /// A cell whose robot took relay_patience pushes without moving or answering (a body):
+  /// pushes go round it until `tick` (0 if none).
+  std::uint64_t remembers_silent(CellIndex c) const;
 
  private:
   /// A cell of the path ahead: requested, and perhaps granted.
@@ -206,10 +209,20 @@ class Robot {
   std::uint64_t target_occupied_since_ = 0;
   static constexpr std::uint32_t blocked_windows = 3;
   static constexpr std::int32_t body_sight = 8;
-  /// Cells where a livelock stopped us, and the tick until which plans go round them.
-  std::vector<std::pair<CellIndex, std::uint64_t>> stuck_cells_;
-  /// Plans (and pushes) go round `cell` for the next stuck_memory livelock windows.
+  /// Cells, each with the tick until which it is remembered.
+  using CellMemory = std::vector<std::pair<CellIndex, std::uint64_t>>;
+  /// Remembers `cell` in `memory` for the next stuck_memory livelock windows (at most
+  /// max_stuck_cells cells, the oldest forgotten first); recall gives the tick, 0 if none.
+  void remember(CellMemory& memory, CellIndex cell, std::uint64_t tick) const;
+  static std::uint64_t recall(const CellMemory& memory, CellIndex c);
+  /// Cells where a livelock stopped us (or a body sat): plans go round them. Pushes do not:
+  /// a live robot that once held us up is pushed again. Taking those for bodies too, a robot
+  /// never pushed the idle robot a livelock had blamed, and in a traced one-wide column two
+  /// loaded robots stayed head on until the horizon.
+  CellMemory stuck_cells_;
   void remember_stuck(CellIndex cell, std::uint64_t tick);
+  /// Cells whose robot neither moved nor answered relay_patience pushes: pushes go round them.
+  CellMemory silent_cells_;
   static constexpr std::size_t max_stuck_cells = 8;
   static constexpr std::uint64_t stuck_memory = 10;  ///< in livelock windows (stuck_ticks)
   /// The nearest plain floor cell nobody stands in, searched through occupied cells too (the

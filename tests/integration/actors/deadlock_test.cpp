@@ -199,6 +199,8 @@ TEST(Livelock, ABodyThatNeverMovesIsRememberedAndPlannedRound) {
   for (int k = 0; k < 200 && h.world->livelocks() == 0; ++k) h.run_ticks(1);
   ASSERT_EQ(h.world->livelocks(), 1u);
   EXPECT_EQ(h.robot(0).remembers_stuck(body), h.tick + 10 * h.cfg.reservation.stuck_ticks);
+  // Plans go round it; pushes still would not (a livelock alone does not make a body).
+  EXPECT_EQ(h.robot(0).remembers_silent(body), 0u);
   ASSERT_TRUE(h.run_until_delivered(1, 200));
   EXPECT_EQ(h.world->livelocks(), 1u);
   EXPECT_EQ(h.world->vertex_conflicts(), 0u);
@@ -267,6 +269,7 @@ TEST(MakeWay, APushThatABodyNeverAnswersGoesRoundIt) {
   ASSERT_TRUE(h.run_until_delivered(1, 39));
   EXPECT_EQ(h.world->livelocks(), 0u);
   EXPECT_GT(h.robot(1).remembers_stuck(h.map->index({1, 2})), h.tick);
+  EXPECT_GT(h.robot(1).remembers_silent(h.map->index({1, 2})), h.tick);  // pushes go round it too
   EXPECT_EQ(h.at(2), h.map->index({1, 2}));
   EXPECT_EQ(h.world->vertex_conflicts(), 0u);
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
@@ -291,6 +294,8 @@ TEST(MakeWay, ALiveChainThatCannotMoveYetIsNotTakenForBodies) {
   for (RobotId r = 0; r < 5; ++r) EXPECT_EQ(h.at(r), h.map->index({1, static_cast<std::int32_t>(r)}));
   EXPECT_LE(h.robot(1).remembers_stuck(h.map->index({1, 2})), h.tick);
   EXPECT_LE(h.robot(2).remembers_stuck(h.map->index({1, 3})), h.tick);
+  EXPECT_LE(h.robot(1).remembers_silent(h.map->index({1, 2})), h.tick);
+  EXPECT_LE(h.robot(2).remembers_silent(h.map->index({1, 3})), h.tick);
   EXPECT_EQ(h.world->vertex_conflicts(), 0u);
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }
