@@ -407,8 +407,11 @@ Results expect_every_task_ends(const FleetConfig& cfg) {
 /// that changed small runs was mended (the scenarios the rules were found on came from
 /// before): each is a seed at which the run, with that rule switched off in a temporary
 /// build, leaves tasks pending at the horizon, and with it ends every task. Checked again
-/// after the push rules of the stop that made priority age from a leg's start: the cases
-/// whose run then ended with their rule off were re-seeded the same way (each says so).
+/// after the push rules of the stop that made priority age from a leg's start, and re-seeded
+/// where the run then ended with the rule off too. With that stop's last rule (pushes go
+/// round only robots that did not answer), three cases have no such seed any more in the
+/// ranges scanned (each says so): they stay as completion cases, and their rule is tested by
+/// a scenario of its own.
 
 /// A 3 x 6 warehouse, a one-wide ring of 14 cells round one 1 x 4 shelf, 4 robots, 3 tasks.
 /// The rule: an idle robot pushed onto a station does not park back through the loaded
@@ -427,8 +430,9 @@ TEST(ReservationCompletion, TheOneWideRingCaseEnds) {
 /// tasks. The rule: a robot that yielded plans round the cycle's cells, and if there is no
 /// way round those and the cells its livelock memory holds as well, the cycle's cells come
 /// first (it used to drop both and go back into the cycle: two loaded robots swapped yield
-/// and push every 9 ticks until the horizon). Without it, this seed leaves 2 tasks pending
-/// (re-seeded after the push rules: at seed 7866 the run ended without it too).
+/// and push every 9 ticks until the horizon). Without it, this seed left 2 tasks pending
+/// before the last push rule (re-seeded from 7866 after the first ones); since that rule no
+/// seed of 1 to 60,000 leaves tasks pending without it (one, 19,812, does with it too).
 TEST(ReservationCompletion, TheEighteenCellRingCaseEnds) {
   // The default block height, 2.
   expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 23104}));
@@ -438,9 +442,10 @@ TEST(ReservationCompletion, TheEighteenCellRingCaseEnds) {
 /// aisles, 9 ground robots, 22 tasks. The rule: a robot in a queue passes a push from behind
 /// on to the robot ahead (MakeWay.ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead), not
 /// stepping aside (two robots bound for one pickup took turns at the head of a queue behind
-/// an idle robot, every 8 ticks until the horizon). Without it, this seed leaves 5 tasks
-/// pending (re-seeded after the push rules: at seed 5307 the run ended without it too, and
-/// this is the only seed of 1 to 100,000 at which it does not).
+/// an idle robot, every 8 ticks until the horizon). Without it, this seed left 5 tasks
+/// pending before the last push rule (re-seeded from 5307 after the first ones, the only such
+/// seed of 1 to 100,000); since that rule none of 1 to 100,000 does. The rule's own test:
+/// MakeWay.ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead.
 TEST(ReservationCompletion, TheQueueThatTookTurnsCaseEnds) {
   expect_every_task_ends(ring_case(2, 3, 1, {.robots = 9, .tasks = 22, .rate = 20, .window = 2, .zone_size = 8, .seed = 55530,
                                              .block_rows = 3, .picks = 1, .ground_only = true}));
@@ -463,10 +468,11 @@ TEST(ReservationCompletion, TheHeadOnPushBackCaseEnds) {
 /// (MakeWayHeard), and only a neighbour that neither moves nor answers is taken for a body
 /// and pushed round. A chain of idle robots that cannot move yet (the far end of the chain
 /// waits on a loaded robot coming the other way) used to be taken for bodies after three
-/// pushes, and every push then stopped at the first of them. Without it, this seed leaves 4
-/// tasks pending (re-seeded after the push rules: at seed 2334 the run ended without it too).
+/// pushes, and every push then stopped at the first of them. Without it, this seed leaves 1
+/// task pending (re-seeded after the push rules, from 2334 and then from 727: the run ended
+/// without it too).
 TEST(ReservationCompletion, TheLiveChainTakenForBodiesCaseEnds) {
-  expect_every_task_ends(ring_case(1, 6, 4, {.robots = 8, .tasks = 19, .rate = 20, .window = 0, .zone_size = 32, .seed = 727,
+  expect_every_task_ends(ring_case(1, 6, 4, {.robots = 8, .tasks = 19, .rate = 20, .window = 0, .zone_size = 32, .seed = 1014,
                                              .block_rows = 2, .picks = 5, .ground_only = true}));
 }
 
@@ -476,8 +482,9 @@ TEST(ReservationCompletion, TheLiveChainTakenForBodiesCaseEnds) {
 /// being pushed: each stale push sent the one that had just stepped aside back into the
 /// requester's next cell, every 6 ticks until the horizon, and the loaded robot behind them
 /// never got through (seed 3495, before the use-after-free in Robot::on(Granted) was fixed).
-/// Without it, this seed leaves 3 tasks pending (re-seeded after the push rules: at seed 5058
-/// the run ended without it too).
+/// Without it, this seed left 3 tasks pending before the last push rule (re-seeded from 5058
+/// after the first ones); since that rule no seed of 1 to 60,000 does. The rule's own test:
+/// MakeWay.APushThatFindsItsRobotOffTheWayIsIgnored.
 TEST(ReservationCompletion, TheStalePushCaseEnds) {
   expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 36496}));
 }
