@@ -268,7 +268,7 @@ float Robot::effective_priority(std::uint64_t tick) const {
   // outranks the others, and two robots on their way keep their order until one arrives.
   // Ageing while blocked (reset at every move) swapped that order at every push, and two
   // robots took turns pushing each other back (docs/design/phase2.md).
-  const bool pursuing = goal_ != mapping::invalid_cell && (going(mode_) || (mode_ == Mode::making_way && going(resume_)));
+  const bool pursuing = goal_ != mapping::invalid_cell && going(leg_mode());
   const std::uint64_t aged = pursuing && tick > goal_started_ ? tick - goal_started_ : 0;
   return priority() + 0.02f * static_cast<float>(aged);
 }
@@ -1198,7 +1198,7 @@ void Robot::watch_destination(Context& ctx, std::uint64_t tick) {
 void Robot::on(Context& ctx, const BodyReply& r) {
   // Still on that job (maybe stepping aside on the way), and the failed robot still on its
   // pickup or drop?
-  const Mode leg = mode_ == Mode::making_way ? resume_ : mode_;
+  const Mode leg = leg_mode();
   if (!r.failed || !current_ || current_->info.id != r.task || (leg != Mode::to_pickup && leg != Mode::to_drop) ||
       watched_target_ == mapping::invalid_cell || env_.world->occupant(watched_target_, class_->aerial) != r.robot)
     return;
@@ -1219,7 +1219,7 @@ void Robot::give_up_blocked_job(Context& ctx) {
   abandon_leg(ctx);
 }
 
-void Robot::remember(CellMemory& memory, CellIndex cell, std::uint64_t tick) const {
+void Robot::remember(CellMemory& memory, CellIndex cell, std::uint64_t tick) {
   auto known = std::find_if(memory.begin(), memory.end(), [&](const auto& s) { return s.first == cell; });
   if (known == memory.end()) {
     if (memory.size() >= max_stuck_cells) memory.erase(memory.begin());
@@ -1412,11 +1412,11 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   }
   const std::uint64_t tick = now_tick(ctx);
   const CellIndex* const way_end = m.avoid + std::min<std::uint32_t>(m.avoid_count, 8);  // the requester's way
+  // The first cell of the requester's way that we stand on or hold (holds: our own cell too).
+  const CellIndex* const ours = std::find_if(m.avoid, way_end, [&](CellIndex c) { return holds(c); });
   // Sent before we moved (or re-tried after): we neither stand on nor hold any cell of the
   // requester's way any more. Stepping aside now could only take us back into it.
-  if (m.avoid_count > 0 && !refuge_in_the_way &&
-      std::none_of(m.avoid, way_end, [&](CellIndex c) { return holds(c); }))  // holds: our own cell too
-    return;
+  if (m.avoid_count > 0 && !refuge_in_the_way && ours == way_end) return;
   const bool idle = mode_ == Mode::idle && !current_ && queue_.empty();
   const bool moving = going(mode_);
   // Tell the pusher we are doing our part: stepping aside, passing the push on, or on our
@@ -1463,14 +1463,13 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   } else if (mode_ != Mode::making_way) {
     resume_ = Mode::idle;
   }
-  // Off the requester's path if possible; if not (a corridor), ahead along it, away from
-  // the requester: pushed on until a side opens (as in PIBT). Never back along it towards
-  // the requester: a refuge between it and us would leave us in its way, a cell nearer (in
-  // one corridor an idle robot did that to a loaded one until the horizon).
-  // Before going ahead, a neighbour with room behind it off the way is asked to move (the
-  // push is passed on, and re-tried once it has): ahead along the way may be a dead end, the
-  // requester's goal itself.
-  const CellIndex* const ours = std::find_if(m.avoid, way_end, [&](CellIndex c) { return holds(c); });
+  // Where to: off the requester's path if possible. If not, a neighbour with room behind it
+  // off the path is asked to move (the push is passed on below, and re-tried once it has):
+  // ahead along the path may be a dead end, the requester's goal itself. Failing that (a
+  // corridor), ahead along it, away from the requester, pushed on until a side opens (as in
+  // PIBT); never back towards the requester: a refuge between it and us would leave us in
+  // its way, a cell nearer (in one corridor an idle robot did that to a loaded one until the
+  // horizon).
   const std::span<const CellIndex> behind(m.avoid, ours == way_end ? m.avoid : ours);
   const bool aside = step_aside(ctx, avoid, m.from_cell);
   const CellIndex off_way = !aside && m.retries == 0 ? way_to_room(m.from_cell, tick, avoid) : mapping::invalid_cell;

@@ -105,6 +105,8 @@ class Robot {
   Mode mode() const { return mode_; }
   /// On the way to a pickup, a drop or a charger.
   static constexpr bool going(Mode m) { return m == Mode::to_pickup || m == Mode::to_drop || m == Mode::to_charger; }
+  /// The mode of the leg we are on: the one we resume after making way, while making way.
+  Mode leg_mode() const { return mode_ == Mode::making_way ? resume_ : mode_; }
   std::size_t queued() const { return queue_.size() + (current_ ? 1 : 0); }
   RobotId id() const { return id_; }
   const Driver& driver() const { return *driver_; }
@@ -213,7 +215,7 @@ class Robot {
   using CellMemory = std::vector<std::pair<CellIndex, std::uint64_t>>;
   /// Remembers `cell` in `memory` for the next stuck_memory livelock windows (at most
   /// max_stuck_cells cells, the oldest forgotten first); recall gives the tick, 0 if none.
-  void remember(CellMemory& memory, CellIndex cell, std::uint64_t tick) const;
+  void remember(CellMemory& memory, CellIndex cell, std::uint64_t tick);
   static std::uint64_t recall(const CellMemory& memory, CellIndex c);
   /// Cells where a livelock stopped us (or a body sat): plans go round them. Pushes do not:
   /// a live robot that once held us up is pushed again. Taking those for bodies too, a robot
