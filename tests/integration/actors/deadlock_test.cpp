@@ -368,12 +368,7 @@ TEST(MakeWay, ARobotLongOnItsWayOutranksOneThatHasJustSetOut) {
   ASSERT_GT(h.map->cell(h.at(0)).col, 30);
   ASSERT_LT(h.map->cell(h.at(0)).col, 60);
   h.award(1, {0, 0}, {0, 0}, 0.9f);
-  std::vector<RobotId> order;
-  for (int k = 0; k < 300 && order.size() < 2; ++k) {
-    h.run_ticks(1);
-    for (const Delivered& d : h.delivered)
-      if (std::find(order.begin(), order.end(), d.robot) == order.end()) order.push_back(d.robot);
-  }
+  const std::vector<RobotId> order = h.run_until_robots_delivered(2, 300);
   ASSERT_EQ(order.size(), 2u);
   EXPECT_EQ(order[0], 0u);
   EXPECT_EQ(h.world->vertex_conflicts(), 0u);
@@ -415,13 +410,8 @@ TEST(MakeWay, ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead) {
   h.award(0, {1, 6}, {1, 6}, 0.9f);
   h.award(1, {1, 6}, {1, 6}, 0.2f);
   bool robot1_stepped_aside = false;
-  std::vector<RobotId> order;
-  for (int k = 0; k < 60 && order.size() < 2; ++k) {
-    h.run_ticks(1);
-    robot1_stepped_aside = robot1_stepped_aside || h.at(1) == h.map->index({0, 4});
-    for (const Delivered& d : h.delivered)
-      if (std::find(order.begin(), order.end(), d.robot) == order.end()) order.push_back(d.robot);
-  }
+  const std::vector<RobotId> order = h.run_until_robots_delivered(
+      2, 60, [&] { robot1_stepped_aside = robot1_stepped_aside || h.at(1) == h.map->index({0, 4}); });
   ASSERT_EQ(order.size(), 2u);
   EXPECT_FALSE(robot1_stepped_aside);
   EXPECT_EQ(order[0], 1u);

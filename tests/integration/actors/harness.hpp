@@ -2,6 +2,7 @@
 // A small fleet on a hand-drawn map, driven tick by tick exactly as run_simulation drives a
 // run (virtual time, the World committing and validating every tick), with robots placed
 // and tasks awarded by the test: for scenario tests of Phase 2.
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -114,6 +115,20 @@ class Harness {
   bool run_until_delivered(std::size_t count, std::uint64_t limit) {
     for (std::uint64_t i = 0; i < limit && delivered.size() < count; ++i) run_ticks(1);
     return delivered.size() >= count;
+  }
+
+  /// Runs until `count` robots have delivered (or `limit` ticks), calling `each_tick` after
+  /// every tick; returns the robots in the order of their first delivery.
+  std::vector<RobotId> run_until_robots_delivered(std::size_t count, std::uint64_t limit,
+                                                  const std::function<void()>& each_tick = {}) {
+    std::vector<RobotId> order;
+    for (std::uint64_t i = 0; i < limit && order.size() < count; ++i) {
+      run_ticks(1);
+      if (each_tick) each_tick();
+      for (const Delivered& d : delivered)
+        if (std::find(order.begin(), order.end(), d.robot) == order.end()) order.push_back(d.robot);
+    }
+    return order;
   }
 
   mapping::CellIndex at(RobotId r) const { return world->position(r); }
