@@ -927,11 +927,20 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
   // corridor dance, forever): the one of higher id re-plans first; the other waits until
   // deadlock detection (probe_delay) has had its turn, in case the first found no way round.
   const std::uint64_t reroute_after = id_ < blocker_ ? 2 * std::uint64_t{p.probe_delay} + 2 : 2;
-  if (p.reroute && blocked_ && blocker_ != no_robot && !rerouted_ && waited >= reroute_after &&
-      mode_ != Mode::making_way) {
+  if (rerouted_since_ != goal_since_) {  // a step closer since the last reroute: a fresh allowance
+    rerouted_since_ = goal_since_;
+    reroutes_ = 0;
+  }
+  if (p.reroute && blocked_ && blocker_ != no_robot && !rerouted_ && reroutes_ < max_reroutes &&
+      waited >= reroute_after && mode_ != Mode::making_way) {
     // Congestion: plan again around the robots we sense before anything else; in two-lane
-    // aisles this takes the other lane instead of queueing or forming a cycle.
+    // aisles this takes the other lane instead of queueing or forming a cycle. Once per
+    // wait, and at most max_reroutes times until we come a step closer to the goal: between
+    // two ways both held by robots, each reroute can turn us round (we sense other robots
+    // from each end), every step starts a new wait, and we would turn back and forth
+    // without ever waiting long enough to push.
     rerouted_ = true;
+    ++reroutes_;
     const CellIndex before = path_[path_pos_ + 1];
     const std::uint32_t epoch = block_epoch_;
     const std::uint64_t since = blocked_since_;

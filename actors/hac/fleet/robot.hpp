@@ -299,6 +299,9 @@ class Robot {
   bool probed_ = false;
   bool asked_way_ = false;
   bool rerouted_ = false;
+  std::uint64_t rerouted_since_ = ~std::uint64_t{0};  ///< goal_since_ when reroutes_ was last reset
+  std::uint32_t reroutes_ = 0;                        ///< reroutes since we last came a step closer
+  static constexpr std::uint32_t max_reroutes = 3;
   bool backing_off_ = false;
   double backoff_after_aside_ = 0;   ///< s to back off once a deadlock step-aside is done
   std::uint32_t backoff_epoch_ = 0;

@@ -471,5 +471,34 @@ TEST(Livelock, ADropHeldByARobotHandlingThereIsNotGivenUp) {
   EXPECT_EQ(h.world->vertex_conflicts() + h.world->edge_conflicts(), 0u);
 }
 
+
+// Robot 6, loaded, stands at the right end of the aisle, between two ways to its drop at the
+// left end: over the top, held by robots 2 and 0, and along the bottom, held by robots 5, 4
+// and 3, all idle. From (1, 8) the bottom looked cheaper (the robots it senses cost extra),
+// from (2, 8) the top. With a reroute allowed once per wait, every step began a new wait, so
+// it turned back and forth a cell each way, and rerouted before it had waited long enough to
+// push (it delivered at tick 213, after 67 moves, once livelock handling stepped in). With
+// at most three reroutes until it comes a step closer to the drop, it then waits, pushes,
+// and makes its way along.
+TEST(Reroute, ARobotBetweenTwoBlockedWaysPushesInsteadOfTurningBackAndForth) {
+  Harness h({".........",
+             "D@@@@@@..",
+             "........."},
+            {{0, 7}, {0, 8}, {1, 7}, {2, 0}, {2, 2}, {2, 7}, {1, 8}});
+  h.award(6, {1, 8}, {1, 0}, 0.5f);
+  int moves = 0;
+  mapping::CellIndex last = h.at(6);
+  const std::vector<RobotId> order = h.run_until_robots_delivered(1, 80, [&] {
+    if (h.at(6) != last) {
+      ++moves;
+      last = h.at(6);
+    }
+  });
+  ASSERT_EQ(order.size(), 1u);
+  EXPECT_LE(moves, 20);  // the way is 10 cells
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+}
+
 }  // namespace
 }  // namespace hac::fleet

@@ -411,7 +411,9 @@ Results expect_every_task_ends(const FleetConfig& cfg) {
 /// where the run then ended with the rule off too. With that stop's last rule (pushes go
 /// round only robots that did not answer), three cases have no such seed any more in the
 /// ranges scanned (each says so): they stay as completion cases, and their rule is tested by
-/// a scenario of its own.
+/// a scenario of its own. Not checked again after the reroute allowance (a robot reroutes at
+/// most three times until it comes a step closer): with it, some of these seeds may end with
+/// their rule off too.
 
 /// A 3 x 6 warehouse, a one-wide ring of 14 cells round one 1 x 4 shelf, 4 robots, 3 tasks.
 /// The rule: an idle robot pushed onto a station does not park back through the loaded
