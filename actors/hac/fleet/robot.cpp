@@ -137,7 +137,7 @@ bool Robot::holds_task(TaskId t) const {
 bool Robot::loaded() const {
   if (!current_) return false;
   if (charge_then_drop_) return true;
-  return mode_ == Mode::to_drop || mode_ == Mode::at_drop || (mode_ == Mode::making_way && resume_ == Mode::to_drop);
+  return leg_mode() == Mode::to_drop || mode_ == Mode::at_drop;
 }
 
 void Robot::send_heartbeat(Context& ctx) {
@@ -258,7 +258,7 @@ float Robot::priority() const {
   if (current_) return current_->info.priority;
   // On the way to a charger: as urgent as any task (a robot that runs dry on the way is an
   // obstacle for good), not the lowest, which yields to everyone and backs off longest.
-  if (mode_ == Mode::to_charger || (mode_ == Mode::making_way && resume_ == Mode::to_charger)) return 1.0f;
+  if (leg_mode() == Mode::to_charger) return 1.0f;
   return 0.0f;
 }
 
@@ -502,7 +502,7 @@ void Robot::on(Context& ctx, const Step& s) {
   // On the way to a pickup, every 8 ticks: can we still afford the job? If not (waits and
   // detours cost energy the bid did not foresee), give it back and go charging.
   // Carrying: if the drop and then a charger are out of reach, charge first, load and all.
-  const bool carrying = mode_ == Mode::to_drop || (mode_ == Mode::making_way && resume_ == Mode::to_drop);
+  const bool carrying = leg_mode() == Mode::to_drop;
   if (carrying && current_ && s.tick >= next_energy_check_) {
     next_energy_check_ = s.tick + 8;
     const World& w = *env_.world;
@@ -521,8 +521,7 @@ void Robot::on(Context& ctx, const Step& s) {
       return;
     }
   }
-  const bool before_pickup =
-      mode_ == Mode::to_pickup || (mode_ == Mode::making_way && resume_ == Mode::to_pickup);
+  const bool before_pickup = leg_mode() == Mode::to_pickup;
   const bool check_energy = before_pickup && current_ && s.tick >= next_energy_check_;
   if (check_energy) next_energy_check_ = s.tick + 8;
   if (check_energy && !can_afford(current_->info)) {
