@@ -934,10 +934,18 @@ void ActorSystem::park(Worker& w) {
 }
 
 ActorCell* ActorSystem::steal_or_local(Worker& w) {
+  const auto start = std::chrono::steady_clock::now();
   for (int round = 0; round < 64; ++round) {
     if (ActorCell* c = w.ring.pop()) return c;
     if (ActorCell* c = steal(w)) return c;
-    if (round > 8) std::this_thread::yield();
+    if (round > 8) {
+      std::this_thread::yield();
+      // On a loaded machine a yield can hand the core over for a whole time slice: 55 of
+      // them kept an idle worker searching for a second or more. Past 100 us, park instead
+      // (a stress test of 2,000 idle transitions took 1.9 s alone and over 120 s beside two
+      // busy processes).
+      if (std::chrono::steady_clock::now() - start > std::chrono::microseconds(100)) break;
+    }
   }
   return nullptr;
 }
