@@ -940,10 +940,10 @@ ActorCell* ActorSystem::steal_or_local(Worker& w) {
     if (ActorCell* c = steal(w)) return c;
     if (round > 8) {
       std::this_thread::yield();
-      // On a loaded machine a yield can hand the core over for a whole time slice: 55 of
-      // them kept an idle worker searching for a second or more. Past 100 us, park instead
-      // (a stress test of 2,000 idle transitions took 1.9 s alone and over 120 s beside two
-      // busy processes).
+      // On a loaded machine a yield can hand the core over for a whole time slice, and 55 of
+      // them kept an idle worker searching for tens of milliseconds. Past 100 us, park
+      // instead (a stress test of 2,000 idle transitions took 1.9 s alone and over 120 s
+      // beside two busy processes).
       if (std::chrono::steady_clock::now() - start > std::chrono::microseconds(100)) break;
     }
   }
