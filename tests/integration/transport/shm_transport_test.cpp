@@ -322,11 +322,16 @@ TEST_F(ShmTransportTest, MalformedChunksAreRejectedAndCountedWhileGoodTrafficFlo
 }
 
 TEST_F(ShmTransportTest, KilledPeerNeitherCrashesNorHangsTheSurvivor) {
-  // The peer streams to us while we flood it: it dies while both directions are busy.
+  // The peer streams to us while we flood it; it is killed while we still flood it. It is
+  // not killed while it publishes: a process killed inside publish() can die holding its
+  // publisher's lock in shared memory, and RouDi, cleaning up, then waits for that lock
+  // forever (iceoryx 2.0 issue 1711: seen here in 1 of 10 kills of a streaming peer, after
+  // which every later test that needs RouDi failed). So its stream ends first.
   Tally tally;
-  tally.expected = ~std::uint64_t{0};  // never reached
+  tally.expected = 200'000;
+  auto streamed = tally.done.get_future();
   const ActorRef checker = sys_->spawn<Checker>(&tally);
-  sys_->send(service_, StreamTo{checker, 2, 0, 50'000'000});
+  sys_->send(service_, StreamTo{checker, 1, 0, tally.expected});
   std::atomic<bool> stop{false};
   std::atomic<std::uint64_t> sent{0};
   // Floods the peer from a thread that is no worker; sends block while the peer's inbox is
@@ -338,9 +343,14 @@ TEST_F(ShmTransportTest, KilledPeerNeitherCrashesNorHangsTheSurvivor) {
       sent.fetch_add(1, std::memory_order_relaxed);
     }
   });
-  std::this_thread::sleep_for(300ms);
-  for (int i = 0; i < 2000 && tally.received.load() == 0; ++i) std::this_thread::sleep_for(5ms);  // slow builds
-  ASSERT_GT(tally.received.load(), 0u) << "the peer's stream did not start";
+  if (streamed.wait_for(120s) != std::future_status::ready) {
+    stop.store(true, std::memory_order_release);
+    flood.join();
+    FAIL() << "the peer's stream did not arrive: " << tally.received.load() << " of " << tally.expected;
+  }
+  EXPECT_EQ(tally.out_of_order.load(), 0u);
+  // The last chunk is in our queue before the peer's publish() returns: give it time to.
+  std::this_thread::sleep_for(200ms);
   // Stopped, the peer stops draining: its queue fills and our publisher waits.
   ASSERT_EQ(::kill(peer_->pid(), SIGSTOP), 0);
   std::this_thread::sleep_for(500ms);
@@ -378,8 +388,9 @@ TEST_F(ShmTransportTest, KilledPeerNeitherCrashesNorHangsTheSurvivor) {
   shm_->close();
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
   EXPECT_GT(shm_->stats().send_refused, 0u);
-  // What arrived from the dead peer before it died arrived in order, and nothing was malformed.
+  // The peer's stream arrived whole and in order, and nothing was malformed.
   EXPECT_TRUE(sys_->await_idle(10s));  // the checker is done before `tally` goes away
+  EXPECT_EQ(tally.received.load(), tally.expected);
   EXPECT_EQ(tally.out_of_order.load(), 0u);
   EXPECT_EQ(shm_->stats().chunks_rejected, 0u);
   peer_.reset();  // already reaped
