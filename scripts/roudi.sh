@@ -3,7 +3,8 @@
 #
 #   scripts/roudi.sh start  <state-dir>   start RouDi with transport/roudi.toml, unless one runs
 #   scripts/roudi.sh stop   <state-dir>   stop it, but only if `start` with this dir started it
-#   scripts/roudi.sh status <state-dir>   exit 0 if a RouDi runs (says who started it), else 3
+#   scripts/roudi.sh status <state-dir>   exit 0 if a RouDi runs (says who started it), 4 if it
+#                                          runs but is deadlocked, else 3
 #
 # Only one RouDi may run on a machine (a second one aborts: fixed lock and socket names), and
 # other people's tests may be using one, so `start` reuses a running RouDi and `stop` leaves
@@ -66,6 +67,40 @@ owned_pid() {
   echo "$pid"
 }
 
+# The context switches of RouDi's thread "Mon+Discover" (it wakes every 100 ms), or nothing.
+monitor_switches() {
+  local t
+  for t in /proc/"$1"/task/*; do
+    if [ "$(cat "$t/comm" 2>/dev/null)" = "Mon+Discover" ]; then
+      awk '/^(non)?voluntary_ctxt_switches:/ {s += $2} END {print s}' "$t/status" 2>/dev/null
+      return 0
+    fi
+  done
+}
+
+# True if RouDi (pid $1) is deadlocked: its monitoring thread has not run for 1 s. iceoryx 2.0
+# ends up so when a process is killed inside publish() (iceoryx issue 1711); it then answers
+# nobody and ignores SIGTERM. See docs/design/transport.md.
+deadlocked() {
+  local first now _
+  first=$(monitor_switches "$1")
+  [ -n "$first" ] || return 1
+  for _ in $(seq 1 20); do
+    sleep 0.05
+    now=$(monitor_switches "$1")
+    [ "$now" = "$first" ] || return 1
+  done
+  return 0
+}
+
+# Dies if RouDi (pid $1) is deadlocked, saying how to restart it.
+refuse_deadlocked() {
+  if deadlocked "$1"; then
+    die "RouDi (pid $1) runs but is deadlocked (iceoryx issue 1711, after a process was killed" \
+        "inside publish()): nothing can register with it. $2"
+  fi
+}
+
 shm_free_mb() { df -Pm /dev/shm | awk 'NR==2 {print $4}'; }
 
 start() {
@@ -74,6 +109,7 @@ start() {
   flock -w 60 9 || die "could not take $start_lock within 60 s"
   local pid
   if pid=$(owned_pid); then
+    refuse_deadlocked "$pid" "Restart it: $0 stop $state; $0 start $state"
     say "RouDi already running (pid $pid, started by this state dir)"
     return 0
   fi
@@ -89,7 +125,9 @@ start() {
       say "RouDi already running (pid $guard_pid, started by a RoudiGuard); adopted by this state dir"
       return 0
     fi
-    say "RouDi already running (pid $(live_roudi_pids | head -n1), not started here); reusing it"
+    pid=$(live_roudi_pids | head -n1)
+    [ -z "$pid" ] || refuse_deadlocked "$pid" "It was not started here: kill -9 $pid, then $0 start $state"
+    say "RouDi already running (pid ${pid:-unknown}, not started here); reusing it"
     return 0
   fi
   [ -x "$roudi_bin" ] || die "no RouDi binary at '$roudi_bin' (apt-get install iceoryx)"
@@ -157,11 +195,14 @@ stop() {
 status() {
   local pid
   if pid=$(owned_pid); then
+    deadlocked "$pid" && { say "running but deadlocked (pid $pid, started by '$state')"; return 4; }
     say "running (pid $pid, started by '$state')"
     return 0
   fi
   if roudi_running; then
-    say "running (pid $(live_roudi_pids | head -n1), not started by '$state')"
+    pid=$(live_roudi_pids | head -n1)
+    [ -n "$pid" ] && deadlocked "$pid" && { say "running but deadlocked (pid $pid, not started by '$state')"; return 4; }
+    say "running (pid ${pid:-unknown}, not started by '$state')"
     return 0
   fi
   say "not running"

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -121,6 +122,40 @@ bool is_roudi_process(pid_t pid) {
   return paren == std::string::npos || paren + 2 >= stat.size() || stat[paren + 2] != 'Z';
 }
 
+/// The pid of a live iox-roudi process visible here, or 0.
+pid_t find_roudi_pid() {
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
+    const auto pid = static_cast<pid_t>(std::stol(name));
+    if (is_roudi_process(pid)) return pid;
+  }
+  return 0;
+}
+
+/// Context switches of both kinds so far of `pid`'s thread named `name`, or -1 if none.
+long long thread_switches(pid_t pid, const std::string& name) {
+  std::error_code ec;
+  const std::string tasks = "/proc/" + std::to_string(pid) + "/task";
+  for (const auto& entry : std::filesystem::directory_iterator(tasks, ec)) {
+    std::string comm = read_file(entry.path().string() + "/comm");
+    while (!comm.empty() && comm.back() == '\n') comm.pop_back();
+    if (comm != name) continue;
+    std::ifstream status(entry.path().string() + "/status");
+    long long sum = 0;
+    int found = 0;
+    for (std::string line; std::getline(status, line);) {
+      if (line.rfind("voluntary_ctxt_switches:", 0) == 0 || line.rfind("nonvoluntary_ctxt_switches:", 0) == 0) {
+        sum += std::atoll(line.c_str() + line.find(':') + 1);
+        ++found;
+      }
+    }
+    return found == 2 ? sum : -1;
+  }
+  return -1;
+}
+
 pid_t read_owner_record() {
   const std::string s = read_file(owner_record_path);
   char* end = nullptr;
@@ -199,6 +234,32 @@ void at_exit_after_iceoryx() {
 }  // namespace
 
 bool RoudiGuard::running() { return socket_answers() || roudi_lock_held(); }
+
+bool detail::thread_stalled(pid_t pid, const std::string& name, std::chrono::milliseconds window) {
+  const long long first = thread_switches(pid, name);
+  if (first < 0) return false;
+  const auto deadline = std::chrono::steady_clock::now() + window;
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(10ms);
+    const long long now = thread_switches(pid, name);
+    if (now != first) return false;  // it ran (or is gone)
+  }
+  return true;
+}
+
+std::expected<void, TransportError> RoudiGuard::check_responsive(std::chrono::milliseconds window) {
+  const pid_t pid = find_roudi_pid();
+  if (pid == 0 || !detail::thread_stalled(pid, "Mon+Discover", window)) return {};
+  const std::string p = std::to_string(pid);
+  return std::unexpected(TransportError{
+      TransportErrc::roudi_unresponsive,
+      "RouDi (pid " + p + ") is deadlocked: its monitoring thread has not run for " +
+          std::to_string(window.count()) +
+          " ms, so it would never answer this process (iceoryx 2.0 ends up so when a process "
+          "is killed inside publish(), iceoryx issue 1711). Restart it: `scripts/roudi.sh "
+          "stop <state-dir>` then `start` (or `kill -9 " + p + "`; a deadlocked RouDi ignores "
+          "SIGTERM)"});
+}
 
 std::expected<void, TransportError> RoudiGuard::check_shm_space(std::uint64_t min_free_bytes,
                                                                 const std::string& dir) {
@@ -358,6 +419,7 @@ std::expected<void, TransportError> ensure_iceoryx_runtime() {
         "no RouDi runs: start one with `scripts/roudi.sh start <state-dir>` or hold a "
         "hac::transport::RoudiGuard"});
   }
+  if (auto ok = RoudiGuard::check_responsive(); !ok) return ok;
   runtime_users_fd = open_lock_file(users_lock_path);
   if (runtime_users_fd < 0 || ::flock(runtime_users_fd, LOCK_SH) != 0)
     return std::unexpected(sys_error(std::string("cannot lock ") + users_lock_path));

@@ -58,6 +58,14 @@ class RoudiGuard {
   /// Thread-safe.
   static bool running();
 
+  /// Fails with roudi_unresponsive if the running RouDi is deadlocked: its monitoring thread
+  /// ("Mon+Discover", which wakes every 100 ms) has not run for `window`. iceoryx 2.0 ends up
+  /// so when a process is killed inside publish() (iceoryx issue 1711), and then never
+  /// answers a registration. Succeeds, without waiting, if no RouDi or no such thread is
+  /// visible (another pid namespace). Waits until the thread runs: at most 100 ms when healthy. Thread-safe.
+  static std::expected<void, TransportError> check_responsive(
+      std::chrono::milliseconds window = std::chrono::milliseconds{1000});
+
   /// Succeeds if `dir` (a tmpfs such as /dev/shm) has at least `min_free_bytes` free, else
   /// shm_too_small with the sizes and how to enlarge it. Thread-safe.
   static std::expected<void, TransportError> check_shm_space(std::uint64_t min_free_bytes,
@@ -90,9 +98,16 @@ class RoudiGuard {
 /// Registers this process with the running RouDi, once (later calls return at once), under
 /// the name "hacfrl_<pid>", and counts it as a RouDi user until it exits. Everything in
 /// this process that uses iceoryx (ShmTransport, raw publishers in tests and benchmarks)
-/// calls this first. Errors: roudi_not_running (iceoryx itself would wait 60 s and then
-/// terminate the process), wrong_process (called in a fork() child of a registered
-/// process: exec a program instead). Thread-safe.
+/// calls this first. Errors: roudi_not_running and roudi_unresponsive (for both, iceoryx
+/// itself would wait 60 s and then terminate the process), wrong_process (called in a
+/// fork() child of a registered process: exec a program instead). Thread-safe.
 std::expected<void, TransportError> ensure_iceoryx_runtime();
+
+namespace detail {
+/// True if process `pid` has a thread named `name` (its /proc comm) that was not scheduled
+/// once (no context switch of either kind) in `window`; false as soon as it is, or if there
+/// is no such thread. Linux only. For check_responsive() and its tests.
+bool thread_stalled(pid_t pid, const std::string& name, std::chrono::milliseconds window);
+}  // namespace detail
 
 }  // namespace hac::transport

@@ -13,6 +13,7 @@ namespace hac::transport {
 enum class TransportErrc : std::uint8_t {
   roudi_not_running,   ///< no iceoryx RouDi daemon runs (start one: scripts/roudi.sh)
   roudi_start_failed,  ///< iox-roudi could not be started or did not become ready in time
+  roudi_unresponsive,  ///< RouDi runs but is deadlocked (restart it: scripts/roudi.sh)
   shm_too_small,       ///< /dev/shm has too little free space for RouDi's segments
   bad_option,          ///< an option is out of range (the message names it)
   invalid_node,        ///< a node id is 0, above max_node_id, or this node itself
@@ -30,6 +31,8 @@ constexpr std::string_view to_string(TransportErrc e) {
       return "roudi_not_running";
     case TransportErrc::roudi_start_failed:
       return "roudi_start_failed";
+    case TransportErrc::roudi_unresponsive:
+      return "roudi_unresponsive";
     case TransportErrc::shm_too_small:
       return "shm_too_small";
     case TransportErrc::bad_option:
