@@ -26,6 +26,7 @@
 #include <string_view>
 #include <utility>
 #include <vector>
+#include "cli_checks.hpp"
 
 namespace hacfrl_app {
 namespace {
@@ -1003,7 +1004,9 @@ void add_experiment_options(CLI::App& sub, ExperimentOptions& o) {
   o.steps_opt = sub.add_option("--steps", o.steps,
                                "lorr: ticks (steps of unit speed) to run. Default: 5000 (200 "
                                "with --quick)")
-                    ->type_name("N");
+                    ->type_name("N")
+                    ->check(hacfrl_app::unsigned_number())
+                    ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1'000'000'000}));
 }
 
 int run_experiment(const ExperimentOptions& o) {

@@ -4,6 +4,7 @@
 // Exit codes: 0 success, 1 runtime failure, 2 bad input (an option, the configuration file, a
 // map or instance file, an output path).
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <hac/fleet/config_io.hpp>
@@ -22,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_checks.hpp"
 #include "demo.hpp"
 #include "experiment.hpp"
 #include "procs.hpp"
@@ -35,6 +37,10 @@ using hac::fleet::FleetConfig;
 constexpr int exit_ok = 0;
 constexpr int exit_runtime = 1;
 constexpr int exit_input = 2;
+/// Processes of one split run: each has one iceoryx publisher per other process, and iceoryx
+/// 2.0 holds 512 per machine (about 506 usable; more aborts the process). 20 use 380 and
+/// leave room for telemetry and other programs on the same RouDi.
+constexpr std::uint32_t max_members = 20;
 
 /// `hacfrl: message` on stderr.
 void complain(const std::string& message) {
@@ -209,7 +215,7 @@ void add_run_options(CLI::App& run, RunOptions& o) {
                  "or starts one): zones in blocks, the task source in the first. The results are "
                  "identical to one process. Default: 1")
       ->type_name("N")
-      ->check(CLI::Range(1u, 64u));
+      ->check(CLI::Range(1u, max_members));
   run.add_option("--embed", o.embed,
                  "robot R runs in a separate process that joins the run over shared memory "
                  "(examples/embedded_robot, started by you with the command hacfrl prints); the "
@@ -383,12 +389,26 @@ int run_fleet(const RunOptions& o) {
     complain("--member is set by `hacfrl run --procs N` for the processes it starts");
     return exit_input;
   }
+  for (std::size_t i = 0; i < o.embed.size(); ++i) {
+    if (o.embed[i] >= cfg->robots) {
+      complain("--embed " + std::to_string(o.embed[i]) + ": the fleet has robots 0 to " +
+               std::to_string(cfg->robots - 1));
+      return exit_input;
+    }
+    if (std::find(o.embed.begin(), o.embed.begin() + static_cast<std::ptrdiff_t>(i), o.embed[i]) !=
+        o.embed.begin() + static_cast<std::ptrdiff_t>(i)) {
+      complain("--embed " + std::to_string(o.embed[i]) + ": given twice");
+      return exit_input;
+    }
+  }
   if (!o.embed.empty() && o.group.empty()) {
     complain("--embed: name the group with --group NAME, so that the embedded robot can join it");
     return exit_input;
   }
-  if (members_total > 64) {
-    complain("--procs and --embed: at most 64 processes in all");
+  if (members_total > max_members) {
+    complain("--procs and --embed: at most " + std::to_string(max_members) +
+             " processes in all (iceoryx 2.0 holds 512 publishers per machine, and each process "
+             "has one per other process)");
     return exit_input;
   }
   if (members_total > 1 && !cfg->trace.empty()) {
@@ -590,7 +610,7 @@ int hacfrl_main(int argc, char** argv) {
   demo->add_option("--threads", workers, "worker threads")
       ->check(CLI::Range(1u, 64u))
       ->capture_default_str();
-  demo->add_option("--seed", seed, "random seed")->capture_default_str();
+  demo->add_option("--seed", seed, "random seed")->capture_default_str()->check(hacfrl_app::unsigned_number());
 
   try {
     app.parse(argc, argv);

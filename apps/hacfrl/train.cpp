@@ -14,6 +14,7 @@
 #include <hac/fleet/training.hpp>
 #include <hac/learning/learning_curve.hpp>
 #include <hac/learning/policy_file.hpp>
+#include "cli_checks.hpp"
 
 namespace hacfrl_app {
 namespace {
@@ -60,7 +61,8 @@ void add_train_options(CLI::App& sub, TrainOptions& o) {
   sub.add_option("--reward", o.reward, "Eq. 7 weights alpha,beta,gamma of time, energy and deadlocks (default 0.5,0.3,0.2)")
       ->type_name("A,B,G");
   sub.add_option("--seed", o.seed, "seed of the initialisation, the search and the exploration")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(hacfrl_app::unsigned_number());
   sub.add_option("--robots", o.robots, "robots per training episode (default 60)")->check(CLI::Range(1, 100000));
   sub.add_option("--tasks", o.tasks, "tasks per training episode (default 360)")->check(CLI::Range(1, 10000000));
   sub.add_option("--mba-population", o.mba_population, "MBA: candidates per explosion K (default 12)")
@@ -101,6 +103,16 @@ int run_train(const TrainOptions& o) {
       complain(ok.error());
       return exit_input;
     }
+  const std::pair<const char*, std::filesystem::path> outputs[] = {
+      {"--out", out}, {"--curve", curve}, {"the plot beside --curve", png}, {"--log", log_path},
+      {"the MBA weights beside --out", mba_out}, {"the MBA+PPO weights beside --out", both_out}};
+  for (std::size_t i = 0; i < std::size(outputs); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (hac::fleet::same_file(outputs[i].second, outputs[j].second)) {
+        complain(std::string(outputs[i].first) + ": " + outputs[i].second.string() + " is also where " +
+                 outputs[j].first + " is written");
+        return exit_input;
+      }
 
   hac::fleet::TrainConfig tc;
   if (!o.config.empty()) {

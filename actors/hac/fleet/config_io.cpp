@@ -198,6 +198,10 @@ constexpr Range open_unit{0, 1, true, true};       ///< (0, 1)
 constexpr Range unit_fraction{0, 1, false, true};  ///< [0, 1)
 constexpr Range robot_count{1, static_cast<double>(mapping::max_map_cells), false, false};
 constexpr Range thread_count{0, 1024, false, false};
+/// Simulated seconds: at most about 31 years (virtual time counts nanoseconds in 63 bits).
+constexpr Range sim_seconds{0, 1e9, false, false};
+/// Tasks are made before the run (about 100 bytes each): 10 million is about 1 GB.
+constexpr Range task_count{1, 1e7, false, false};
 
 // ---------------------------------------------------------------------------------------------
 // The schema: one function per struct names its keys, in file order, with a comment each.
@@ -248,7 +252,7 @@ void fields(V& v, C& c) {
 
 template <class V, Is<TaskParams> T>
 void fields(V& v, T& t) {
-  v.leaf("count", t.count, "tasks to create (Poisson) or to take from the task file", at_least_one);
+  v.leaf("count", t.count, "tasks to create (Poisson) or to take from the task file", task_count);
   v.leaf("rate", t.rate, "arrivals per second (Poisson)", positive);
   v.leaf("payload_min", t.payload_min, "kg", non_negative);
   v.leaf("payload_max", t.payload_max, "kg (>= payload_min)", non_negative);
@@ -341,8 +345,9 @@ void fields(V& v, S& s) {
   v.leaf("seed", s.seed, "random seed");
   v.leaf("threads", s.threads, "worker threads; 0 = one per hardware thread", thread_count);
   v.leaf("duration", s.duration, "s of simulated time; 0 = until every task has ended",
-         non_negative);
-  v.leaf("max_duration", s.max_duration, "s, hard horizon when duration is 0", positive);
+         sim_seconds);
+  v.leaf("max_duration", s.max_duration, "s, hard horizon when duration is 0",
+         Range{0, sim_seconds.hi, true, false});
   v.leaf("battery_low", s.battery_low, "battery fraction below which a robot goes to charge",
          unit_fraction);
   v.leaf("dispatch_period", s.dispatch_period, "s between rounds of greedy / optimal", positive);
@@ -843,6 +848,29 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
   if (!(share_sum > 0))
     return std::unexpected(
         invalid("robot_classes", "the shares sum to 0; give at least one class a positive share"));
+  // A tick is the time the fastest class takes for a cell; slower classes move every n ticks.
+  double fastest = 0, slowest = inf;
+  std::size_t slowest_index = 0;
+  for (std::size_t i = 0; i < c.classes.size(); ++i) {
+    fastest = std::max(fastest, c.classes[i].speed);
+    if (c.classes[i].speed < slowest) slowest = c.classes[i].speed, slowest_index = i;
+  }
+  if (fastest / slowest > 1000)
+    return std::unexpected(invalid(
+        element_path("robot_classes", slowest_index) + ".speed",
+        number_text(slowest) + " cells/s is more than 1000 times slower than the fastest class (" +
+            number_text(fastest) + "), which sets the tick"));
+  const double horizon = c.sim.duration > 0 ? c.sim.duration : c.sim.max_duration;
+  const std::string horizon_field = c.sim.duration > 0 ? "sim.duration" : "sim.max_duration";
+  if (horizon * fastest > 1e9)
+    return std::unexpected(invalid(
+        horizon_field, number_text(horizon) + " s is " + number_text(horizon * fastest) +
+                           " ticks of " + number_text(1 / fastest) +
+                           " s (the fastest class's time per cell); at most 1e9 ticks"));
+  if (horizon * fastest < 1)
+    return std::unexpected(invalid(
+        horizon_field, number_text(horizon) + " s is shorter than one tick (" +
+                           number_text(1 / fastest) + " s, the fastest class's time per cell)"));
 
   // Tasks.
   const TaskParams& t = c.tasks;
@@ -910,7 +938,7 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
   if (!c.series.empty()) outputs.emplace_back("series", c.series);
   for (std::size_t i = 0; i < outputs.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
-      if (outputs[i].first != outputs[j].first && outputs[i].second == outputs[j].second)
+      if (outputs[i].first != outputs[j].first && same_file(outputs[i].second, outputs[j].second))
         return std::unexpected(invalid(
             outputs[i].first,
             quote(outputs[i].second) + " is also where " + outputs[j].first + " is written"));
@@ -1101,8 +1129,11 @@ std::expected<void, ConfigError> apply_config_override(FleetConfig& cfg,
       std::size_t index = 0;
       const char* first = rest.data() + 1;
       const char* last = rest.data() + rest.size() - 1;
+      std::from_chars_result parsed{};
       const bool indexed = rest.size() >= 3 && rest.front() == '[' && rest.back() == ']' &&
-                           std::from_chars(first, last, index).ptr == last;
+                           (parsed = std::from_chars(first, last, index)).ptr == last;
+      if (indexed && parsed.ec == std::errc::result_out_of_range)
+        return fail(head, "there are " + std::to_string(cfg.classes.size()) + " robot classes");
       if (!indexed || segments.size() < 2)
         return fail(key, "set a class's key as robot_classes[i].key, e.g. robot_classes[0].speed");
       if (index >= cfg.classes.size())

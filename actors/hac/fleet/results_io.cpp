@@ -533,6 +533,15 @@ std::filesystem::path beside(const std::filesystem::path& file, std::string_view
 
 std::filesystem::path wall_stats_path(const std::filesystem::path& output) { return beside(output, ".wall.json"); }
 
+bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
+  auto canonical = [](const std::filesystem::path& p) {
+    std::error_code ec;
+    auto c = std::filesystem::weakly_canonical(std::filesystem::absolute(p, ec), ec);
+    return ec ? p.lexically_normal() : c;
+  };
+  return canonical(a) == canonical(b);
+}
+
 std::expected<void, std::string> check_writable(const std::filesystem::path& file) {
   if (file.empty()) return std::unexpected("no file name given");
   const std::string name = file.string();
@@ -547,9 +556,16 @@ std::expected<void, std::string> check_writable(const std::filesystem::path& fil
                            " does not exist");
   if (!std::filesystem::is_directory(st))
     return std::unexpected("cannot write " + name + ": " + dir.string() + " is not a directory");
-  if (::access(dir.c_str(), W_OK | X_OK) != 0)
-    return std::unexpected("cannot write " + name + ": directory " + dir.string() +
-                           " is not writable (" + system_error_text(errno) + ")");
+  // Creating a file is the test: access() says yes to root on a read-only mount or on /sys.
+  const std::filesystem::path probe = dir / (".hacfrl-probe." + std::to_string(::getpid()));
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd < 0 && errno != EEXIST)
+    return std::unexpected("cannot write " + name + ": cannot create a file in " + dir.string() +
+                           " (" + system_error_text(errno) + ")");
+  if (fd >= 0) {
+    ::close(fd);
+    ::unlink(probe.c_str());
+  }
   return {};
 }
 

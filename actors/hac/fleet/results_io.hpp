@@ -55,8 +55,11 @@ std::filesystem::path beside(const std::filesystem::path& file, std::string_view
 /// ("out/run.json" -> "out/run.wall.json").
 std::filesystem::path wall_stats_path(const std::filesystem::path& output);
 
-/// Checks that `file` could be written: its directory exists, is a directory and is writable,
-/// and `file` is not a directory. The error names the path and the reason.
+/// True if `a` and `b` name one file: "./x" and "x", or a symbolic link and its target.
+bool same_file(const std::filesystem::path& a, const std::filesystem::path& b);
+
+/// Checks that `file` could be written: its directory exists, is a directory and a file can
+/// be created in it, and `file` is not a directory. The error names the path and the reason.
 std::expected<void, std::string> check_writable(const std::filesystem::path& file);
 
 /// Writes `content` to a temporary file beside `file`, then renames it over `file`, so

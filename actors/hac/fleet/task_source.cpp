@@ -147,6 +147,9 @@ void TaskSource::on(Context& ctx, const TaskDone& d) {
 
 void TaskSource::schedule_next(Context& ctx) {
   if (next_ >= tasks_.size()) return;  // all spawned; it stays to answer monitors (HeldBy)
+  // Beyond any horizon (sim.duration is at most 1e9 s), and beyond what nanoseconds in 63
+  // bits can hold: a very low rate's arrivals never come.
+  if (!(tasks_[next_].created < 4e9)) return;
   const auto at = std::chrono::nanoseconds(static_cast<std::int64_t>(std::llround(tasks_[next_].created * 1e9)));
   ctx.schedule(std::max(at - ctx.now(), std::chrono::nanoseconds(1)), NextArrival{});
 }

@@ -232,6 +232,9 @@ std::expected<void, PolicyFileError> save_policy(const BidPolicy& policy,
 
 std::expected<BidPolicy, PolicyFileError> load_policy(const std::filesystem::path& path) {
   const std::string name = path.string();
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
+    return std::unexpected(file_error(ErrorCode::io_error, name, "is not a regular file"));
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     return std::unexpected(file_error(ErrorCode::io_error, name,

@@ -168,6 +168,21 @@ class ListFile {
     return *line;
   }
 
+  /// After the entries that were read: skips the rest of the `total` the count line gave
+  /// (an agents file may list more agents than the team), then fails if any entry follows.
+  std::expected<void, LoadError> end(std::size_t read, std::size_t total) {
+    std::optional<std::string_view> line;
+    for (std::size_t i = read; i < total; ++i)
+      while ((line = reader_.next()) && is_comment(*line)) {
+      }
+    while ((line = reader_.next()))
+      if (!is_comment(*line) && !is_blank(*line))
+        return fail(LoadErrc::bad_value, reader_.line(), "count",
+                    "an entry beyond the " + std::to_string(total) + " the count on line " +
+                        std::to_string(count_line_) + " gives: " + quote(*line));
+    return {};
+  }
+
   /// Parses one location: in range and passable.
   template <typename Field>
   std::expected<CellIndex, LoadError> location(std::string_view token, Field&& field) {
@@ -241,6 +256,7 @@ std::expected<std::vector<CellIndex>, LoadError> read_agents(const TextFile& fil
     agent_at[*cell] = static_cast<std::int32_t>(a);
     starts.push_back(*cell);
   }
+  if (auto ok = list.end(team, *count); !ok) return std::unexpected(ok.error());
   return starts;
 }
 
@@ -275,6 +291,7 @@ std::expected<std::vector<std::vector<CellIndex>>, LoadError> read_tasks(const T
     }
     tasks.push_back(std::move(errands));
   }
+  if (auto ok = list.end(*count, *count); !ok) return std::unexpected(ok.error());
   return tasks;
 }
 
