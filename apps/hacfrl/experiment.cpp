@@ -457,7 +457,13 @@ int run_density(const ExperimentOptions& o, FleetConfig base, const std::string&
   std::vector<Plan> plans;
   for (double p : points) {
     const auto robots = static_cast<std::size_t>(std::llround(p * free / zone_free));
-    if (robots < 1 || robots > info->free_cells) {
+    if (robots < 1) {
+      complain("--points " + short_number(p) + ": less than one robot on the " +
+               std::to_string(info->free_cells) + " free cells of " + info->name + " (a zone is " +
+               fixed(zone, 0) + "^2 cells, " + fixed(zone_free, 1) + " of them free on average)");
+      return exit_input;
+    }
+    if (robots > info->free_cells) {
       complain("--points " + short_number(p) + ": " + std::to_string(robots) +
                " robots do not fit on the " + std::to_string(info->free_cells) + " free cells of " +
                info->name + " (a zone is " + fixed(zone, 0) + "^2 cells, " + fixed(zone_free, 1) +
@@ -948,7 +954,8 @@ int run_policy(const ExperimentOptions& o, const FleetConfig& base, const std::s
 void add_experiment_options(CLI::App& sub, ExperimentOptions& o) {
   sub.add_option("--kind", o.kind,
                  "density (robots per zone sweep, three variants) | lorr (League of Robot "
-                 "Runners 2023 lifelong throughput)")
+                 "Runners 2023 lifelong throughput) | faults (Phase 3 sweeps of crashes, loss "
+                 "and latency) | policy (a learned bid adjustment against phi = 0)")
       ->type_name("KIND")
       ->capture_default_str();
   sub.add_option("--out", o.out, "CSV file to write. Default: experiment-<kind>.csv")

@@ -335,7 +335,8 @@ void fields(V& v, N& n) {
          non_negative);
   v.leaf("timeout_factor", n.timeout_factor, "T_out = timeout_factor * latency_max + timeout_extra", positive);
   v.leaf("timeout_extra", n.timeout_extra, "s, the constant part of T_out", non_negative);
-  v.leaf("partition_zone", n.partition_zone, "a zone cut off from the rest for a while; -1 = none");
+  v.leaf("partition_zone", n.partition_zone, "a zone cut off from the rest for a while; -1 = none",
+         Range{-1, inf, false, false});
   v.leaf("partition_start", n.partition_start, "s, when the partition starts", non_negative);
   v.leaf("partition_duration", n.partition_duration, "s, how long it lasts", non_negative);
 }

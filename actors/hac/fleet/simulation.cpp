@@ -333,6 +333,10 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   if (cfg.allocator == AllocatorKind::roundrobin && loaded->errands.empty())
     return bad("allocator: roundrobin needs errands: a LoRR instance (map.kind: lorr) or tasks.file");
   World world(loaded->map, cfg, classes, starts);
+  if (cfg.network.partition_zone >= static_cast<std::int64_t>(world.zone_count()))
+    return bad("network.partition_zone: " + std::to_string(cfg.network.partition_zone) + ", but the map has " +
+               std::to_string(world.zone_count()) + " zones (0 to " + std::to_string(world.zone_count() - 1) +
+               "; -1 = none)");
   if (!cfg.trace.empty() && !world.open_trace(cfg.trace)) return bad(cfg.trace + ": cannot write the trace file");
 
   const bool split_run = hooks.procs > 1;

@@ -59,10 +59,15 @@ std::expected<void, LoadError> validate_warehouse_params(const WarehouseParams& 
   // Every size is <= 2^26 here, so rows and cols are < 2^54 and the product check below is
   // only reached when both are <= 2^26.
   if (e.rows > std::int64_t{1} << 26 || e.cols > std::int64_t{1} << 26 ||
-      e.rows * e.cols > static_cast<std::int64_t>(max_map_cells))
-    return bad("shelf_block_rows", "the layout would be " + std::to_string(e.rows) + " x " +
+      e.rows * e.cols > static_cast<std::int64_t>(max_map_cells)) {
+    // Named after the larger of the two sizes along the longer side.
+    const bool wide = e.cols >= e.rows;
+    const char* field = wide ? (p.shelf_block_width >= p.shelf_block_cols ? "shelf_block_width" : "shelf_block_cols")
+                             : (p.shelf_block_height >= p.shelf_block_rows ? "shelf_block_height" : "shelf_block_rows");
+    return bad(field, "the layout would be " + std::to_string(e.rows) + " x " +
                                        std::to_string(e.cols) + " cells, more than " +
                                        std::to_string(max_map_cells));
+  }
   const std::int64_t charger_slots = e.cols - 2 * std::int64_t{p.border_width};
   if (p.chargers > charger_slots)
     return bad("chargers", std::to_string(p.chargers) + " chargers do not fit on the " +

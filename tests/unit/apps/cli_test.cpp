@@ -142,6 +142,9 @@ TEST_F(Cli, BadOptionValuesExitWithTwoAndNameTheOption) {
   expect_bad_input("demo --seed -1", "--seed: expected a whole number from 0 to 18446744073709551615, got '-1'");
   expect_bad_input("train --seed 99999999999999999999", "--seed: expected a whole number");
   expect_bad_input("run --policy .", "--policy: .: is not a regular file");
+  expect_bad_input("run --set network.partition_zone=-5", "network.partition_zone: must be at least -1, is -5");
+  expect_bad_input("run --robots 3 --set network.partition_zone=1000",
+                   "network.partition_zone: 1000, but the map has 24 zones (0 to 23; -1 = none)");
 }
 
 // A rate so low that no arrival comes within the horizon (arrival times past what virtual
@@ -464,6 +467,11 @@ TEST_F(Cli, ExperimentBadOptionsExitWithTwo) {
   expect_bad_input("experiment --seeds 0", "--seeds");
   expect_bad_input("experiment --seeds x", "--seeds");
   expect_bad_input("experiment --points 0", "--points: robots per zone must be greater than 0");
+  expect_bad_input("experiment --points 0.001", "--points 0.00100: less than one robot");
+  const Outcome help = hacfrl("experiment --help");
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.out.find("faults (Phase 3 sweeps"), std::string::npos) << help.out;
+  EXPECT_NE(help.out.find("policy (a learned bid adjustment"), std::string::npos) << help.out;
   expect_bad_input("experiment --points 100000", "robots do not fit on the 10480 free cells");
   expect_bad_input("experiment --duration 0", "--duration: must be greater than 0");
   expect_bad_input("experiment --out no_dir/x.csv", "directory no_dir does not exist");

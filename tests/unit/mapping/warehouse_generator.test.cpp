@@ -222,7 +222,11 @@ INSTANTIATE_TEST_SUITE_P(
                     p.shelf_block_rows = 10000;
                     p.shelf_block_cols = 10000;
                   },
-                  "shelf_block_rows"},
+                  "shelf_block_cols"},  // the longer side, and its larger size
+        BadParams{"too_wide_blocks", [](WarehouseParams& p) { p.shelf_block_width = 100000; },
+                  "shelf_block_width"},
+        BadParams{"too_tall_blocks", [](WarehouseParams& p) { p.shelf_block_height = 100000; },
+                  "shelf_block_height"},
         BadParams{"too_many_chargers", [](WarehouseParams& p) { p.chargers = 167; }, "chargers"},
         BadParams{"too_many_drops", [](WarehouseParams& p) { p.drop_stations = 189; },
                   "drop_stations"},
