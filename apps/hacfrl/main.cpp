@@ -536,6 +536,14 @@ int run_fleet(const RunOptions& o) {
   }
   std::fwrite(summary.data(), 1, summary.size(), stdout);
   std::fflush(stdout);
+  // Poisson tasks still to arrive at the horizon are in no count of the results: say so.
+  if (cfg->map.kind != hac::fleet::MapSource::Kind::lorr && cfg->tasks.file.empty() &&
+      out->results.tasks_created < cfg->tasks.count)
+    std::fprintf(stderr,
+                 "hacfrl: note: %llu of the %llu tasks had not arrived when the run ended at %.0f s "
+                 "(tasks.rate %g per s; sim.duration or sim.max_duration ends a run)\n",
+                 static_cast<unsigned long long>(cfg->tasks.count - out->results.tasks_created),
+                 static_cast<unsigned long long>(cfg->tasks.count), out->results.sim_seconds, cfg->tasks.rate);
 
   // The other members sent their totals before member 0's run returned: the results are
   // complete. A member that then fails to exit is still an error.

@@ -722,7 +722,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   std::uint64_t k = 0;
   std::uint64_t last_progress_tick = 0, last_ended = 0;
   // A run without a fixed duration ends when every task has ended, or when nothing has
-  // ended for a long stretch (tasks held by robots that can no longer deliver them).
+  // ended for a long stretch while some task was open (tasks held by robots that can no
+  // longer deliver them).
   const double stall_limit = 3 * std::max(cfg.tasks.deadline_max, 60.0);
   while (k < horizon_ticks) {
     ++k;
@@ -742,7 +743,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     tick_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     const std::uint64_t ended = world.tasks_completed() + world.tasks_expired();
     if (hooks.on_progress && split.leader()) hooks.on_progress(ended, total_tasks, static_cast<double>(k) * dt);
-    if (ended != last_ended) {
+    // Waiting for the next arrival with every task so far ended is no stall.
+    if (ended != last_ended || ended >= world.tasks_created()) {
       last_ended = ended;
       last_progress_tick = k;
     }

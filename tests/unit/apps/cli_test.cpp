@@ -147,12 +147,23 @@ TEST_F(Cli, BadOptionValuesExitWithTwoAndNameTheOption) {
                    "network.partition_zone: 1000, but the map has 24 zones (0 to 23; -1 = none)");
 }
 
+// Tasks hours apart: between them every task so far has ended, which is waiting, not a
+// stall (the run ended 30 minutes after the first delivery, with two tasks never created).
+TEST_F(Cli, ARunWaitsForSparseArrivals) {
+  const Outcome o = hacfrl("run --robots 3 --tasks 3 --rate 3e-4 --set sim.max_duration=100000 --no-progress --output r.json");
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(read_file(dir() / "r.json").find("\"tasks_created\": 3"), std::string::npos);
+  EXPECT_EQ(o.err.find("had not arrived"), std::string::npos) << o.err;
+}
+
 // A rate so low that no arrival comes within the horizon (arrival times past what virtual
 // time can hold) ends at the horizon instead of spinning on them.
 TEST_F(Cli, ArrivalsBeyondAnyHorizonDoNotHangTheRun) {
   const Outcome o = hacfrl("run --robots 3 --tasks 5 --rate 1e-10 --duration 100 --no-progress --output r.json", 60);
   EXPECT_EQ(o.code, 0) << o.err;
   EXPECT_NE(read_file(dir() / "r.json").find("\"tasks_created\": 0"), std::string::npos);
+  EXPECT_NE(o.err.find("hacfrl: note: 5 of the 5 tasks had not arrived when the run ended at 100 s"), std::string::npos)
+      << o.err;
 }
 
 TEST_F(Cli, BadConfigFilesNameFileLineAndField) {
