@@ -3,7 +3,6 @@
 /// Checks of command-line values that CLI11 does not make itself.
 
 #include <CLI/CLI.hpp>
-
 #include <charconv>
 #include <cstdint>
 #include <string>

@@ -12,10 +12,10 @@
 #include <functional>
 #include <hac/fleet/config_io.hpp>
 #include <hac/fleet/learned_bid.hpp>
-#include <hac/fleet/training.hpp>
-#include <hac/learning/policy_file.hpp>
 #include <hac/fleet/results_io.hpp>
 #include <hac/fleet/simulation.hpp>
+#include <hac/fleet/training.hpp>
+#include <hac/learning/policy_file.hpp>
 #include <hac/learning/stats.hpp>
 #include <hac/mapping/lorr.hpp>
 #include <hac/mapping/movingai.hpp>
@@ -26,6 +26,7 @@
 #include <string_view>
 #include <utility>
 #include <vector>
+
 #include "cli_checks.hpp"
 
 namespace hacfrl_app {

@@ -3,24 +3,24 @@
 // sweeps of such runs (docs/experiment.md); `hacfrl demo` is the runtime demonstration.
 // Exit codes: 0 success, 1 runtime failure, 2 bad input (an option, the configuration file, a
 // map or instance file, an output path).
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <hac/fleet/config_io.hpp>
 #include <hac/fleet/learned_bid.hpp>
-#include <hac/learning/policy_file.hpp>
 #include <hac/fleet/progress.hpp>
 #include <hac/fleet/results_io.hpp>
 #include <hac/fleet/simulation.hpp>
+#include <hac/learning/policy_file.hpp>
 #include <hac/transport/roudi_guard.hpp>
-#include <unistd.h>
-
-#include <thread>
 #include <map>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cli_checks.hpp"
@@ -539,11 +539,13 @@ int run_fleet(const RunOptions& o) {
   // Poisson tasks still to arrive at the horizon are in no count of the results: say so.
   if (cfg->map.kind != hac::fleet::MapSource::Kind::lorr && cfg->tasks.file.empty() &&
       out->results.tasks_created < cfg->tasks.count)
-    std::fprintf(stderr,
-                 "hacfrl: note: %llu of the %llu tasks had not arrived when the run ended at %.0f s "
-                 "(tasks.rate %g per s; sim.duration or sim.max_duration ends a run)\n",
-                 static_cast<unsigned long long>(cfg->tasks.count - out->results.tasks_created),
-                 static_cast<unsigned long long>(cfg->tasks.count), out->results.sim_seconds, cfg->tasks.rate);
+    std::fprintf(
+        stderr,
+        "hacfrl: note: %llu of the %llu tasks had not arrived when the run ended at %.0f s "
+        "(tasks.rate %g per s; sim.duration or sim.max_duration ends a run)\n",
+        static_cast<unsigned long long>(cfg->tasks.count - out->results.tasks_created),
+        static_cast<unsigned long long>(cfg->tasks.count), out->results.sim_seconds,
+        cfg->tasks.rate);
 
   // The other members sent their totals before member 0's run returned: the results are
   // complete. A member that then fails to exit is still an error.
@@ -618,7 +620,9 @@ int hacfrl_main(int argc, char** argv) {
   demo->add_option("--threads", workers, "worker threads")
       ->check(CLI::Range(1u, 64u))
       ->capture_default_str();
-  demo->add_option("--seed", seed, "random seed")->capture_default_str()->check(hacfrl_app::unsigned_number());
+  demo->add_option("--seed", seed, "random seed")
+      ->capture_default_str()
+      ->check(hacfrl_app::unsigned_number());
 
   try {
     app.parse(argc, argv);

@@ -3,10 +3,10 @@
 #include <CLI/CLI.hpp>
 #include <array>
 #include <charconv>
-#include <cmath>
-#include <expected>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <expected>
 #include <filesystem>
 #include <fstream>
 #include <hac/fleet/config_io.hpp>
@@ -14,6 +14,7 @@
 #include <hac/fleet/training.hpp>
 #include <hac/learning/learning_curve.hpp>
 #include <hac/learning/policy_file.hpp>
+
 #include "cli_checks.hpp"
 
 namespace hacfrl_app {
@@ -104,13 +105,17 @@ int run_train(const TrainOptions& o) {
       return exit_input;
     }
   const std::pair<const char*, std::filesystem::path> outputs[] = {
-      {"--out", out}, {"--curve", curve}, {"the plot beside --curve", png}, {"--log", log_path},
-      {"the MBA weights beside --out", mba_out}, {"the MBA+PPO weights beside --out", both_out}};
+      {"--out", out},
+      {"--curve", curve},
+      {"the plot beside --curve", png},
+      {"--log", log_path},
+      {"the MBA weights beside --out", mba_out},
+      {"the MBA+PPO weights beside --out", both_out}};
   for (std::size_t i = 0; i < std::size(outputs); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (hac::fleet::same_file(outputs[i].second, outputs[j].second)) {
-        complain(std::string(outputs[i].first) + ": " + outputs[i].second.string() + " is also where " +
-                 outputs[j].first + " is written");
+        complain(std::string(outputs[i].first) + ": " + outputs[i].second.string() +
+                 " is also where " + outputs[j].first + " is written");
         return exit_input;
       }
 

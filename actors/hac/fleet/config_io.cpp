@@ -854,7 +854,10 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
   std::size_t slowest_index = 0;
   for (std::size_t i = 0; i < c.classes.size(); ++i) {
     fastest = std::max(fastest, c.classes[i].speed);
-    if (c.classes[i].speed < slowest) slowest = c.classes[i].speed, slowest_index = i;
+    if (c.classes[i].speed < slowest) {
+      slowest = c.classes[i].speed;
+      slowest_index = i;
+    }
   }
   if (fastest / slowest > 1000)
     return std::unexpected(invalid(
@@ -864,10 +867,10 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
   const double horizon = c.sim.duration > 0 ? c.sim.duration : c.sim.max_duration;
   const std::string horizon_field = c.sim.duration > 0 ? "sim.duration" : "sim.max_duration";
   if (horizon * fastest > 1e9)
-    return std::unexpected(invalid(
-        horizon_field, number_text(horizon) + " s is " + number_text(horizon * fastest) +
-                           " ticks of " + number_text(1 / fastest) +
-                           " s (the fastest class's time per cell); at most 1e9 ticks"));
+    return std::unexpected(
+        invalid(horizon_field, number_text(horizon) + " s is " + number_text(horizon * fastest) +
+                                   " ticks of " + number_text(1 / fastest) +
+                                   " s (the fastest class's time per cell); at most 1e9 ticks"));
   if (horizon * fastest < 1)
     return std::unexpected(invalid(
         horizon_field, number_text(horizon) + " s is shorter than one tick (" +

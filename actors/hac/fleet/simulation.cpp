@@ -58,7 +58,8 @@ std::expected<Loaded, std::string> load_map(const FleetConfig& cfg) {
       out.map = std::make_shared<mapping::GridMap>(std::move(inst->map));
       out.starts = std::move(inst->agent_starts);
       out.errands = std::move(inst->tasks);
-      if (out.errands.empty()) return std::unexpected(cfg.map.path + ": the instance's tasks file lists no tasks");
+      if (out.errands.empty())
+        return std::unexpected(cfg.map.path + ": the instance's tasks file lists no tasks");
       break;
     }
   }
@@ -69,16 +70,17 @@ std::expected<Loaded, std::string> load_map(const FleetConfig& cfg) {
       return std::unexpected(cfg.tasks.file + ": task file's map is " + std::to_string(inst->map.rows()) + "x" +
                              std::to_string(inst->map.cols()) + ", the run's map " + std::to_string(out.map->rows()) +
                              "x" + std::to_string(out.map->cols()));
-    if (inst->tasks.empty()) return std::unexpected(cfg.tasks.file + ": the instance's tasks file lists no tasks");
+    if (inst->tasks.empty())
+      return std::unexpected(cfg.tasks.file + ": the instance's tasks file lists no tasks");
     // Its locations were checked against its own map; they must be open on the run's too.
     for (std::size_t t = 0; t < inst->tasks.size(); ++t)
       for (std::size_t e = 0; e < inst->tasks[t].size(); ++e)
         if (!out.map->passable(inst->tasks[t][e])) {
           const mapping::Cell c = out.map->cell(inst->tasks[t][e]);
-          return std::unexpected(cfg.tasks.file + ": task " + std::to_string(t) + ", errand " + std::to_string(e) +
-                                 ": location " + std::to_string(inst->tasks[t][e]) + " (row " +
-                                 std::to_string(c.row) + ", col " + std::to_string(c.col) +
-                                 ") is an obstacle of the run's map");
+          return std::unexpected(
+              cfg.tasks.file + ": task " + std::to_string(t) + ", errand " + std::to_string(e) +
+              ": location " + std::to_string(inst->tasks[t][e]) + " (row " + std::to_string(c.row) +
+              ", col " + std::to_string(c.col) + ") is an obstacle of the run's map");
         }
     out.errands = std::move(inst->tasks);
   }
@@ -334,9 +336,9 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     return bad("allocator: roundrobin needs errands: a LoRR instance (map.kind: lorr) or tasks.file");
   World world(loaded->map, cfg, classes, starts);
   if (cfg.network.partition_zone >= static_cast<std::int64_t>(world.zone_count()))
-    return bad("network.partition_zone: " + std::to_string(cfg.network.partition_zone) + ", but the map has " +
-               std::to_string(world.zone_count()) + " zones (0 to " + std::to_string(world.zone_count() - 1) +
-               "; -1 = none)");
+    return bad("network.partition_zone: " + std::to_string(cfg.network.partition_zone) +
+               ", but the map has " + std::to_string(world.zone_count()) + " zones (0 to " +
+               std::to_string(world.zone_count() - 1) + "; -1 = none)");
   if (!cfg.trace.empty() && !world.open_trace(cfg.trace)) return bad(cfg.trace + ": cannot write the trace file");
 
   const bool split_run = hooks.procs > 1;

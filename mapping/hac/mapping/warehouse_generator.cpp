@@ -62,11 +62,13 @@ std::expected<void, LoadError> validate_warehouse_params(const WarehouseParams& 
       e.rows * e.cols > static_cast<std::int64_t>(max_map_cells)) {
     // Named after the larger of the two sizes along the longer side.
     const bool wide = e.cols >= e.rows;
-    const char* field = wide ? (p.shelf_block_width >= p.shelf_block_cols ? "shelf_block_width" : "shelf_block_cols")
-                             : (p.shelf_block_height >= p.shelf_block_rows ? "shelf_block_height" : "shelf_block_rows");
+    const char* field = wide ? (p.shelf_block_width >= p.shelf_block_cols ? "shelf_block_width"
+                                                                          : "shelf_block_cols")
+                             : (p.shelf_block_height >= p.shelf_block_rows ? "shelf_block_height"
+                                                                           : "shelf_block_rows");
     return bad(field, "the layout would be " + std::to_string(e.rows) + " x " +
-                                       std::to_string(e.cols) + " cells, more than " +
-                                       std::to_string(max_map_cells));
+                          std::to_string(e.cols) + " cells, more than " +
+                          std::to_string(max_map_cells));
   }
   const std::int64_t charger_slots = e.cols - 2 * std::int64_t{p.border_width};
   if (p.chargers > charger_slots)

@@ -346,7 +346,8 @@ TEST_F(ShmTransportTest, KilledPeerNeitherCrashesNorHangsTheSurvivor) {
   if (streamed.wait_for(120s) != std::future_status::ready) {
     stop.store(true, std::memory_order_release);
     flood.join();
-    FAIL() << "the peer's stream did not arrive: " << tally.received.load() << " of " << tally.expected;
+    FAIL() << "the peer's stream did not arrive: " << tally.received.load() << " of "
+           << tally.expected;
   }
   EXPECT_EQ(tally.out_of_order.load(), 0u);
   // The last chunk is in our queue before the peer's publish() returns: give it time to.

@@ -128,21 +128,26 @@ TEST_F(Cli, BadOptionValuesExitWithTwoAndNameTheOption) {
   expect_bad_input("run --no-such-option", "no-such-option");
   expect_bad_input("run --progress --no-progress", "exclude each other");
   // Numbers that would overflow a tick count, the task list or a class index.
-  expect_bad_input("run --duration 1e300", "--duration: sim.duration: must be in [0, 1e+09], is 1e+300");
+  expect_bad_input("run --duration 1e300",
+                   "--duration: sim.duration: must be in [0, 1e+09], is 1e+300");
   expect_bad_input("run --set sim.max_duration=1e300", "sim.max_duration: must be in (0, 1e+09]");
   expect_bad_input("run --set robot_classes[0].speed=1e-300",
-                   "robot_classes[0].speed: 1e-300 cells/s is more than 1000 times slower than the fastest class");
+                   "robot_classes[0].speed: 1e-300 cells/s is more than 1000 times slower than the "
+                   "fastest class");
   expect_bad_input("run --duration 1e9 --set robot_classes[1].speed=10", "ticks of 0.1 s");
   expect_bad_input("run --duration 0.1", "sim.duration: 0.1 s is shorter than one tick (0.5 s");
   expect_bad_input("run --tasks 1000000000", "--tasks: tasks.count: must be in [1, 1e+07]");
-  expect_bad_input("run --set robot_classes[99999999999999999999].speed=7", "there are 4 robot classes");
+  expect_bad_input("run --set robot_classes[99999999999999999999].speed=7",
+                   "there are 4 robot classes");
   expect_bad_input("run --procs 32", "--procs: Value 32 not in range 1 to 20");
   expect_bad_input("run --embed 5 --group g --robots 3", "--embed 5: the fleet has robots 0 to 2");
   expect_bad_input("run --embed 1 --embed 1 --group g --robots 3", "--embed 1: given twice");
-  expect_bad_input("demo --seed -1", "--seed: expected a whole number from 0 to 18446744073709551615, got '-1'");
+  expect_bad_input("demo --seed -1",
+                   "--seed: expected a whole number from 0 to 18446744073709551615, got '-1'");
   expect_bad_input("train --seed 99999999999999999999", "--seed: expected a whole number");
   expect_bad_input("run --policy .", "--policy: .: is not a regular file");
-  expect_bad_input("run --set network.partition_zone=-5", "network.partition_zone: must be at least -1, is -5");
+  expect_bad_input("run --set network.partition_zone=-5",
+                   "network.partition_zone: must be at least -1, is -5");
   expect_bad_input("run --robots 3 --set network.partition_zone=1000",
                    "network.partition_zone: 1000, but the map has 24 zones (0 to 23; -1 = none)");
 }
@@ -150,7 +155,9 @@ TEST_F(Cli, BadOptionValuesExitWithTwoAndNameTheOption) {
 // Tasks hours apart: between them every task so far has ended, which is waiting, not a
 // stall (the run ended 30 minutes after the first delivery, with two tasks never created).
 TEST_F(Cli, ARunWaitsForSparseArrivals) {
-  const Outcome o = hacfrl("run --robots 3 --tasks 3 --rate 3e-4 --set sim.max_duration=100000 --no-progress --output r.json");
+  const Outcome o = hacfrl(
+      "run --robots 3 --tasks 3 --rate 3e-4 --set sim.max_duration=100000 --no-progress --output "
+      "r.json");
   EXPECT_EQ(o.code, 0) << o.err;
   EXPECT_NE(read_file(dir() / "r.json").find("\"tasks_created\": 3"), std::string::npos);
   EXPECT_EQ(o.err.find("had not arrived"), std::string::npos) << o.err;
@@ -159,10 +166,13 @@ TEST_F(Cli, ARunWaitsForSparseArrivals) {
 // A rate so low that no arrival comes within the horizon (arrival times past what virtual
 // time can hold) ends at the horizon instead of spinning on them.
 TEST_F(Cli, ArrivalsBeyondAnyHorizonDoNotHangTheRun) {
-  const Outcome o = hacfrl("run --robots 3 --tasks 5 --rate 1e-10 --duration 100 --no-progress --output r.json", 60);
+  const Outcome o = hacfrl(
+      "run --robots 3 --tasks 5 --rate 1e-10 --duration 100 --no-progress --output r.json", 60);
   EXPECT_EQ(o.code, 0) << o.err;
   EXPECT_NE(read_file(dir() / "r.json").find("\"tasks_created\": 0"), std::string::npos);
-  EXPECT_NE(o.err.find("hacfrl: note: 5 of the 5 tasks had not arrived when the run ended at 100 s"), std::string::npos)
+  EXPECT_NE(
+      o.err.find("hacfrl: note: 5 of the 5 tasks had not arrived when the run ended at 100 s"),
+      std::string::npos)
       << o.err;
 }
 
@@ -204,7 +214,8 @@ TEST_F(Cli, UnwritableOutputIsFoundBeforeTheRun) {
   expect_bad_input("run --output r.json --trace ./r.json", "is also where output is written");
   // Root may write anywhere by access(), but no file can be created in /sys.
   expect_bad_input("run --output /sys/r.json", "cannot create a file in /sys");
-  expect_bad_input("train --quick --out p.bin --curve p.bin", "--curve: p.bin is also where --out is written");
+  expect_bad_input("train --quick --out p.bin --curve p.bin",
+                   "--curve: p.bin is also where --out is written");
 }
 
 // --- The effective configuration ----------------------------------------------------------
@@ -491,8 +502,10 @@ TEST_F(Cli, ExperimentBadOptionsExitWithTwo) {
   expect_bad_input("experiment --set auction.lamda1=1", "did you mean \"lambda1\"");
   expect_bad_input("experiment --config missing.yaml", "missing.yaml: does not exist");
   expect_bad_input("experiment --no-such-option", "no-such-option");
-  expect_bad_input("experiment --kind lorr --instance x.json --steps -5", "--steps: expected a whole number");
-  expect_bad_input("experiment --kind lorr --instance x.json --steps 0", "--steps: Value 0 not in range 1 to 1000000000");
+  expect_bad_input("experiment --kind lorr --instance x.json --steps -5",
+                   "--steps: expected a whole number");
+  expect_bad_input("experiment --kind lorr --instance x.json --steps 0",
+                   "--steps: Value 0 not in range 1 to 1000000000");
 }
 
 // --- Learning --------------------------------------------------------------------------------

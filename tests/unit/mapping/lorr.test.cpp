@@ -174,8 +174,10 @@ TEST_F(LorrFiles, CommentsCrLfAndTrailingBlankLinesAreAccepted) {
 // rest of an agents file's count is skipped unread, as above).
 TEST_F(LorrFiles, EntriesBeyondTheCount) {
   failure(instance("2\n0\n3\n8\n", "1\n1\n"), LoadErrc::bad_value, "small.agents", 4, "count");
-  failure(instance("4\n0\n3\n8\n11\n9\n", "1\n1\n"), LoadErrc::bad_value, "small.agents", 6, "count");
-  failure(instance("2\n0\n3\n", "1\n1\n# a comment\n2\n"), LoadErrc::bad_value, "small.tasks", 4, "count");
+  failure(instance("4\n0\n3\n8\n11\n9\n", "1\n1\n"), LoadErrc::bad_value, "small.agents", 6,
+          "count");
+  failure(instance("2\n0\n3\n", "1\n1\n# a comment\n2\n"), LoadErrc::bad_value, "small.tasks", 4,
+          "count");
 }
 
 TEST_F(LorrFiles, AgentOnObstacle) {

@@ -76,9 +76,11 @@ TEST(RoudiGuard, AThreadBlockedForGoodIsStalledOneThatWakesIsNot) {
 
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_FALSE(detail::thread_stalled(::getpid(), "hacT-ticking", 2000ms));
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 1000ms) << "it returns as soon as the thread runs";
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 1000ms)
+      << "it returns as soon as the thread runs";
   EXPECT_TRUE(detail::thread_stalled(::getpid(), "hacT-blocked", 300ms));
-  EXPECT_FALSE(detail::thread_stalled(::getpid(), "hacT-no-such", 300ms)) << "no thread: nothing stalled";
+  EXPECT_FALSE(detail::thread_stalled(::getpid(), "hacT-no-such", 300ms))
+      << "no thread: nothing stalled";
 
   release.set_value();
   stop.store(true, std::memory_order_release);

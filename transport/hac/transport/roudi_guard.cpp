@@ -146,7 +146,8 @@ long long thread_switches(pid_t pid, const std::string& name) {
     long long sum = 0;
     int found = 0;
     for (std::string line; std::getline(status, line);) {
-      if (line.rfind("voluntary_ctxt_switches:", 0) == 0 || line.rfind("nonvoluntary_ctxt_switches:", 0) == 0) {
+      if (line.rfind("voluntary_ctxt_switches:", 0) == 0 ||
+          line.rfind("nonvoluntary_ctxt_switches:", 0) == 0) {
         sum += std::atoll(line.c_str() + line.find(':') + 1);
         ++found;
       }
@@ -257,7 +258,9 @@ std::expected<void, TransportError> RoudiGuard::check_responsive(std::chrono::mi
           std::to_string(window.count()) +
           " ms, so it would never answer this process (iceoryx 2.0 ends up so when a process "
           "is killed inside publish(), iceoryx issue 1711). Restart it: `scripts/roudi.sh "
-          "stop <state-dir>` then `start` (or `kill -9 " + p + "`; a deadlocked RouDi ignores "
+          "stop <state-dir>` then `start` (or `kill -9 " +
+          p +
+          "`; a deadlocked RouDi ignores "
           "SIGTERM)"});
 }
 

@@ -62,7 +62,8 @@ class RoudiGuard {
   /// ("Mon+Discover", which wakes every 100 ms) has not run for `window`. iceoryx 2.0 ends up
   /// so when a process is killed inside publish() (iceoryx issue 1711), and then never
   /// answers a registration. Succeeds, without waiting, if no RouDi or no such thread is
-  /// visible (another pid namespace). Waits until the thread runs: at most 100 ms when healthy. Thread-safe.
+  /// visible (another pid namespace). Waits until the thread runs: at most 100 ms when healthy.
+  /// Thread-safe.
   static std::expected<void, TransportError> check_responsive(
       std::chrono::milliseconds window = std::chrono::milliseconds{1000});
 
