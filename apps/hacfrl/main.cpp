@@ -378,6 +378,18 @@ int run_fleet(const RunOptions& o) {
   }
   const std::optional<FleetConfig> cfg = effective_config(o);
   if (!cfg) return exit_input;
+  if (!o.config_file.empty()) {
+    const std::pair<const char*, std::string> outputs[] = {
+        {"--output", cfg->output},
+        {"--output", cfg->output.empty() ? std::string() : hac::fleet::wall_stats_path(cfg->output).string()},
+        {"--trace", cfg->trace},
+        {"--series", cfg->series}};
+    for (const auto& [option, path] : outputs)
+      if (!path.empty() && hac::fleet::same_file(path, o.config_file)) {
+        complain(std::string(option) + ": " + path + " is the --config file: writing it would destroy it");
+        return exit_input;
+      }
+  }
   if (o.print_config) {
     const std::string yaml = hac::fleet::dump_config_yaml(*cfg);
     std::fwrite(yaml.data(), 1, yaml.size(), stdout);
@@ -457,9 +469,10 @@ int run_fleet(const RunOptions& o) {
     }
     members = std::move(*m);
   }
-  // With shared memory in use, SIGINT and SIGTERM stop the run after the current tick: a
-  // process killed inside an iceoryx call can leave RouDi deadlocked (iceoryx issue 1711).
-  if (members_total > 1 || !o.telemetry.empty()) hacfrl_app::stop_at_a_safe_point_on_signals();
+  // SIGINT and SIGTERM stop the run after the current tick, with a message and exit 1: with
+  // shared memory in use, a process killed inside an iceoryx call can leave RouDi deadlocked
+  // (iceoryx issue 1711); alone, the run says where it stopped (a trace ends at that tick).
+  hacfrl_app::stop_at_a_safe_point_on_signals();
   std::unique_ptr<hacfrl_app::TelemetryPublisher> telemetry;
   if (!o.telemetry.empty() && !member) {
     auto t = hacfrl_app::TelemetryPublisher::open(o.telemetry);

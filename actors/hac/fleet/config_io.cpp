@@ -940,6 +940,11 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
   }
   if (!c.trace.empty()) outputs.emplace_back("trace", c.trace);
   if (!c.series.empty()) outputs.emplace_back("series", c.series);
+  // ...nor the run's inputs.
+  for (const auto& [field, path] : outputs)
+    for (const auto& [input, in_path] : {std::pair{"map.path", c.map.path}, std::pair{"tasks.file", c.tasks.file}})
+      if (!in_path.empty() && same_file(path, in_path))
+        return std::unexpected(invalid(field, quote(path) + " is the run's " + input + ": writing it would destroy it"));
   for (std::size_t i = 0; i < outputs.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (outputs[i].first != outputs[j].first && same_file(outputs[i].second, outputs[j].second))
@@ -1050,6 +1055,14 @@ std::expected<FleetConfig, ConfigError> load_config_yaml(const std::filesystem::
   std::error_code ec;
   if (std::filesystem::is_directory(file, ec))
     return std::unexpected(ConfigError{file.string(), 0, 0, {}, "is a directory, not a file"});
+  if (std::filesystem::exists(file, ec) && !std::filesystem::is_regular_file(file, ec))
+    return std::unexpected(ConfigError{file.string(), 0, 0, {}, "is not a regular file"});
+  // A configuration is a few kB; a huge one would take minutes and gigabytes to parse.
+  constexpr std::uintmax_t max_bytes = 4u << 20;
+  if (const auto size = std::filesystem::file_size(file, ec); !ec && size > max_bytes)
+    return std::unexpected(ConfigError{file.string(), 0, 0, {},
+                                       "is " + std::to_string(size >> 20) + " MiB; a configuration may have at most " +
+                                           std::to_string(max_bytes >> 20) + " MiB"});
   std::ifstream in(file, std::ios::binary);
   if (!in)
     return std::unexpected(

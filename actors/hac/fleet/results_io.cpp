@@ -549,6 +549,10 @@ std::expected<void, std::string> check_writable(const std::filesystem::path& fil
   std::error_code ec;
   if (std::filesystem::is_directory(file, ec))
     return std::unexpected("cannot write " + name + ": it is a directory");
+  // Written by renaming a new file over it: a device or a FIFO would be replaced.
+  if (std::filesystem::exists(std::filesystem::symlink_status(file, ec)) &&
+      !std::filesystem::is_regular_file(file, ec))
+    return std::unexpected("cannot write " + name + ": it exists and is not a regular file");
   const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : ".";
   const auto st = std::filesystem::status(dir, ec);
   if (!std::filesystem::exists(st))

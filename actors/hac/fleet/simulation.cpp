@@ -773,7 +773,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     }
     if (stop) break;
   }
-  world.close_trace();
+  if (!world.close_trace())
+    return std::unexpected(RunError{false, cfg.trace + ": writing the trace failed (is the disk full?)"});
   // A split run: the other members send their message counts to member 0 and are done.
   struct TypeCount {
     std::uint64_t count = 0, bytes = 0;

@@ -379,12 +379,13 @@ bool World::open_trace(const std::string& path) {
   return true;
 }
 
-void World::close_trace() {
-  if (trace_) {
-    flush_events();
-    trace_->flush();
-    trace_.reset();
-  }
+bool World::close_trace() {
+  if (!trace_) return true;
+  flush_events();
+  trace_->flush();
+  const bool ok = trace_->good();  // a failed write (disk full) leaves the stream failed
+  trace_.reset();
+  return ok;
 }
 
 void World::flush_events() {

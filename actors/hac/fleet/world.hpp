@@ -359,7 +359,8 @@ class World {
   const std::vector<TickSample>& series() const { return series_; }
   /// Opens the JSON Lines trace; false if the file cannot be written.
   bool open_trace(const std::string& path);
-  void close_trace();
+  /// Writes what is buffered and closes the trace; false if any write to it failed.
+  bool close_trace();
 
  private:
   EventBuffer& local_events();

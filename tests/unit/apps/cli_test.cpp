@@ -146,6 +146,7 @@ TEST_F(Cli, BadOptionValuesExitWithTwoAndNameTheOption) {
                    "--seed: expected a whole number from 0 to 18446744073709551615, got '-1'");
   expect_bad_input("train --seed 99999999999999999999", "--seed: expected a whole number");
   expect_bad_input("run --policy .", "--policy: .: is not a regular file");
+  expect_bad_input("run --config /dev/zero", "/dev/zero: is not a regular file");
   expect_bad_input("run --set network.partition_zone=-5",
                    "network.partition_zone: must be at least -1, is -5");
   expect_bad_input("run --robots 3 --set network.partition_zone=1000",
@@ -161,6 +162,20 @@ TEST_F(Cli, ARunWaitsForSparseArrivals) {
   EXPECT_EQ(o.code, 0) << o.err;
   EXPECT_NE(read_file(dir() / "r.json").find("\"tasks_created\": 3"), std::string::npos);
   EXPECT_EQ(o.err.find("had not arrived"), std::string::npos) << o.err;
+}
+
+// SIGTERM (as Ctrl-C) stops a single-process run after its current tick, says so, exits 1.
+// (SIGTERM rather than SIGINT: a background job of a script ignores SIGINT until the run
+// installs its handler.)
+TEST_F(Cli, ASignalStopsARunWithAMessage) {
+  const std::string cmd = "cd '" + dir().string() + "' && { timeout 300 '" + HACFRL_BIN +
+                          "' run --robots 2000 --tasks 50000 --no-progress --output r.json 2>stderr.txt & "
+                          "pid=$!; sleep 3; kill -TERM $pid; wait $pid; }";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  const std::string err = read_file(dir() / "stderr.txt");
+  EXPECT_NE(err.find("hacfrl: interrupted at tick"), std::string::npos) << err;
 }
 
 // A rate so low that no arrival comes within the horizon (arrival times past what virtual
@@ -216,6 +231,13 @@ TEST_F(Cli, UnwritableOutputIsFoundBeforeTheRun) {
   expect_bad_input("run --output /sys/r.json", "cannot create a file in /sys");
   expect_bad_input("train --quick --out p.bin --curve p.bin",
                    "--curve: p.bin is also where --out is written");
+  // Nor over a device (a new file would be renamed over it), nor over the run's inputs.
+  expect_bad_input("run --output /dev/null", "cannot write /dev/null: it exists and is not a regular file");
+  write_file(dir() / "in.map", "type octile\nheight 2\nwidth 3\nmap\n...\n...\n");
+  expect_bad_input("run --map in.map --robots 2 --trace ./in.map",
+                   "is the run's map.path: writing it would destroy it");
+  write_file(dir() / "in.yaml", "robots: 10\n");
+  expect_bad_input("run --config in.yaml --series in.yaml", "--series: in.yaml is the --config file");
 }
 
 // --- The effective configuration ----------------------------------------------------------
