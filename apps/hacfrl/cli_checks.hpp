@@ -24,4 +24,10 @@ inline CLI::Validator unsigned_number() {
       "UINT");
 }
 
+/// Not "": an empty value would silently mean the option's default.
+inline CLI::Validator non_empty() {
+  return CLI::Validator([](std::string& s) -> std::string { return s.empty() ? "must not be empty" : ""; },
+                        "");
+}
+
 }  // namespace hacfrl_app

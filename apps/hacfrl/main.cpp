@@ -549,6 +549,14 @@ int run_fleet(const RunOptions& o) {
   }
   std::fwrite(summary.data(), 1, summary.size(), stdout);
   std::fflush(stdout);
+  // A run that ended as stalled (tasks open, nothing ending) says why it stopped early.
+  if (cfg->sim.duration <= 0 && cfg->allocator != hac::fleet::AllocatorKind::roundrobin &&
+      out->results.tasks_pending > 0 && out->results.sim_seconds < cfg->sim.max_duration)
+    std::fprintf(stderr,
+                 "hacfrl: note: the run stopped at %.0f s, before sim.max_duration: no task had ended for %.0f s "
+                 "while %llu were open (pending in the results)\n",
+                 out->results.sim_seconds, hac::fleet::stall_seconds(*cfg),
+                 static_cast<unsigned long long>(out->results.tasks_pending));
   // Poisson tasks still to arrive at the horizon are in no count of the results: say so.
   if (cfg->map.kind != hac::fleet::MapSource::Kind::lorr && cfg->tasks.file.empty() &&
       out->results.tasks_created < cfg->tasks.count)

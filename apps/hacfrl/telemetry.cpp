@@ -19,11 +19,7 @@ TelemetryPublisher::TelemetryPublisher() : impl_(std::make_unique<Impl>()) {}
 TelemetryPublisher::~TelemetryPublisher() = default;
 
 std::expected<std::unique_ptr<TelemetryPublisher>, std::string> TelemetryPublisher::open(const std::string& name) {
-  if (name.empty() || name.size() > 64 ||
-      !std::all_of(name.begin(), name.end(), [](char c) {
-        return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' || c == '_' ||
-               c == '.';
-      }))
+  if (!hacfrl_telemetry::valid_name(name))
     return std::unexpected("--telemetry " + name + ": a name of 1 to 64 letters, digits, '-', '_' or '.'");
   auto guard = hac::transport::RoudiGuard::acquire();
   if (!guard) return std::unexpected("--telemetry: " + guard.error().message());

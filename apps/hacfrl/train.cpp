@@ -14,6 +14,7 @@
 #include <hac/fleet/training.hpp>
 #include <hac/learning/learning_curve.hpp>
 #include <hac/learning/policy_file.hpp>
+#include <tuple>
 
 #include "cli_checks.hpp"
 
@@ -39,6 +40,8 @@ std::expected<hac::learning::RewardWeights, std::string> parse_reward_weights(co
     auto [ptr, ec] = std::from_chars(first, last, v[i]);
     if (part.empty() || ec != std::errc() || ptr != last || !std::isfinite(v[i]) || v[i] < 0)
       return std::unexpected("\"" + part + "\" is not a number >= 0 (expected alpha,beta,gamma)");
+    if (v[i] > 1e6)  // rewards of such weights overflow to infinity in the search
+      return std::unexpected("\"" + part + "\" is more than 1e6 (the weights are relative: scale them down)");
     at = end + 1;
   }
   if (v[0] + v[1] + v[2] <= 0) return std::unexpected("the weights are all 0: nothing to learn");
@@ -53,14 +56,18 @@ void add_train_options(CLI::App& sub, TrainOptions& o) {
       ->type_name("FILE")
       ->capture_default_str();
   sub.add_option("--curve", o.curve, "learning curve CSV (a PNG plot beside it). Default: <stem>.curve.csv")
-      ->type_name("FILE.csv");
-  sub.add_option("--log", o.log, "progress log (also printed on stderr). Default: <stem>.log")->type_name("FILE");
+      ->type_name("FILE.csv")
+      ->check(hacfrl_app::non_empty());
+  sub.add_option("--log", o.log, "progress log (also printed on stderr). Default: <stem>.log")
+      ->type_name("FILE")
+      ->check(hacfrl_app::non_empty());
   sub.add_option("--config", o.config,
                  "the training episode as a `hacfrl run` configuration (map, fleet, tasks, Phase 2 settings; "
                  "docs/config.md). Default: a generated 8 x 4-block warehouse, 60 robots, 360 tasks")
       ->type_name("FILE.yaml");
   sub.add_option("--reward", o.reward, "Eq. 7 weights alpha,beta,gamma of time, energy and deadlocks (default 0.5,0.3,0.2)")
-      ->type_name("A,B,G");
+      ->type_name("A,B,G")
+      ->check(hacfrl_app::non_empty());
   sub.add_option("--seed", o.seed, "seed of the initialisation, the search and the exploration")
       ->capture_default_str()
       ->check(hacfrl_app::unsigned_number());
@@ -128,6 +135,18 @@ int run_train(const TrainOptions& o) {
     }
     tc.episode = std::move(*loaded);
     tc.episode.sim.threads = 1;  // episodes are small: one worker each (results are the same at any count)
+    if (tc.episode.allocator != hac::fleet::AllocatorKind::hacfrl) {
+      complain(o.config + ": allocator: training learns the bid adjustment of the hacfrl auction; set allocator: hacfrl");
+      return exit_input;
+    }
+    const hac::fleet::FleetConfig defaults;
+    for (const auto& [key, value, unset] :
+         {std::tuple{"output", tc.episode.output, defaults.output}, std::tuple{"trace", tc.episode.trace, defaults.trace},
+          std::tuple{"series", tc.episode.series, defaults.series}})
+      if (value != unset) {
+        complain(o.config + ": " + key + ": training writes no run files (use --out, --curve and --log); remove it");
+        return exit_input;
+      }
   }
   if (!o.reward.empty()) {
     auto w = parse_reward_weights(o.reward);

@@ -7,6 +7,7 @@
 //
 // prints a line every N ticks (default 100) and the final one, and exits 0 after the run's
 // last sample; 1 if no sample came for S seconds (default 60); 2 on bad arguments.
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -40,13 +41,18 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string name = argv[1];
+  if (!hacfrl_telemetry::valid_name(name)) {
+    std::fprintf(stderr, "fleet_monitor: NAME: 1 to 64 letters, digits, '-', '_' or '.', got %s\n", name.c_str());
+    return 2;
+  }
   unsigned long every = 100;
   double timeout = 60;
   for (int i = 2; i < argc; ++i) {
     char* end = nullptr;
     if (std::strcmp(argv[i], "--every") == 0 && i + 1 < argc) {
-      every = std::strtoul(argv[++i], &end, 10);
-      if (*end != '\0' || every == 0) {
+      errno = 0;
+      every = std::strtoul(argv[++i], &end, 10);  // which would take "-5" as 2^64 - 5
+      if (*end != '\0' || every == 0 || errno == ERANGE || argv[i][0] == '-' || argv[i][0] == '\0') {
         std::fprintf(stderr, "fleet_monitor: --every: a whole number above 0, got %s\n", argv[i]);
         return 2;
       }

@@ -303,6 +303,8 @@ std::expected<std::shared_ptr<const mapping::GridMap>, std::string> load_run_map
   return loaded->map;
 }
 
+double stall_seconds(const FleetConfig& cfg) { return 3 * std::max(cfg.tasks.deadline_max, 60.0); }
+
 std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const RunHooks& hooks) {
   const auto wall_start = std::chrono::steady_clock::now();
   auto bad = [](std::string m) { return std::unexpected(RunError{true, std::move(m)}); };
@@ -726,7 +728,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   // A run without a fixed duration ends when every task has ended, or when nothing has
   // ended for a long stretch while some task was open (tasks held by robots that can no
   // longer deliver them).
-  const double stall_limit = 3 * std::max(cfg.tasks.deadline_max, 60.0);
+  const double stall_limit = stall_seconds(cfg);
   while (k < horizon_ticks) {
     ++k;
     const auto t0 = std::chrono::steady_clock::now();

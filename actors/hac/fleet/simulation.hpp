@@ -84,6 +84,10 @@ struct RunError {
 /// Builds the world from `cfg` and runs it.
 std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const RunHooks& hooks = {});
 
+/// A run without a fixed duration (sim.duration 0) ends early, as stalled, when no task has
+/// ended for this many simulated seconds while some task was open: 3 x max(deadline_max, 60).
+double stall_seconds(const FleetConfig& cfg);
+
 /// The run's map, generated or loaded exactly as run_simulation does; the error names the key
 /// or the file.
 std::expected<std::shared_ptr<const mapping::GridMap>, std::string> load_run_map(const FleetConfig& cfg);

@@ -4,9 +4,19 @@
 /// the iceoryx service {"hacfrl", "telemetry", NAME}. A plain struct with no dependency on
 /// hacfrl, so that a program using only the iceoryx API can subscribe to it
 /// (examples/fleet_monitor does).
+#include <algorithm>
 #include <cstdint>
+#include <string_view>
 
 namespace hacfrl_telemetry {
+
+/// A run's telemetry name: 1 to 64 letters, digits, '-', '_' or '.'.
+inline bool valid_name(std::string_view name) {
+  return !name.empty() && name.size() <= 64 && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' || c == '_' ||
+           c == '.';
+  });
+}
 
 inline constexpr char service[] = "hacfrl";
 inline constexpr char instance[] = "telemetry";

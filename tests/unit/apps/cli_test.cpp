@@ -147,6 +147,12 @@ TEST_F(Cli, BadOptionValuesExitWithTwoAndNameTheOption) {
   expect_bad_input("train --seed 99999999999999999999", "--seed: expected a whole number");
   expect_bad_input("run --policy .", "--policy: .: is not a regular file");
   expect_bad_input("run --config /dev/zero", "/dev/zero: is not a regular file");
+  expect_bad_input("train --quick --reward 1e308,1,1", "\"1e308\" is more than 1e6");
+  expect_bad_input("train --quick --log ''", "--log: must not be empty");
+  write_file(dir() / "greedy.yaml", "allocator: greedy\n");
+  expect_bad_input("train --quick --config greedy.yaml", "greedy.yaml: allocator: training learns the bid adjustment");
+  write_file(dir() / "out.yaml", "trace: t.jsonl\n");
+  expect_bad_input("train --quick --config out.yaml", "out.yaml: trace: training writes no run files");
   expect_bad_input("run --set network.partition_zone=-5",
                    "network.partition_zone: must be at least -1, is -5");
   expect_bad_input("run --robots 3 --set network.partition_zone=1000",
@@ -176,6 +182,17 @@ TEST_F(Cli, ASignalStopsARunWithAMessage) {
   EXPECT_EQ(WEXITSTATUS(status), 1);
   const std::string err = read_file(dir() / "stderr.txt");
   EXPECT_NE(err.find("hacfrl: interrupted at tick"), std::string::npos) << err;
+}
+
+// Two robots on a 1 x 2 map can never do their tasks: the run stops as stalled, and says so.
+TEST_F(Cli, AStalledRunSaysWhyItStopped) {
+  write_file(dir() / "two.map", "type octile\nheight 1\nwidth 2\nmap\n..\n");
+  const Outcome o = hacfrl("run --map two.map --robots 2 --tasks 3 --no-progress --output r.json");
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.err.find("hacfrl: note: the run stopped at 1800 s, before sim.max_duration: no task had ended for "
+                       "1800 s while 3 were open"),
+            std::string::npos)
+      << o.err;
 }
 
 // A rate so low that no arrival comes within the horizon (arrival times past what virtual
