@@ -150,9 +150,11 @@ TEST_F(Cli, BadOptionValuesExitWithTwoAndNameTheOption) {
   expect_bad_input("train --quick --reward 1e308,1,1", "\"1e308\" is more than 1e6");
   expect_bad_input("train --quick --log ''", "--log: must not be empty");
   write_file(dir() / "greedy.yaml", "allocator: greedy\n");
-  expect_bad_input("train --quick --config greedy.yaml", "greedy.yaml: allocator: training learns the bid adjustment");
+  expect_bad_input("train --quick --config greedy.yaml",
+                   "greedy.yaml: allocator: training learns the bid adjustment");
   write_file(dir() / "out.yaml", "trace: t.jsonl\n");
-  expect_bad_input("train --quick --config out.yaml", "out.yaml: trace: training writes no run files");
+  expect_bad_input("train --quick --config out.yaml",
+                   "out.yaml: trace: training writes no run files");
   expect_bad_input("run --set network.partition_zone=-5",
                    "network.partition_zone: must be at least -1, is -5");
   expect_bad_input("run --robots 3 --set network.partition_zone=1000",
@@ -174,9 +176,10 @@ TEST_F(Cli, ARunWaitsForSparseArrivals) {
 // (SIGTERM rather than SIGINT: a background job of a script ignores SIGINT until the run
 // installs its handler.)
 TEST_F(Cli, ASignalStopsARunWithAMessage) {
-  const std::string cmd = "cd '" + dir().string() + "' && { timeout 300 '" + HACFRL_BIN +
-                          "' run --robots 2000 --tasks 50000 --no-progress --output r.json 2>stderr.txt & "
-                          "pid=$!; sleep 3; kill -TERM $pid; wait $pid; }";
+  const std::string cmd =
+      "cd '" + dir().string() + "' && { timeout 300 '" + HACFRL_BIN +
+      "' run --robots 2000 --tasks 50000 --no-progress --output r.json 2>stderr.txt & "
+      "pid=$!; sleep 3; kill -TERM $pid; wait $pid; }";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 1);
@@ -189,9 +192,11 @@ TEST_F(Cli, AStalledRunSaysWhyItStopped) {
   write_file(dir() / "two.map", "type octile\nheight 1\nwidth 2\nmap\n..\n");
   const Outcome o = hacfrl("run --map two.map --robots 2 --tasks 3 --no-progress --output r.json");
   EXPECT_EQ(o.code, 0) << o.err;
-  EXPECT_NE(o.err.find("hacfrl: note: the run stopped at 1800 s, before sim.max_duration: no task had ended for "
-                       "1800 s while 3 were open"),
-            std::string::npos)
+  EXPECT_NE(
+      o.err.find(
+          "hacfrl: note: the run stopped at 1800 s, before sim.max_duration: no task had ended for "
+          "1800 s while 3 were open"),
+      std::string::npos)
       << o.err;
 }
 
@@ -249,12 +254,14 @@ TEST_F(Cli, UnwritableOutputIsFoundBeforeTheRun) {
   expect_bad_input("train --quick --out p.bin --curve p.bin",
                    "--curve: p.bin is also where --out is written");
   // Nor over a device (a new file would be renamed over it), nor over the run's inputs.
-  expect_bad_input("run --output /dev/null", "cannot write /dev/null: it exists and is not a regular file");
+  expect_bad_input("run --output /dev/null",
+                   "cannot write /dev/null: it exists and is not a regular file");
   write_file(dir() / "in.map", "type octile\nheight 2\nwidth 3\nmap\n...\n...\n");
   expect_bad_input("run --map in.map --robots 2 --trace ./in.map",
                    "is the run's map.path: writing it would destroy it");
   write_file(dir() / "in.yaml", "robots: 10\n");
-  expect_bad_input("run --config in.yaml --series in.yaml", "--series: in.yaml is the --config file");
+  expect_bad_input("run --config in.yaml --series in.yaml",
+                   "--series: in.yaml is the --config file");
 }
 
 // --- The effective configuration ----------------------------------------------------------
