@@ -378,18 +378,12 @@ int run_fleet(const RunOptions& o) {
   }
   const std::optional<FleetConfig> cfg = effective_config(o);
   if (!cfg) return exit_input;
-  if (!o.config_file.empty()) {
-    const std::pair<const char*, std::string> outputs[] = {
-        {"--output", cfg->output},
-        {"--output", cfg->output.empty() ? std::string() : hac::fleet::wall_stats_path(cfg->output).string()},
-        {"--trace", cfg->trace},
-        {"--series", cfg->series}};
-    for (const auto& [option, path] : outputs)
-      if (!path.empty() && hac::fleet::same_file(path, o.config_file)) {
-        complain(std::string(option) + ": " + path + " is the --config file: writing it would destroy it");
+  if (!o.config_file.empty())
+    for (const auto& [key, path] : hac::fleet::output_files(*cfg))
+      if (hac::fleet::same_file(path, o.config_file)) {  // each key's option is --key
+        complain("--" + key + ": " + path.string() + " is the --config file: writing it would destroy it");
         return exit_input;
       }
-  }
   if (o.print_config) {
     const std::string yaml = hac::fleet::dump_config_yaml(*cfg);
     std::fwrite(yaml.data(), 1, yaml.size(), stdout);
@@ -550,8 +544,7 @@ int run_fleet(const RunOptions& o) {
   std::fwrite(summary.data(), 1, summary.size(), stdout);
   std::fflush(stdout);
   // A run that ended as stalled (tasks open, nothing ending) says why it stopped early.
-  if (cfg->sim.duration <= 0 && cfg->allocator != hac::fleet::AllocatorKind::roundrobin &&
-      out->results.tasks_pending > 0 && out->results.sim_seconds < cfg->sim.max_duration)
+  if (out->stalled)
     std::fprintf(stderr,
                  "hacfrl: note: the run stopped at %.0f s, before sim.max_duration: no task had ended for %.0f s "
                  "while %llu were open (pending in the results)\n",

@@ -111,20 +111,17 @@ int run_train(const TrainOptions& o) {
       complain(ok.error());
       return exit_input;
     }
-  const std::pair<const char*, std::filesystem::path> outputs[] = {
-      {"--out", out},
-      {"--curve", curve},
-      {"the plot beside --curve", png},
-      {"--log", log_path},
-      {"the MBA weights beside --out", mba_out},
-      {"the MBA+PPO weights beside --out", both_out}};
-  for (std::size_t i = 0; i < std::size(outputs); ++i)
-    for (std::size_t j = 0; j < i; ++j)
-      if (hac::fleet::same_file(outputs[i].second, outputs[j].second)) {
-        complain(std::string(outputs[i].first) + ": " + outputs[i].second.string() +
-                 " is also where " + outputs[j].first + " is written");
-        return exit_input;
-      }
+  const hac::fleet::OutputFile outputs[] = {{"--out", out},
+                                             {"--curve", curve},
+                                             {"the plot beside --curve", png},
+                                             {"--log", log_path},
+                                             {"the MBA weights beside --out", mba_out},
+                                             {"the MBA+PPO weights beside --out", both_out}};
+  if (const auto clash = hac::fleet::clashing_outputs(outputs)) {
+    const auto& [i, j] = *clash;
+    complain(outputs[i].by + ": " + outputs[i].path.string() + " is also where " + outputs[j].by + " is written");
+    return exit_input;
+  }
 
   hac::fleet::TrainConfig tc;
   if (!o.config.empty()) {

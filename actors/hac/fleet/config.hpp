@@ -135,6 +135,9 @@ struct SimParams {
   double max_duration = 36'000;  ///< s, a hard horizon when duration is 0
   double battery_low = 0.25;     ///< below this fraction a robot goes to charge
   double dispatch_period = 1.0;  ///< s between rounds of the central allocators
+
+  /// s at which a run ends at the latest: duration, or max_duration when duration is 0.
+  double horizon() const { return duration > 0 ? duration : max_duration; }
 };
 
 /// A whole run.

@@ -864,7 +864,7 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
         element_path("robot_classes", slowest_index) + ".speed",
         number_text(slowest) + " cells/s is more than 1000 times slower than the fastest class (" +
             number_text(fastest) + "), which sets the tick"));
-  const double horizon = c.sim.duration > 0 ? c.sim.duration : c.sim.max_duration;
+  const double horizon = c.sim.horizon();
   const std::string horizon_field = c.sim.duration > 0 ? "sim.duration" : "sim.max_duration";
   if (horizon * fastest > 1e9)
     return std::unexpected(
@@ -932,25 +932,18 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
         "roundrobin deals out the errands of a League of Robot Runners instance (robot i gets "
         "tasks i, i + n, ...); it needs map.kind: lorr (with map.path) or tasks.file"));
 
-  // Output files must not overwrite each other.
-  std::vector<std::pair<std::string, std::string>> outputs;  // field, path
-  if (!c.output.empty()) {
-    outputs.emplace_back("output", c.output);
-    outputs.emplace_back("output", wall_stats_path(c.output).string());
-  }
-  if (!c.trace.empty()) outputs.emplace_back("trace", c.trace);
-  if (!c.series.empty()) outputs.emplace_back("series", c.series);
-  // ...nor the run's inputs.
+  // Output files must not overwrite the run's inputs, nor each other.
+  const std::vector<OutputFile> outputs = output_files(c);
   for (const auto& [field, path] : outputs)
     for (const auto& [input, in_path] : {std::pair{"map.path", c.map.path}, std::pair{"tasks.file", c.tasks.file}})
       if (!in_path.empty() && same_file(path, in_path))
-        return std::unexpected(invalid(field, quote(path) + " is the run's " + input + ": writing it would destroy it"));
-  for (std::size_t i = 0; i < outputs.size(); ++i)
-    for (std::size_t j = 0; j < i; ++j)
-      if (outputs[i].first != outputs[j].first && same_file(outputs[i].second, outputs[j].second))
-        return std::unexpected(invalid(
-            outputs[i].first,
-            quote(outputs[i].second) + " is also where " + outputs[j].first + " is written"));
+        return std::unexpected(
+            invalid(field, quote(path.string()) + " is the run's " + input + ": writing it would destroy it"));
+  if (const auto clash = clashing_outputs(outputs)) {
+    const auto& [i, j] = *clash;
+    return std::unexpected(invalid(outputs[i].by, quote(outputs[i].path.string()) + " is also where " +
+                                                      outputs[j].by + " is written"));
+  }
   return {};
 }
 
@@ -1081,6 +1074,17 @@ std::string dump_config_yaml(const FleetConfig& cfg) {
   Dumper d;
   fields(d, cfg);
   return d.text();
+}
+
+std::vector<OutputFile> output_files(const FleetConfig& cfg) {
+  std::vector<OutputFile> files;
+  if (!cfg.output.empty()) {
+    files.push_back({"output", cfg.output});
+    files.push_back({"output", wall_stats_path(cfg.output)});
+  }
+  if (!cfg.trace.empty()) files.push_back({"trace", cfg.trace});
+  if (!cfg.series.empty()) files.push_back({"series", cfg.series});
+  return files;
 }
 
 std::expected<void, ConfigError> validate_config(const FleetConfig& cfg) {

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "hac/fleet/config.hpp"
+#include "hac/fleet/results_io.hpp"
 
 namespace hac::fleet {
 
@@ -52,6 +53,10 @@ std::string dump_config_yaml(const FleetConfig& cfg);
 /// map path for file maps, the warehouse generator's own checks...). `field` names the dotted
 /// path; `file` and `line` are left empty.
 std::expected<void, ConfigError> validate_config(const FleetConfig& cfg);
+
+/// The files a run of `cfg` writes, each with the key that sets it: output (and the wall
+/// statistics beside it), trace, series; unset ones left out.
+std::vector<OutputFile> output_files(const FleetConfig& cfg);
 
 /// One documented key of the schema, for help texts and docs.
 struct ConfigKey {

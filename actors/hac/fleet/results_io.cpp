@@ -542,6 +542,13 @@ bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
   return canonical(a) == canonical(b);
 }
 
+std::optional<std::pair<std::size_t, std::size_t>> clashing_outputs(std::span<const OutputFile> files) {
+  for (std::size_t i = 0; i < files.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (files[i].by != files[j].by && same_file(files[i].path, files[j].path)) return std::pair{i, j};
+  return std::nullopt;
+}
+
 std::expected<void, std::string> check_writable(const std::filesystem::path& file) {
   if (file.empty()) return std::unexpected("no file name given");
   const std::string name = file.string();

@@ -7,10 +7,12 @@
 
 #include <expected>
 #include <filesystem>
+#include <optional>
 #include <ostream>
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "hac/fleet/results.hpp"
 
@@ -57,6 +59,17 @@ std::filesystem::path wall_stats_path(const std::filesystem::path& output);
 
 /// True if `a` and `b` name one file: "./x" and "x", or a symbolic link and its target.
 bool same_file(const std::filesystem::path& a, const std::filesystem::path& b);
+
+/// A file a program is about to write, and what set it (a key or an option).
+struct OutputFile {
+  std::string by;
+  std::filesystem::path path;
+};
+
+/// The first output that names the same file as an earlier one set by something else, as
+/// (its index, the earlier one's index); nothing if they all differ. (Files of one setter,
+/// such as a results file and the wall statistics beside it, are not compared.)
+std::optional<std::pair<std::size_t, std::size_t>> clashing_outputs(std::span<const OutputFile> files);
 
 /// Checks that `file` could be written: its directory exists, is a directory and a file can
 /// be created in it, and `file` is not a directory. The error names the path and the reason.

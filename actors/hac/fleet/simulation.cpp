@@ -719,12 +719,12 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
 
   // Advance tick by tick; every tick is committed and validated.
   const double dt = world.tick_seconds();
-  const double horizon = cfg.sim.duration > 0 ? cfg.sim.duration : cfg.sim.max_duration;
-  const auto horizon_ticks = static_cast<std::uint64_t>(std::ceil(horizon / dt));
+  const auto horizon_ticks = static_cast<std::uint64_t>(std::ceil(cfg.sim.horizon() / dt));
   std::vector<double> tick_ms;
   tick_ms.reserve(std::min<std::uint64_t>(horizon_ticks, 1'000'000));
   std::uint64_t k = 0;
   std::uint64_t last_progress_tick = 0, last_ended = 0;
+  bool stalled = false;
   // A run without a fixed duration ends when every task has ended, or when nothing has
   // ended for a long stretch while some task was open (tasks held by robots that can no
   // longer deliver them).
@@ -754,8 +754,10 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     }
     bool stop = false;
     if (cfg.sim.duration <= 0 && !round_robin) {
-      if (ended >= total_tasks) stop = true;
-      if (static_cast<double>(k - last_progress_tick) * dt > stall_limit) stop = true;
+      if (ended >= total_tasks)
+        stop = true;
+      else if (static_cast<double>(k - last_progress_tick) * dt > stall_limit)
+        stop = stalled = true;
     }
     if (hooks.on_tick && split.leader()) {
       TickView v;
@@ -830,6 +832,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   }
   // Aggregate, in index order (deterministic).
   RunOutput out;
+  out.stalled = stalled;
   Results& r = out.results;
   r.map_name = map.name();
   r.map_rows = map.rows();

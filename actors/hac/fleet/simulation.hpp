@@ -70,6 +70,8 @@ struct RunOutput {
   /// False on the members of a process group other than 0: their results are partial
   /// (member 0 has the whole run's).
   bool complete = true;
+  /// Ended early: no task had ended for stall_seconds() while some task was open.
+  bool stalled = false;
   Results results;
   WallStats wall;
   std::vector<TickSample> series;

@@ -157,9 +157,7 @@ class ListFile {
   template <typename Field>
   std::expected<std::string_view, LoadError> entry(std::size_t index, std::size_t total,
                                                    Field&& field) {
-    std::optional<std::string_view> line;
-    while ((line = reader_.next()) && is_comment(*line)) {
-    }
+    const std::optional<std::string_view> line = next_non_comment();
     if (!line || (is_blank(*line) && is_blank(reader_.rest())))
       return fail(LoadErrc::truncated, line ? reader_.line() : reader_.line() + 1, field(),
                   "the file ends after " + std::to_string(index) + " of " + std::to_string(total) +
@@ -171,12 +169,9 @@ class ListFile {
   /// After the entries that were read: skips the rest of the `total` the count line gave
   /// (an agents file may list more agents than the team), then fails if any entry follows.
   std::expected<void, LoadError> end(std::size_t read, std::size_t total) {
-    std::optional<std::string_view> line;
-    for (std::size_t i = read; i < total; ++i)
-      while ((line = reader_.next()) && is_comment(*line)) {
-      }
-    while ((line = reader_.next()))
-      if (!is_comment(*line) && !is_blank(*line))
+    for (std::size_t i = read; i < total; ++i) next_non_comment();
+    while (const std::optional<std::string_view> line = next_non_comment())
+      if (!is_blank(*line))
         return fail(LoadErrc::bad_value, reader_.line(), "count",
                     "an entry beyond the " + std::to_string(total) + " the count on line " +
                         std::to_string(count_line_) + " gives: " + quote(*line));
@@ -220,6 +215,14 @@ class ListFile {
   std::size_t bytes_left() const { return reader_.rest().size(); }
 
  private:
+  /// The next line that is not a '#' comment, or nullopt at the end of the file.
+  std::optional<std::string_view> next_non_comment() {
+    std::optional<std::string_view> line;
+    while ((line = reader_.next()) && is_comment(*line)) {
+    }
+    return line;
+  }
+
   LineReader reader_;
   std::string file_;
   const GridMap& map_;
