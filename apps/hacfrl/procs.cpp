@@ -118,9 +118,14 @@ void stop_at_a_safe_point_on_signals() {
 void join_over_shm(hac::fleet::RunHooks& hooks, std::uint32_t procs, std::uint32_t index, const std::string& group) {
   hooks.procs = procs;
   hooks.proc_index = index;
-  hooks.join_group = [procs, index, group](hac::ActorSystem& sys)
-      -> std::expected<std::unique_ptr<hac::ProcessGroup>, std::string> {
-    auto g = hac::transport::open_process_group(sys, group, index, procs);
+  hooks.join_group =
+      [procs, index, group](
+          hac::ActorSystem& sys) -> std::expected<std::unique_ptr<hac::ProcessGroup>, std::string> {
+    auto g = hac::transport::open_process_group(sys, group, index, procs, std::chrono::seconds(60),
+                                                &g_stop);
+    if (!g && g.error().code == hac::transport::TransportErrc::cancelled)
+      return std::unexpected("interrupted while waiting for the other members (" + g.error().what +
+                             ")");
     if (!g) return std::unexpected(g.error().message());
     return std::move(*g);
   };

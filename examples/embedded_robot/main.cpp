@@ -11,18 +11,19 @@
 // run). In simulation the body is the built-in SimDriver; RobotSoftware shows where a real
 // robot's motion and handling commands would go (a fieldbus, ROS 2 ...), and logs them.
 // docs/multiprocess.md, "Embedding a robot".
+#include <signal.h>
+
 #include <CLI/CLI.hpp>
-
+#include <atomic>
 #include <cstdio>
-#include <memory>
-#include <string>
-#include <vector>
-
 #include <hac/fleet/config_io.hpp>
 #include <hac/fleet/driver.hpp>
 #include <hac/fleet/simulation.hpp>
 #include <hac/fleet/world.hpp>
 #include <hac/transport/shm_transport.hpp>
+#include <memory>
+#include <string>
+#include <vector>
 
 namespace {
 
@@ -71,6 +72,13 @@ class RobotSoftware final : public hac::fleet::Driver {
   bool verbose_;
 };
 
+/// Ctrl-C or SIGTERM: stop after the current tick (or stop waiting for the run), so that
+/// the process never dies inside a shared-memory publish (that can leave RouDi deadlocked).
+std::atomic<bool> g_stop{false};
+extern "C" void on_stop_signal(int) {
+  g_stop.store(true);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -118,8 +126,18 @@ int main(int argc, char** argv) {
   hooks.procs = total;
   hooks.proc_index = member;
   hooks.embedded.assign(embed.begin(), embed.end());
-  hooks.join_group = [&](hac::ActorSystem& sys) -> std::expected<std::unique_ptr<hac::ProcessGroup>, std::string> {
-    auto g = hac::transport::open_process_group(sys, group, member, total);
+  hooks.stop_requested = &g_stop;
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  hooks.join_group =
+      [&](hac::ActorSystem& sys) -> std::expected<std::unique_ptr<hac::ProcessGroup>, std::string> {
+    auto g = hac::transport::open_process_group(sys, group, member, total, std::chrono::seconds(60),
+                                                &g_stop);
+    if (!g && g.error().code == hac::transport::TransportErrc::cancelled)
+      return std::unexpected("interrupted while waiting for the run (" + g.error().what + ")");
     if (!g) return std::unexpected(g.error().message());
     return std::move(*g);
   };

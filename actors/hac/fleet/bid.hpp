@@ -55,6 +55,9 @@ class BidAdjustment {
   /// False if the adjustment never reads the state (phi = 0): robots then skip working out
   /// the parts of it that only phi uses (the congestion around them).
   virtual bool reads_state() const { return true; }
+  /// Equal for two adjustments that adjust every bid alike (0: phi = 0). The members of a
+  /// split run compare it, so that none bids with another policy.
+  virtual std::uint64_t fingerprint() const = 0;
   /// Robot `robot` won `task` with the bid it sent for it.
   virtual void awarded(std::uint32_t robot, std::uint64_t task) const {
     (void)robot;
@@ -73,6 +76,7 @@ class ZeroAdjustment final : public BidAdjustment {
  public:
   double adjustment(const BidState&, std::uint32_t) const override { return 0.0; }
   bool reads_state() const override { return false; }
+  std::uint64_t fingerprint() const override { return 0; }
 };
 
 /// Bidding radius R_b for a task where `robots_in_rmax` robots are within R_max.

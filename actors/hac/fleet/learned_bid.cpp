@@ -1,6 +1,7 @@
 #include "hac/fleet/learned_bid.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "hac/fleet/robot.hpp"
@@ -72,6 +73,22 @@ LearnedAdjustment::LearnedAdjustment(std::shared_ptr<const learning::BidPolicy> 
       scales_(scales),
       slots_(robots) {
   for (Slot& s : slots_) s.memory = policy_->initial_memory();
+}
+
+std::uint64_t LearnedAdjustment::fingerprint() const {
+  std::uint64_t h = 0x6C6561726E6564ull;  // "learned": never 0, the plain auction's
+  auto add = [&h](double v) { h = detail::mix64(h ^ std::bit_cast<std::uint64_t>(v)); };
+  const learning::PolicyConfig& c = policy_->config();
+  for (double v : {static_cast<double>(c.gru_hidden), static_cast<double>(c.mlp_hidden),
+                   static_cast<double>(c.mlp_layers), c.state_scales.distance, c.state_scales.speed,
+                   c.state_scales.battery, c.state_scales.queued_tasks, c.state_scales.priority,
+                   c.state_scales.congestion, c.outcome_scales.completion_ratio,
+                   c.outcome_scales.energy, c.input_clip, c.log_std_min, c.log_std_max})
+    add(v);
+  for (double p : policy_->parameters()) add(p);
+  add(static_cast<double>(mode_));
+  if (mode_ == Mode::explore) h = detail::mix64(h ^ seed_);
+  return h;
 }
 
 double LearnedAdjustment::adjustment(const BidState& s, std::uint32_t robot) const {

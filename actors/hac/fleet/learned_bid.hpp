@@ -70,6 +70,8 @@ class LearnedAdjustment final : public BidAdjustment {
   double bid_adjustment(const BidState& s, std::uint32_t robot, std::uint64_t task) const override;
   void awarded(std::uint32_t robot, std::uint64_t task) const override;
   void completed(std::uint32_t robot, std::uint64_t task, const BidOutcome& outcome) const override;
+  /// The policy's parameters and the mode (explore also: the seed).
+  std::uint64_t fingerprint() const override;
 
   /// After the run (single-threaded): one trajectory per robot, its won bids in award order,
   /// the last one `done`. Explore mode only.

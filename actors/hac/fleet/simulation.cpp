@@ -1,17 +1,19 @@
 #include "hac/fleet/simulation.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
+#include <array>
 #include <chrono>
-#include <cstring>
-#include <type_traits>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <numeric>
-
-#include <spdlog/spdlog.h>
+#include <type_traits>
 
 #include "hac/fleet/assignment.hpp"
 #include "hac/fleet/cell.hpp"
+#include "hac/fleet/config_io.hpp"
 #include "hac/fleet/dispatcher.hpp"
 #include "hac/fleet/edge_server.hpp"
 #include "hac/fleet/robot.hpp"
@@ -203,6 +205,11 @@ class Packer {
       put(value(r));
     }
   }
+  void put_string(const std::string& v) {
+    put(static_cast<std::uint32_t>(v.size()));
+    const auto* b = reinterpret_cast<const std::byte*>(v.data());
+    buf_.insert(buf_.end(), b, b + v.size());
+  }
   std::vector<std::byte>& bytes() { return buf_; }
 
  private:
@@ -232,6 +239,13 @@ class Unpacker {
       if (!get(r) || !get(v) || !accept(r, v)) return false;
       apply(r, v);
     }
+    return true;
+  }
+  bool get_string(std::string& v) {
+    std::uint32_t n = 0;
+    if (!get(n) || b_.size() - at_ < n) return false;
+    v.assign(reinterpret_cast<const char*>(b_.data() + at_), n);
+    at_ += n;
     return true;
   }
   bool done() const { return at_ == b_.size(); }
@@ -294,6 +308,152 @@ struct Split {
     return {};
   }
 };
+
+/// The first key whose value differs between two configurations written by
+/// dump_config_yaml: {dotted key (robot_classes[1].speed), value in `a`, value in `b`}.
+std::array<std::string, 3> first_difference(const std::string& a, const std::string& b) {
+  auto lines = [](const std::string& text) {
+    std::vector<std::string> out;
+    std::size_t from = 0;
+    while (from <= text.size()) {
+      const std::size_t to = std::min(text.find('\n', from), text.size());
+      std::string l = text.substr(from, to - from);
+      if (const auto hash = l.find(" #"); hash != std::string::npos)
+        l.resize(hash);  // the key's comment
+      while (!l.empty() && l.back() == ' ') l.pop_back();
+      out.push_back(std::move(l));
+      from = to + 1;
+    }
+    return out;
+  };
+  const std::vector<std::string> la = lines(a), lb = lines(b);
+  struct Level {
+    std::size_t indent;
+    std::string name;
+    std::size_t items = 0;
+  };
+  std::vector<Level> path;  // the keys (and list items) enclosing the current line
+  auto enter = [&path](std::size_t indent, std::string name) {
+    while (!path.empty() && path.back().indent >= indent) path.pop_back();
+    path.push_back({indent, std::move(name)});
+  };
+  auto value = [](const std::vector<std::string>& l, std::size_t i) {
+    if (i >= l.size() || l[i].empty()) return std::string("(nothing)");
+    const std::size_t colon = l[i].find(": ");
+    return "'" + (colon == std::string::npos ? l[i] : l[i].substr(colon + 2)) + "'";
+  };
+  for (std::size_t i = 0; i < std::max(la.size(), lb.size()); ++i) {
+    const std::string& l = i < la.size() ? la[i] : lb[i];
+    std::size_t indent = l.find_first_not_of(' ');
+    if (indent == std::string::npos) continue;
+    std::string rest = l.substr(indent);
+    if (rest.rfind("- ", 0) == 0) {  // a list item: its index under the enclosing key
+      while (!path.empty() && path.back().indent >= indent) path.pop_back();
+      const std::size_t index = path.empty() ? 0 : path.back().items++;
+      path.push_back({indent, "[" + std::to_string(index) + "]"});
+      rest = rest.substr(2);
+      indent += 2;
+    }
+    enter(indent, rest.substr(0, rest.find(':')));
+    if (i < la.size() && i < lb.size() && la[i] == lb[i]) continue;
+    std::string key;
+    for (const Level& lv : path)
+      key += (key.empty() || lv.name.front() == '[' ? "" : ".") + lv.name;
+    return {key, value(la, i), value(lb, i)};
+  }
+  return {"(nothing)", "", ""};
+}
+
+/// What the members of a split run must agree on, as one member sees it, and an error if
+/// it cannot take part: then every member fails with that error, instead of the others
+/// going on without it (a member that ends is otherwise a lost robot host, Phase 3).
+struct Agreement {
+  std::string config;       ///< as YAML, less what may differ between members (outputs, threads)
+  std::uint64_t world = 0;  ///< map cells, robot classes and starts, the bid adjustment
+  std::vector<RobotId> embedded;
+  std::string error;
+
+  Agreement(const FleetConfig& cfg, const mapping::GridMap& map,
+            const std::vector<std::uint32_t>& classes, const std::vector<CellIndex>& starts,
+            const RunHooks& hooks, std::string why)
+      : embedded(hooks.embedded), error(std::move(why)) {
+    FleetConfig c = cfg;
+    c.output.clear();
+    c.trace.clear();
+    c.series.clear();
+    c.sim.threads = 0;
+    config = dump_config_yaml(c);
+    auto add = [this](std::uint64_t v) { world = detail::mix64(world ^ v); };
+    add(static_cast<std::uint64_t>(map.rows()) << 32 | static_cast<std::uint32_t>(map.cols()));
+    for (mapping::Terrain t : map.terrain()) add(static_cast<std::uint64_t>(t));
+    for (std::uint32_t k : classes) add(k);
+    for (CellIndex c0 : starts) add(c0);
+    add(hooks.phi ? hooks.phi->fingerprint() : 0);
+  }
+
+  void pack(Packer& out) const {
+    out.put_string(config);
+    out.put(world);
+    out.put(static_cast<std::uint32_t>(embedded.size()));
+    for (RobotId r : embedded) out.put(r);
+    out.put_string(error);
+  }
+  bool unpack(Unpacker& in) {
+    std::uint32_t n = 0;
+    if (!in.get_string(config) || !in.get(world) || !in.get(n) || n > max_node_id) return false;
+    embedded.resize(n);
+    for (RobotId& r : embedded)
+      if (!in.get(r)) return false;
+    return in.get_string(error);
+  }
+
+  /// Why member `q` (`other`) and this one cannot run together; "" if they can.
+  std::string conflict(std::uint32_t q, const Agreement& other) const {
+    const std::string m = "member " + std::to_string(q);
+    if (!other.error.empty()) return m + ": " + other.error;
+    auto list = [](const std::vector<RobotId>& v) {
+      std::string s;
+      for (RobotId r : v) {
+        if (!s.empty()) s += ',';
+        s += std::to_string(r);
+      }
+      return s.empty() ? std::string("none") : s;
+    };
+    if (other.embedded != embedded)
+      return m + " was given --embed " + list(other.embedded) + ", this one " + list(embedded) +
+             " (every member needs the same list, in the same order)";
+    if (other.config != config) {
+      const auto [key, theirs, ours] = first_difference(other.config, config);
+      return m + " runs a different configuration: " + key + " is " + theirs + " there and " +
+             ours + " here (every member needs the same --config and --set)";
+    }
+    if (other.world != world)
+      return m +
+             " builds a different world from the same configuration (different map or task file "
+             "contents, "
+             "or a different --policy)";
+    return {};
+  }
+};
+
+/// Every member's Agreement, checked against this one's: the first conflict as bad input.
+std::expected<void, RunError> agree_on_the_run(const Split& split, const Agreement& mine) {
+  Packer out;
+  mine.pack(out);
+  std::string conflict;
+  auto agreed =
+      split.exchange(out.bytes(), "sent a malformed set-up message (is it the same hacfrl build?)",
+                     [&](std::uint32_t q, Unpacker& u) {
+                       Agreement theirs = mine;
+                       if (!theirs.unpack(u)) return false;
+                       if (conflict.empty()) conflict = mine.conflict(q, theirs);
+                       return true;
+                     });
+  if (!agreed) return std::unexpected(RunError{false, "procs: " + agreed.error()});
+  if (!mine.error.empty()) return std::unexpected(RunError{true, mine.error});
+  if (!conflict.empty()) return std::unexpected(RunError{true, conflict});
+  return {};
+}
 
 }  // namespace
 
@@ -369,16 +529,26 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     sys.join_group(group.get(), lookahead);
   }
   Split split{group.get(), world.zone_count(), &world, {}, {}, {}, {}};
+  std::string setup_error;  // told to the other members before this one gives up
   if (!hooks.embedded.empty()) {
     if (!split_run || hooks.embedded.size() >= hooks.procs)
-      return bad("embedded robots need a split run with at least one zone member besides them");
+      setup_error = "embedded robots need a split run with at least one zone member besides them";
     split.robot_member.assign(cfg.robots, -1);
-    for (std::size_t i = 0; i < hooks.embedded.size(); ++i) {
+    for (std::size_t i = 0; i < hooks.embedded.size() && setup_error.empty(); ++i) {
       const RobotId r = hooks.embedded[i];
       if (r >= cfg.robots || split.robot_member[r] >= 0)
-        return bad("embedded robot " + std::to_string(r) + ": not a robot of this fleet, or given twice");
-      split.robot_member[r] = static_cast<std::int32_t>(hooks.procs - hooks.embedded.size() + i);
+        setup_error =
+            "embedded robot " + std::to_string(r) + ": not a robot of this fleet, or given twice";
+      else
+        split.robot_member[r] = static_cast<std::int32_t>(hooks.procs - hooks.embedded.size() + i);
     }
+  }
+  if (split_run) {
+    if (auto a = agree_on_the_run(split, Agreement(cfg, map, classes, starts, hooks, setup_error));
+        !a)
+      return std::unexpected(std::move(a.error()));
+  } else if (!setup_error.empty()) {
+    return bad(setup_error);
   }
   split.init();
   auto failed = [&](const std::string& why) { return std::unexpected(RunError{false, "procs: " + why}); };

@@ -218,6 +218,78 @@ TEST_F(Procs, AnEmbeddedRobotJoinsTheRunAndTheResultsAreTheSame) {
   EXPECT_NE(file("e3.txt").find("waiting for embedded robot 5"), std::string::npos) << file("e3.txt");
 }
 
+// An embedded robot started with another configuration, or for a robot the fleet does not
+// have, must not leave the others running without it (a lost member is a Phase 3 failure,
+// and the run would end 0): every process stops with exit 2 and says what differs.
+TEST_F(Procs, AnEmbeddedRobotThatDoesNotMatchTheRunStopsEveryProcess) {
+  const std::string sets = "--set robots=40 --set tasks.count=60 --set sim.seed=3";
+  struct Case {
+    std::string robot_args, expect;
+  };
+  const Case cases[] = {
+      {"--embed 99 " + sets, "embedded robot 99: not a robot of this fleet"},
+      {"--embed 5 " + sets + " --set tasks.count=61", "tasks.count is '61' there and '60' here"},
+      {"--embed 5 " + sets + " --set robot_classes[1].speed=3",
+       "robot_classes[1].speed is '3' there and '2' here"},
+  };
+  int n = 0;
+  for (const Case& c : cases) {
+    const std::string tag = "mm" + std::to_string(n++),
+                      group = tag + "-" + std::to_string(::getpid());
+    const std::string leader = "cd '" + dir_.string() + "' && timeout 120 '" + HACFRL_BIN +
+                               "' run " + sets + " --procs 1 --embed 5 --group " + group +
+                               " --no-progress --output " + tag + ".json > " + tag +
+                               ".txt 2>&1; echo $? > " + tag + ".rc";
+    ASSERT_EQ(std::system(("(" + leader + ") &").c_str()), 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    const std::string robot = "cd '" + dir_.string() + "' && timeout 120 '" + EMBEDDED_ROBOT_BIN +
+                              "' --group " + group + " --member 1 --procs 1 " + c.robot_args +
+                              " > " + tag + "r.txt 2>&1";
+    EXPECT_EQ(WEXITSTATUS(std::system(robot.c_str())), 2) << file(tag + "r.txt");
+    std::string rc;
+    for (int i = 0; i < 300 && rc.empty(); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      rc = file(tag + ".rc");
+    }
+    EXPECT_EQ(rc, "2\n") << file(tag + ".txt");
+    EXPECT_NE(file(tag + ".txt").find("member 1"), std::string::npos) << file(tag + ".txt");
+    const std::string said =
+        c.expect.rfind("embedded", 0) == 0 ? file(tag + "r.txt") : file(tag + ".txt");
+    EXPECT_NE(said.find(c.expect), std::string::npos) << said;
+    EXPECT_FALSE(std::filesystem::exists(dir_ / (tag + ".json")))
+        << "a results file from a refused run";
+  }
+}
+
+// Waiting for an embedded robot that never comes: SIGTERM (or Ctrl-C) ends the wait at
+// once with exit 1, instead of after the 60 s join timeout.
+TEST_F(Procs, ASignalEndsTheWaitForAnEmbeddedRobot) {
+  const std::string group = "wait-" + std::to_string(::getpid());
+  const std::string leader = "cd '" + dir_.string() + "' && timeout -s KILL 100 '" + HACFRL_BIN +
+                             "' run --robots 20 --tasks 20 --procs 1 --embed 3 --group " + group +
+                             " --no-progress --output w.json > w.txt 2>&1";
+  const std::string in_dir = " > '" + dir_.string() + "/";
+  ASSERT_EQ(
+      std::system(
+          ("(" + leader + "; echo $?" + in_dir + "w.rc') & echo $!" + in_dir + "w.pid'").c_str()),
+      0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // into the wait
+  const std::string term = "pkill -TERM -P $(cat '" + (dir_ / "w.pid").string() + "') -x timeout";
+  ASSERT_EQ(std::system(term.c_str()), 0) << file("w.txt");
+  const auto sent = std::chrono::steady_clock::now();
+  std::string rc;
+  for (int i = 0; i < 900 && rc.empty(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    rc = file("w.rc");
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - sent, std::chrono::seconds(30))
+      << "the wait did not end";
+  EXPECT_EQ(rc, "1\n") << file("w.txt");
+  EXPECT_NE(file("w.txt").find("interrupted while waiting for the other members"),
+            std::string::npos)
+      << file("w.txt");
+}
+
 TEST_F(Procs, OptionsThatCannotWorkAreBadInput) {
   EXPECT_EQ(WEXITSTATUS(run("--robots 10 --tasks 10 --trace t.jsonl", 2, "t.json")), 2) << file("t.json.txt");
   EXPECT_NE(file("t.json.txt").find("--trace"), std::string::npos);

@@ -31,8 +31,10 @@ TEST(Telemetry, FleetMonitorFollowsARunToItsEnd) {
   const auto dir = std::filesystem::temp_directory_path() / ("hacfrl_telemetry_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string name = "test-" + std::to_string(::getpid());
-  const std::string monitor = "cd '" + dir.string() + "' && timeout 120 '" + FLEET_MONITOR_BIN + "' " + name +
-                              " --every 50 --timeout 60 > monitor.txt 2>&1 & echo $! > monitor.pid";
+  const std::string monitor = "cd '" + dir.string() + "' && timeout 120 '" + FLEET_MONITOR_BIN +
+                              "' " + name +
+                              " --every 50 --timeout 60 > monitor.txt 2>&1 & echo $! > '" +
+                              (dir / "monitor.pid").string() + "'";
   ASSERT_EQ(std::system(monitor.c_str()), 0);
   ::sleep(1);  // let it subscribe (it would also get the latest sample if late)
   const std::string run = "cd '" + dir.string() + "' && timeout 120 '" + HACFRL_BIN +

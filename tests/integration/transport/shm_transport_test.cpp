@@ -451,6 +451,66 @@ TEST(ShmTransportBacklog, EarlySendsWaitForTheInboxAndLateOnesGiveUp) {
   EXPECT_NE(late.error().what.find('5'), std::string::npos);
 }
 
+// One node of one fleet has one inbox: a second transport opened as the same node (two
+// processes given the same member index) is refused, with the holder's pid, until the first
+// closes. Another fleet's node of that id is a different node.
+TEST(ShmTransportNodes, ASecondTransportOfTheSameNodeIsRefusedUntilTheFirstCloses) {
+  if (!RoudiEnvironment::error().empty())
+    GTEST_SKIP() << "no RouDi available: " << RoudiEnvironment::error();
+  ActorSystem a(SystemConfig{.mode = ClockMode::wall, .workers = 1, .node = 9, .name = "a"});
+  ActorSystem b(SystemConfig{.mode = ClockMode::wall, .workers = 1, .node = 9, .name = "b"});
+  ShmOptions opt;
+  opt.fleet = "twice" + std::to_string(::getpid());
+  auto first = ShmTransport::open(a, opt);
+  ASSERT_TRUE(first) << first.error().message();
+  auto second = ShmTransport::open(b, opt);
+  ASSERT_FALSE(second);
+  EXPECT_EQ(second.error().code, TransportErrc::node_in_use);
+  EXPECT_NE(second.error().what.find("node 9"), std::string::npos) << second.error().what;
+  EXPECT_NE(second.error().what.find(std::to_string(::getpid())), std::string::npos)
+      << second.error().what;
+  ShmOptions other = opt;
+  other.fleet += "x";
+  EXPECT_TRUE(ShmTransport::open(b, other)) << "another fleet's node 9";
+  first->close();
+  auto again = ShmTransport::open(b, opt);
+  EXPECT_TRUE(again) << again.error().message();
+}
+
+// A wait for peers ends as soon as its cancel flag is set (a signal handler's), not at its
+// timeout.
+TEST(ShmTransportNodes, WaitsForPeersEndWhenCancelled) {
+  if (!RoudiEnvironment::error().empty())
+    GTEST_SKIP() << "no RouDi available: " << RoudiEnvironment::error();
+  ActorSystem a(SystemConfig{.mode = ClockMode::wall, .workers = 1, .node = 10, .name = "a"});
+  ShmOptions opt;
+  opt.fleet = "cancel" + std::to_string(::getpid());
+  auto t = ShmTransport::open(a, opt);
+  ASSERT_TRUE(t) << t.error().message();
+  ASSERT_TRUE(t->connect(11));
+  std::atomic<bool> cancel{false};
+  std::thread setter([&] {
+    std::this_thread::sleep_for(100ms);
+    cancel.store(true);
+  });
+  const auto start = std::chrono::steady_clock::now();
+  auto w = t->wait_connected(60s, &cancel);
+  auto r = t->receive_control(11, 60s, &cancel);
+  const auto took = std::chrono::steady_clock::now() - start;
+  setter.join();
+  ASSERT_FALSE(w);
+  EXPECT_EQ(w.error().code, TransportErrc::cancelled);
+  EXPECT_NE(w.error().what.find("11"), std::string::npos) << w.error().what;
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, TransportErrc::cancelled);
+  EXPECT_LT(took, 30s);
+  // Not cancelled: the timeout still applies.
+  std::atomic<bool> never{false};
+  auto late = t->wait_connected(20ms, &never);
+  ASSERT_FALSE(late);
+  EXPECT_EQ(late.error().code, TransportErrc::not_connected);
+}
+
 TEST(ShmTransportOptions, BadOptionsAreRejectedWithTheirName) {
   if (!RoudiEnvironment::error().empty()) GTEST_SKIP() << "no RouDi available: " << RoudiEnvironment::error();
   ActorSystem a(SystemConfig{.mode = ClockMode::wall, .workers = 1, .node = 7, .name = "a"});

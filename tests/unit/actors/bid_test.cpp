@@ -62,6 +62,7 @@ TEST(Bid, HigherPriorityAndFullBatteryLowerTheBid) {
 
 struct Plus : BidAdjustment {
   double adjustment(const BidState& s, std::uint32_t) const override { return s.congestion; }
+  std::uint64_t fingerprint() const override { return 1; }
 };
 
 TEST(Bid, AdjustmentIsAdded) {

@@ -54,6 +54,7 @@ TEST(LearnedAdjustment, ZeroPolicyIsThePlainAuction) {
 struct StateRecorder final : BidAdjustment {
   mutable std::map<std::uint64_t, std::vector<double>> congestion;  ///< task -> C of each bid
   double adjustment(const BidState&, std::uint32_t) const override { return 0.0; }
+  std::uint64_t fingerprint() const override { return 0; }
   double bid_adjustment(const BidState& s, std::uint32_t, std::uint64_t task) const override {
     congestion[task].push_back(s.congestion);
     return 0.0;

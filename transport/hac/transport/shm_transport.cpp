@@ -1,8 +1,12 @@
 #include "hac/transport/shm_transport.hpp"
 
+#include <fcntl.h>
 #include <pthread.h>
+#include <spdlog/spdlog.h>
+#include <sys/file.h>
 #include <sys/prctl.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -13,8 +17,6 @@
 #include <mutex>
 #include <thread>
 #include <vector>
-
-#include <spdlog/spdlog.h>
 
 #include "hac/runtime/actor_system.hpp"
 #include "hac/runtime/transport.hpp"
@@ -102,7 +104,8 @@ class ShmLink final : public hac::Transport, public std::enable_shared_from_this
   std::expected<void, TransportError> start();
   bool send(NodeId node, std::span<const std::byte> envelope) override;
   std::expected<void, TransportError> connect(NodeId peer);
-  std::expected<void, TransportError> wait_connected(Duration timeout);
+  std::expected<void, TransportError> wait_connected(Duration timeout,
+                                                     const std::atomic<bool>* cancel);
   bool flush();
   /// The inbox, taken by a runtime worker (ShmOptions::worker_spin): true if it had chunks.
   bool poll();
@@ -110,7 +113,8 @@ class ShmLink final : public hac::Transport, public std::enable_shared_from_this
   ShmStats stats() const;
   void close();
   bool send_control(NodeId peer, std::span<const std::byte> bytes);
-  std::expected<std::vector<std::byte>, TransportError> receive_control(NodeId peer, Duration timeout);
+  std::expected<std::vector<std::byte>, TransportError> receive_control(
+      NodeId peer, Duration timeout, const std::atomic<bool>* cancel);
 
   NodeId node() const { return self_; }
   const ShmOptions& options() const { return opt_; }
@@ -132,9 +136,12 @@ class ShmLink final : public hac::Transport, public std::enable_shared_from_this
     return node <= max_node_id ? peers_[node].load(std::memory_order_acquire) : nullptr;
   }
 
+  std::expected<void, TransportError> lock_node();
+
   ActorSystem& sys_;
   const ShmOptions opt_;
   const NodeId self_;
+  int node_lock_fd_ = -1;  // held (flock) from start() to the end of close()
 
   std::unique_ptr<iox::popo::UntypedSubscriber> inbox_;
   std::unique_ptr<iox::popo::UserTrigger> stop_receiver_;
@@ -176,7 +183,42 @@ constexpr std::uint32_t control_type = 0x314C5443;  // "CTL1"
 // ---------------------------------------------------------------------------------------
 // Set-up and tear-down.
 
+std::expected<void, TransportError> ShmLink::lock_node() {
+  // Two inboxes of one node would each get part of its traffic, and both would send as
+  // it: the second opener is refused instead. An flock goes with its process, however it
+  // ends, so a killed member's node can be opened again at once.
+  const std::string path =
+      "/tmp/hacfrl-shm-" + opt_.fleet + "-node-" + std::to_string(self_) + ".lock";
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0666);
+  if (fd < 0)
+    return std::unexpected(TransportError{TransportErrc::io_error,
+                                          "cannot open " + path + ": " + std::strerror(errno)});
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char pid[24] = {};
+    const ssize_t n = ::pread(fd, pid, sizeof pid - 1, 0);
+    ::close(fd);
+    if (err != EWOULDBLOCK)
+      return std::unexpected(TransportError{TransportErrc::io_error,
+                                            "cannot lock " + path + ": " + std::strerror(err)});
+    return std::unexpected(TransportError{
+        TransportErrc::node_in_use,
+        "node " + std::to_string(self_) + " of fleet '" + opt_.fleet + "' is already open" +
+            (n > 0 ? " in process " + std::string(pid, static_cast<std::size_t>(n))
+                   : std::string()) +
+            " (two processes were given the same member index or node id?)"});
+  }
+  const std::string me = std::to_string(::getpid());
+  if (::ftruncate(fd, 0) != 0 ||
+      ::pwrite(fd, me.data(), me.size(), 0) != static_cast<ssize_t>(me.size())) {
+    // Only the message above reads it: the lock itself is what counts.
+  }
+  node_lock_fd_ = fd;
+  return {};
+}
+
 std::expected<void, TransportError> ShmLink::start() {
+  if (auto l = lock_node(); !l) return l;
   if (auto rt = ensure_iceoryx_runtime(); !rt) return rt;
   iox::popo::SubscriberOptions so;
   so.queueCapacity = opt_.inbox_capacity;
@@ -199,7 +241,11 @@ std::expected<void, TransportError> ShmLink::start() {
 void ShmLink::close() {
   if (closed_.exchange(true, std::memory_order_acq_rel)) return;  // acq_rel: one closer
   if (opt_.worker_spin > Duration::zero()) sys_.set_idle_poll({}, Duration::zero());
-  if (!inbox_) return;  // start() failed before anything ran
+  if (!inbox_) {  // start() failed before anything ran
+    if (node_lock_fd_ >= 0) ::close(node_lock_fd_);
+    node_lock_fd_ = -1;
+    return;
+  }
   // release: the threads' acquire loads of stop_ see everything written before.
   stop_.store(true, std::memory_order_release);
   flusher_idle_.store(false, std::memory_order_seq_cst);
@@ -223,8 +269,12 @@ void ShmLink::close() {
   if (receiver_.joinable()) receiver_.join();
   waitset_.reset();  // detaches the inbox and the trigger, which must outlive it
   stop_receiver_.reset();
-  std::lock_guard lock(inbox_mutex_);  // a worker may be polling it (worker_spin)
-  inbox_.reset();
+  {
+    std::lock_guard lock(inbox_mutex_);  // a worker may be polling it (worker_spin)
+    inbox_.reset();
+  }
+  ::close(node_lock_fd_);  // the node may be opened again
+  node_lock_fd_ = -1;
 }
 
 bool ShmLink::poll() {
@@ -270,7 +320,8 @@ std::expected<void, TransportError> ShmLink::connect(NodeId peer) {
   return {};
 }
 
-std::expected<void, TransportError> ShmLink::wait_connected(Duration timeout) {
+std::expected<void, TransportError> ShmLink::wait_connected(Duration timeout,
+                                                            const std::atomic<bool>* cancel) {
   const auto deadline = Clock::now() + timeout;
   for (;;) {
     std::string missing;
@@ -289,6 +340,9 @@ std::expected<void, TransportError> ShmLink::wait_connected(Duration timeout) {
       }
     }
     if (missing.empty()) return {};
+    if (cancel && cancel->load(std::memory_order_relaxed))
+      return std::unexpected(
+          TransportError{TransportErrc::cancelled, "gave up waiting for node(s) " + missing});
     if (Clock::now() >= deadline) {
       return std::unexpected(TransportError{
           TransportErrc::not_connected,
@@ -667,7 +721,8 @@ bool ShmLink::send_control(NodeId peer, std::span<const std::byte> bytes) {
   return p->state == PeerState::connected || p->state == PeerState::connecting;
 }
 
-std::expected<std::vector<std::byte>, TransportError> ShmLink::receive_control(NodeId peer, Duration timeout) {
+std::expected<std::vector<std::byte>, TransportError> ShmLink::receive_control(
+    NodeId peer, Duration timeout, const std::atomic<bool>* cancel) {
   if (peer > max_node_id)
     return std::unexpected(TransportError{TransportErrc::invalid_node, "node " + std::to_string(peer)});
   const auto start = Clock::now();
@@ -689,6 +744,9 @@ std::expected<std::vector<std::byte>, TransportError> ShmLink::receive_control(N
     if (poll()) continue;
     if (closed_.load(std::memory_order_acquire))
       return std::unexpected(TransportError{TransportErrc::closed, "the transport is closed"});
+    if (cancel && cancel->load(std::memory_order_relaxed))
+      return std::unexpected(TransportError{TransportErrc::cancelled,
+                                            "gave up waiting for node " + std::to_string(peer)});
     const auto now = Clock::now();
     if (now >= deadline)
       return std::unexpected(TransportError{
@@ -829,26 +887,29 @@ std::expected<void, TransportError> ShmTransport::connect(std::span<const NodeId
   return {};
 }
 
-std::expected<void, TransportError> ShmTransport::wait_connected(Duration timeout) const {
+std::expected<void, TransportError> ShmTransport::wait_connected(
+    Duration timeout, const std::atomic<bool>* cancel) const {
   if (!link_) return std::unexpected(TransportError{TransportErrc::closed, "moved-from transport"});
-  return link_->wait_connected(timeout);
+  return link_->wait_connected(timeout, cancel);
 }
 
 bool ShmTransport::flush() { return link_ ? link_->flush() : true; }
 bool ShmTransport::send_control(NodeId peer, std::span<const std::byte> bytes) {
   return link_ ? link_->send_control(peer, bytes) : false;
 }
-std::expected<std::vector<std::byte>, TransportError> ShmTransport::receive_control(NodeId peer, Duration timeout) {
+std::expected<std::vector<std::byte>, TransportError> ShmTransport::receive_control(
+    NodeId peer, Duration timeout, const std::atomic<bool>* cancel) {
   if (!link_) return std::unexpected(TransportError{TransportErrc::closed, "moved-from transport"});
-  return link_->receive_control(peer, timeout);
+  return link_->receive_control(peer, timeout, cancel);
 }
 
 // ---------------------------------------------------------------------------------------
 // The process group.
 
 std::expected<std::unique_ptr<ShmProcessGroup>, TransportError> ShmProcessGroup::join(
-    ShmTransport& transport, std::uint32_t index, std::uint32_t size, NodeId first_node, Duration connect_timeout,
-    Duration silence, bool tolerate_loss) {
+    ShmTransport& transport, std::uint32_t index, std::uint32_t size, NodeId first_node,
+    Duration connect_timeout, Duration silence, bool tolerate_loss,
+    const std::atomic<bool>* cancel) {
   if (size == 0 || index >= size || first_node == 0 || std::uint64_t{first_node} + size - 1 > max_node_id)
     return std::unexpected(TransportError{TransportErrc::bad_option,
                                           "process group: member " + std::to_string(index) + " of " +
@@ -863,7 +924,8 @@ std::expected<std::unique_ptr<ShmProcessGroup>, TransportError> ShmProcessGroup:
     if (i == index) continue;
     if (auto c = transport.connect(g->node_of(i)); !c) return std::unexpected(c.error());
   }
-  if (auto w = transport.wait_connected(connect_timeout); !w) return std::unexpected(w.error());
+  if (auto w = transport.wait_connected(connect_timeout, cancel); !w)
+    return std::unexpected(w.error());
   // A hello from everyone: the others' inboxes exist and their routes to us are made.
   const std::byte hello[4] = {std::byte{'H'}, std::byte{'E'}, std::byte{'L'}, std::byte{'O'}};
   for (std::uint32_t i = 0; i < size; ++i)
@@ -871,7 +933,7 @@ std::expected<std::unique_ptr<ShmProcessGroup>, TransportError> ShmProcessGroup:
       return std::unexpected(TransportError{TransportErrc::not_connected, "process group: member " + std::to_string(i) + " is gone"});
   for (std::uint32_t i = 0; i < size; ++i) {
     if (i == index) continue;
-    auto m = transport.receive_control(g->node_of(i), connect_timeout);
+    auto m = transport.receive_control(g->node_of(i), connect_timeout, cancel);
     if (!m) return std::unexpected(m.error());
     if (m->size() != 4 || std::memcmp(m->data(), hello, 4) != 0)
       return std::unexpected(TransportError{TransportErrc::io_error, "process group: member " + std::to_string(i) +
@@ -908,12 +970,14 @@ class OwnedGroup final : public hac::ProcessGroup {
 }  // namespace
 
 std::expected<std::unique_ptr<hac::ProcessGroup>, TransportError> open_process_group(
-    ActorSystem& system, const std::string& fleet, std::uint32_t index, std::uint32_t size, Duration connect_timeout) {
+    ActorSystem& system, const std::string& fleet, std::uint32_t index, std::uint32_t size,
+    Duration connect_timeout, const std::atomic<bool>* cancel) {
   auto owned = std::make_unique<OwnedGroup>();
   auto t = ShmTransport::open(system, {.fleet = fleet, .receive_poll = std::chrono::milliseconds(1)});
   if (!t) return std::unexpected(t.error());
   owned->transport.emplace(std::move(*t));
-  auto g = ShmProcessGroup::join(*owned->transport, index, size, 1, connect_timeout);
+  auto g = ShmProcessGroup::join(*owned->transport, index, size, 1, connect_timeout,
+                                 std::chrono::seconds(120), true, cancel);
   if (!g) return std::unexpected(g.error());
   owned->group = std::move(*g);
   return owned;

@@ -24,6 +24,7 @@
 /// receive thread) before the system is destroyed. The system keeps the route object alive;
 /// after close() sends to the peers fail and become the system's dead letters.
 
+#include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
@@ -130,7 +131,9 @@ class ShmTransport {
  public:
   /// Registers the process with RouDi (ensure_iceoryx_runtime), creates the inbox of
   /// `system`'s node and starts the threads. Errors: bad_option, roudi_not_running,
-  /// wrong_process, invalid_node. Thread-safe.
+  /// wrong_process, invalid_node, node_in_use (another open transport, in this process or
+  /// another, is the same node of the same fleet: /tmp/hacfrl-shm-<fleet>-node-<id>.lock is
+  /// held while a transport is open). Thread-safe.
   static std::expected<ShmTransport, TransportError> open(ActorSystem& system, ShmOptions options = {});
 
   ShmTransport(ShmTransport&&) noexcept;
@@ -153,9 +156,11 @@ class ShmTransport {
   /// connect() for each of `peers`; stops at the first error. Thread-safe.
   std::expected<void, TransportError> connect(std::span<const NodeId> peers);
 
-  /// Blocks until every connected peer's inbox is up (envelopes flow), or `timeout`.
-  /// Error: not_connected, naming the missing peers. Thread-safe.
-  std::expected<void, TransportError> wait_connected(Duration timeout) const;
+  /// Blocks until every connected peer's inbox is up (envelopes flow), or `timeout`, or
+  /// `*cancel` is true (a flag a signal handler sets, say). Errors: not_connected, naming
+  /// the missing peers; cancelled. Thread-safe.
+  std::expected<void, TransportError> wait_connected(
+      Duration timeout, const std::atomic<bool>* cancel = nullptr) const;
 
   /// Publishes every pending batch now, on the calling thread (may wait while a peer's
   /// inbox is full). Returns true if nothing is left pending (a peer that has not connected
@@ -167,10 +172,11 @@ class ShmTransport {
   /// and are published at once. At most EnvelopeHeader::max_payload bytes. False if the
   /// peer is unknown, gone or closed. Thread-safe.
   bool send_control(NodeId peer, std::span<const std::byte> bytes);
-  /// The oldest control message from `peer` not yet taken; waits up to `timeout`. Errors:
-  /// not_connected (timeout, or the peer's inbox is gone: its process ended), closed.
-  /// Thread-safe (one taker per peer).
-  std::expected<std::vector<std::byte>, TransportError> receive_control(NodeId peer, Duration timeout);
+  /// The oldest control message from `peer` not yet taken; waits up to `timeout`, or until
+  /// `*cancel` is true. Errors: not_connected (timeout, or the peer's inbox is gone: its
+  /// process ended), closed, cancelled. Thread-safe (one taker per peer).
+  std::expected<std::vector<std::byte>, TransportError> receive_control(
+      NodeId peer, Duration timeout, const std::atomic<bool>* cancel = nullptr);
 
   /// Where the endpoint stands with `peer`. Thread-safe.
   PeerState peer_state(NodeId peer) const;
@@ -197,10 +203,12 @@ class ShmProcessGroup final : public hac::LockstepGroup {
   /// (a member that stops answering breaks the group instead of hanging it). A member
   /// whose inbox goes (its process ended) is lost and the others go on
   /// (hac::LockstepGroup), unless `tolerate_loss` is false: then it breaks the group.
+  /// Waiting for the others to join gives up once `*cancel` is true (TransportErrc::cancelled).
   static std::expected<std::unique_ptr<ShmProcessGroup>, TransportError> join(
       ShmTransport& transport, std::uint32_t index, std::uint32_t size, NodeId first_node,
-      Duration connect_timeout = std::chrono::seconds(30), Duration silence = std::chrono::seconds(120),
-      bool tolerate_loss = true);
+      Duration connect_timeout = std::chrono::seconds(30),
+      Duration silence = std::chrono::seconds(120), bool tolerate_loss = true,
+      const std::atomic<bool>* cancel = nullptr);
 
   NodeId node_of(std::uint32_t i) const override { return static_cast<NodeId>(first_ + i); }
 
@@ -222,10 +230,10 @@ class ShmProcessGroup final : public hac::LockstepGroup {
 /// (receive_poll) and publishes wake nobody. The returned object owns both and closes the
 /// transport when destroyed: destroy it before `system`. What a process that hosts part of
 /// a fleet (hacfrl run --procs, an embedded robot) needs. Errors as open() and
-/// ShmProcessGroup::join().
+/// ShmProcessGroup::join() (`cancel` as there).
 std::expected<std::unique_ptr<hac::ProcessGroup>, TransportError> open_process_group(
     ActorSystem& system, const std::string& fleet, std::uint32_t index, std::uint32_t size,
-    Duration connect_timeout = std::chrono::seconds(60));
+    Duration connect_timeout = std::chrono::seconds(60), const std::atomic<bool>* cancel = nullptr);
 
 /// The name of a node's inbox service, as {service, instance, event}: {"hacfrl", fleet,
 /// "node-<id>"}. For tools and tests that publish to an inbox directly. Thread-safe.

@@ -22,6 +22,8 @@ enum class TransportErrc : std::uint8_t {
   not_connected,       ///< a peer's inbox did not appear within the timeout
   io_error,            ///< a system call failed (the message says which)
   peer_gone,           ///< a peer's inbox went away (its process ended)
+  node_in_use,         ///< another open transport (in any process) is this node of this fleet
+  cancelled,           ///< a wait was given up because ShmOptions::cancel was set
 };
 
 /// The enumerator's name, e.g. "shm_too_small".
@@ -49,6 +51,10 @@ constexpr std::string_view to_string(TransportErrc e) {
       return "io_error";
     case TransportErrc::peer_gone:
       return "peer_gone";
+    case TransportErrc::node_in_use:
+      return "node_in_use";
+    case TransportErrc::cancelled:
+      return "cancelled";
   }
   return "unknown";
 }
