@@ -6,6 +6,7 @@ find_package(iceoryx_posh CONFIG REQUIRED)
 hac_add_module(transport_shm
   SOURCES
     hac/transport/batch_format.cpp
+    hac/transport/name_lock.cpp
     hac/transport/roudi_guard.cpp
     hac/transport/shm_transport.cpp
   PUBLIC_DEPS hac::runtime

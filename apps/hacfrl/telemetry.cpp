@@ -1,16 +1,17 @@
 #include "telemetry.hpp"
 
 #include <algorithm>
-#include <optional>
-
 #include <hac/fleet/telemetry_format.hpp>
+#include <hac/transport/name_lock.hpp>
 #include <hac/transport/roudi_guard.hpp>
+#include <optional>
 
 #include "iceoryx_posh/popo/publisher.hpp"
 
 namespace hacfrl_app {
 
 struct TelemetryPublisher::Impl {
+  std::optional<hac::transport::NameLock> name;  // one publisher per name on the machine
   std::optional<hac::transport::RoudiGuard> guard;
   std::unique_ptr<iox::popo::Publisher<hacfrl_telemetry::Tick>> publisher;
 };
@@ -21,11 +22,18 @@ TelemetryPublisher::~TelemetryPublisher() = default;
 std::expected<std::unique_ptr<TelemetryPublisher>, std::string> TelemetryPublisher::open(const std::string& name) {
   if (!hacfrl_telemetry::valid_name(name))
     return std::unexpected("--telemetry " + name + ": a name of 1 to 64 letters, digits, '-', '_' or '.'");
+  // Two runs under one name would interleave their samples in every monitor.
+  auto lock = hac::transport::NameLock::acquire("telemetry-" + name);
+  if (!lock && !lock.error().holder_pid.empty())
+    return std::unexpected("--telemetry " + name + ": another run (process " +
+                           lock.error().holder_pid + ") publishes under this name; choose another");
+  if (!lock) return std::unexpected("--telemetry: " + lock.error().what);
   auto guard = hac::transport::RoudiGuard::acquire();
   if (!guard) return std::unexpected("--telemetry: " + guard.error().message());
   if (auto ok = hac::transport::ensure_iceoryx_runtime(); !ok)
     return std::unexpected("--telemetry: " + ok.error().message());
   std::unique_ptr<TelemetryPublisher> p(new TelemetryPublisher());
+  p->impl_->name.emplace(std::move(*lock));
   p->impl_->guard.emplace(std::move(*guard));
   iox::popo::PublisherOptions options;
   options.historyCapacity = 1;  // a monitor that joins late gets the latest sample at once

@@ -8,12 +8,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
+#include "hac/transport/name_lock.hpp"
 #include "hac/transport/roudi_guard.hpp"
 
 namespace {
@@ -57,6 +57,33 @@ TEST(Telemetry, FleetMonitorFollowsARunToItsEnd) {
   EXPECT_EQ(m[5], "0");
   EXPECT_NE(out.find("samples "), std::string::npos);
   std::filesystem::remove_all(dir);
+}
+
+// Two runs under one name would interleave their samples in every monitor: while a name is
+// taken (here by this test, as a run holds it), a run asking for it is bad input and names
+// the holder; once it is free, the run publishes.
+TEST(Telemetry, TwoRunsCannotPublishUnderOneName) {
+  auto guard = hac::transport::RoudiGuard::acquire();
+  ASSERT_TRUE(guard.has_value()) << "no RouDi: " << guard.error().message();
+  const std::string name = "taken-" + std::to_string(::getpid());
+  const std::string out = (std::filesystem::temp_directory_path() / (name + ".txt")).string();
+  const std::string cmd = std::string("'") + HACFRL_BIN +
+                          "' run --robots 5 --tasks 5 --no-progress --telemetry " + name +
+                          " --output '' > '" + out + "' 2>&1";
+  {
+    auto held = hac::transport::NameLock::acquire("telemetry-" + name);
+    ASSERT_TRUE(held.has_value()) << held.error().what;
+    const int status = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 2) << slurp(out);
+    EXPECT_NE(slurp(out).find("another run (process " + std::to_string(::getpid()) + ")"),
+              std::string::npos)
+        << slurp(out);
+  }
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << slurp(out);
+  std::filesystem::remove(out);
 }
 
 TEST(Telemetry, ABadTopicNameIsBadInput) {

@@ -6,7 +6,6 @@
 #include <sys/file.h>
 #include <sys/prctl.h>
 #include <time.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -15,12 +14,14 @@
 #include <deque>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
 #include "hac/runtime/actor_system.hpp"
 #include "hac/runtime/transport.hpp"
 #include "hac/transport/batch_format.hpp"
+#include "hac/transport/name_lock.hpp"
 #include "hac/transport/roudi_guard.hpp"
 #include "iceoryx_posh/mepoo/chunk_header.hpp"
 #include "iceoryx_posh/popo/untyped_publisher.hpp"
@@ -141,7 +142,7 @@ class ShmLink final : public hac::Transport, public std::enable_shared_from_this
   ActorSystem& sys_;
   const ShmOptions opt_;
   const NodeId self_;
-  int node_lock_fd_ = -1;  // held (flock) from start() to the end of close()
+  std::optional<NameLock> node_lock_;  // held from start() to the end of close()
 
   std::unique_ptr<iox::popo::UntypedSubscriber> inbox_;
   std::unique_ptr<iox::popo::UserTrigger> stop_receiver_;
@@ -185,35 +186,18 @@ constexpr std::uint32_t control_type = 0x314C5443;  // "CTL1"
 
 std::expected<void, TransportError> ShmLink::lock_node() {
   // Two inboxes of one node would each get part of its traffic, and both would send as
-  // it: the second opener is refused instead. An flock goes with its process, however it
+  // it: the second opener is refused instead. The lock goes with its process, however it
   // ends, so a killed member's node can be opened again at once.
-  const std::string path =
-      "/tmp/hacfrl-shm-" + opt_.fleet + "-node-" + std::to_string(self_) + ".lock";
-  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0666);
-  if (fd < 0)
-    return std::unexpected(TransportError{TransportErrc::io_error,
-                                          "cannot open " + path + ": " + std::strerror(errno)});
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-    const int err = errno;
-    char pid[24] = {};
-    const ssize_t n = ::pread(fd, pid, sizeof pid - 1, 0);
-    ::close(fd);
-    if (err != EWOULDBLOCK)
-      return std::unexpected(TransportError{TransportErrc::io_error,
-                                            "cannot lock " + path + ": " + std::strerror(err)});
-    return std::unexpected(TransportError{
-        TransportErrc::node_in_use,
-        "node " + std::to_string(self_) + " of fleet '" + opt_.fleet + "' is already open" +
-            (n > 0 ? " in process " + std::string(pid, static_cast<std::size_t>(n))
-                   : std::string()) +
-            " (two processes were given the same member index or node id?)"});
-  }
-  const std::string me = std::to_string(::getpid());
-  if (::ftruncate(fd, 0) != 0 ||
-      ::pwrite(fd, me.data(), me.size(), 0) != static_cast<ssize_t>(me.size())) {
-    // Only the message above reads it: the lock itself is what counts.
-  }
-  node_lock_fd_ = fd;
+  auto lock = NameLock::acquire("shm-" + opt_.fleet + "-node-" + std::to_string(self_));
+  if (!lock && lock.error().holder_pid.empty())
+    return std::unexpected(TransportError{TransportErrc::io_error, lock.error().what});
+  if (!lock)
+    return std::unexpected(
+        TransportError{TransportErrc::node_in_use,
+                       "node " + std::to_string(self_) + " of fleet '" + opt_.fleet +
+                           "' is already open in process " + lock.error().holder_pid +
+                           " (two processes were given the same member index or node id?)"});
+  node_lock_.emplace(std::move(*lock));
   return {};
 }
 
@@ -242,8 +226,7 @@ void ShmLink::close() {
   if (closed_.exchange(true, std::memory_order_acq_rel)) return;  // acq_rel: one closer
   if (opt_.worker_spin > Duration::zero()) sys_.set_idle_poll({}, Duration::zero());
   if (!inbox_) {  // start() failed before anything ran
-    if (node_lock_fd_ >= 0) ::close(node_lock_fd_);
-    node_lock_fd_ = -1;
+    node_lock_.reset();
     return;
   }
   // release: the threads' acquire loads of stop_ see everything written before.
@@ -273,8 +256,7 @@ void ShmLink::close() {
     std::lock_guard lock(inbox_mutex_);  // a worker may be polling it (worker_spin)
     inbox_.reset();
   }
-  ::close(node_lock_fd_);  // the node may be opened again
-  node_lock_fd_ = -1;
+  node_lock_.reset();  // the node may be opened again
 }
 
 bool ShmLink::poll() {
