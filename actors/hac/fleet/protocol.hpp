@@ -76,6 +76,8 @@ struct AwardReply {
   TaskId task = 0;
   RobotId robot = no_robot;
   bool accepted = false;
+  /// Declined because it cannot get to the pickup or the drop at all (not for its battery).
+  bool unreachable = false;
 };
 
 /// Robot -> Task: I cannot do you after all (battery too low); find another robot.

@@ -46,6 +46,8 @@ struct Results {
   std::uint64_t tasks_completed_late = 0;  ///< delivered after the deadline (a miss)
   std::uint64_t tasks_expired = 0;         ///< never delivered, deadline passed
   std::uint64_t tasks_expired_blocked = 0; ///< of which: the pickup or drop was held by a body
+  std::uint64_t tasks_expired_unreachable =
+      0;                                   ///< of which: dealt to a robot that cannot get there
   std::uint64_t tasks_pending = 0;         ///< still open when the run ended
   double success_rate = 0;                 ///< on time / created
   std::uint64_t deadline_misses = 0;       ///< late + expired

@@ -272,6 +272,7 @@ std::ostream& write_results_json(const Results& r, std::ostream& out) {
   j.field("tasks_completed_late", r.tasks_completed_late);
   j.field("tasks_expired", r.tasks_expired);
   j.field("tasks_expired_blocked", r.tasks_expired_blocked);
+  j.field("tasks_expired_unreachable", r.tasks_expired_unreachable);
   j.field("tasks_pending", r.tasks_pending);
   j.field("conservation", conservation_equation(r));
   j.field("conservation_holds", conservation_holds(r));
@@ -412,8 +413,13 @@ std::string summary_table(const Results& r, const WallStats& w) {
   t.row("on time", std::to_string(r.tasks_completed_on_time),
         "success rate " + fixed(100.0 * r.success_rate, 1) + " %");
   t.row("late", std::to_string(r.tasks_completed_late));
-  t.row("expired", std::to_string(r.tasks_expired),
-        r.tasks_expired_blocked > 0 ? std::to_string(r.tasks_expired_blocked) + " with the pickup or drop held by a body" : "");
+  std::string why;
+  if (r.tasks_expired_blocked > 0)
+    why = std::to_string(r.tasks_expired_blocked) + " with the pickup or drop held by a body";
+  if (r.tasks_expired_unreachable > 0)
+    why += (why.empty() ? "" : "; ") + std::to_string(r.tasks_expired_unreachable) +
+           " dealt to a robot that cannot get there";
+  t.row("expired", std::to_string(r.tasks_expired), why);
   t.row("pending at end", std::to_string(r.tasks_pending));
   t.row("deadline misses", std::to_string(r.deadline_misses),
         percent(r.deadline_misses, r.tasks_created) + " of created");

@@ -342,8 +342,16 @@ void Robot::on(Context& ctx, const Award& a) {
   const bool held = holds_task(a.task.id);
   // The central allocators' dispatcher is on a wired link (docs/protocol.md): no radio.
   auto reply = [&](bool yes) {
-    if (env_.dispatcher && ctx.sender() == env_.dispatcher) ctx.send(ctx.sender(), AwardReply{a.task.id, id_, yes});
-    else radio(ctx, ctx.sender(), AwardReply{a.task.id, id_, yes}, a.task.pickup);
+    const World& w = *env_.world;
+    constexpr std::uint32_t far = planning::unreachable_distance;
+    const bool unreachable =
+        !yes && (w.distance(available_at(), a.task.pickup, class_->aerial) == far ||
+                 w.distance(a.task.pickup, a.task.drop, class_->aerial) == far);
+    const AwardReply r{a.task.id, id_, yes, unreachable};
+    if (env_.dispatcher && ctx.sender() == env_.dispatcher)
+      ctx.send(ctx.sender(), r);
+    else
+      radio(ctx, ctx.sender(), r, a.task.pickup);
   };
   if (held) {
     reply(true);

@@ -463,6 +463,17 @@ std::expected<std::shared_ptr<const mapping::GridMap>, std::string> load_run_map
   return loaded->map;
 }
 
+namespace {
+/// The task parameters for a file of `errands` errands: round robin takes the whole file
+/// (it cycles through it, revealing tasks.count errands in all), the auction the first
+/// tasks.count.
+TaskParams errand_params(const FleetConfig& cfg, std::size_t errands) {
+  TaskParams p = cfg.tasks;
+  if (cfg.allocator == AllocatorKind::roundrobin) p.count = errands;
+  return p;
+}
+}  // namespace
+
 double stall_seconds(const FleetConfig& cfg) { return 3 * std::max(cfg.tasks.deadline_max, 60.0); }
 
 std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const RunHooks& hooks) {
@@ -492,7 +503,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   // Tasks, computed up front from the seed.
   std::vector<TaskInfo> tasks = loaded->errands.empty()
                                     ? generate_tasks(cfg.tasks, find_stations(map), cfg.sim.seed)
-                                    : tasks_from_errands(cfg.tasks, loaded->errands, cfg.sim.seed);
+                                    : tasks_from_errands(errand_params(cfg, loaded->errands.size()),
+                                                         loaded->errands, cfg.sim.seed);
 
   if (cfg.allocator == AllocatorKind::roundrobin && loaded->errands.empty())
     return bad("allocator: roundrobin needs errands: a LoRR instance (map.kind: lorr) or tasks.file");
@@ -589,8 +601,9 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     dispatcher = sys.spawn_with<Dispatcher>(SpawnOptions{singleton_logical(1)}, &world, cfg.allocator);
   // The task source: it spawns the tasks, and answers monitors asking what a failed robot held.
   if (split.leader())
-    world.set_task_source_ref(sys.spawn_with<TaskSource>(SpawnOptions{singleton_logical(2)}, &world, &cfg.auction,
-                                                         dispatcher, tasks, cfg.allocator == AllocatorKind::roundrobin));
+    world.set_task_source_ref(sys.spawn_with<TaskSource>(
+        SpawnOptions{singleton_logical(2)}, &world, &cfg.auction, dispatcher, tasks,
+        cfg.allocator == AllocatorKind::roundrobin, cfg.tasks.count));
 
   // A split run: every process learns the addresses of the others' actors (in a fixed
   // order of cells, layers, zones and robots, so only the addresses travel).
@@ -722,7 +735,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   };
 
   const bool round_robin = cfg.allocator == AllocatorKind::roundrobin;
-  const std::size_t total_tasks = round_robin ? 0 : tasks.size();  // lifelong: as many as revealed
+  const std::size_t total_tasks =
+      round_robin ? cfg.tasks.count : tasks.size();  // round robin: the errands to reveal
 
   // A split run, between two ticks: the addresses of robots that came back this tick (all
   // processes know when one does: the fault plan is drawn from the seed).
@@ -923,7 +937,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       last_progress_tick = k;
     }
     bool stop = false;
-    if (cfg.sim.duration <= 0 && !round_robin) {
+    if (cfg.sim.duration <= 0) {
       if (ended >= total_tasks)
         stop = true;
       else if (static_cast<double>(k - last_progress_tick) * dt > stall_limit)
@@ -1027,6 +1041,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       case TaskRecord::State::expired:
         ++r.tasks_expired;
         if (t.blocked) ++r.tasks_expired_blocked;
+        if (t.unreachable) ++r.tasks_expired_unreachable;
         break;
       default: ++r.tasks_pending; break;
     }

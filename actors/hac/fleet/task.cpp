@@ -146,6 +146,14 @@ void Task::on(Context& ctx, const AwardReply& r) {
   }
   ++rec.rejections;
   world_->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::decline), info_.id, r.robot, 0, ctx.self_logical()});
+  // Dealt (round robin) to a robot that cannot get there at all: it expires, and that robot
+  // gets its next errand, as the rule has it. (Offered to the others instead, an errand no
+  // robot can reach was announced until the horizon while its robot stood idle.)
+  if (r.unreachable && preassigned_ != no_robot) {
+    rec.unreachable = true;
+    expire(ctx);
+    return;
+  }
   ++next_bid_;
   award_next(ctx);
 }
@@ -290,6 +298,8 @@ void Task::expire(Context& ctx) {
   world_->count_expired();
   if (dispatcher_) ctx.send(dispatcher_, Assigned{info_.id, no_robot, 0});  // withdraw
   world_->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::expired), info_.id, 0, 0, ctx.self_logical()});
+  // Round robin: the robot it was dealt to gets its next errand.
+  if (source_ && preassigned_ != no_robot) ctx.send(source_, TaskDone{info_.id, preassigned_});
   finish(ctx);
 }
 

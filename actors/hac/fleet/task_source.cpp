@@ -114,9 +114,14 @@ std::vector<TaskInfo> tasks_from_errands(const TaskParams& p, const std::vector<
   return out;
 }
 
-TaskSource::TaskSource(World* world, const AuctionParams* auction, ActorRef dispatcher, std::vector<TaskInfo> tasks,
-                       bool round_robin)
-    : world_(world), auction_(auction), dispatcher_(dispatcher), tasks_(std::move(tasks)), round_robin_(round_robin) {}
+TaskSource::TaskSource(World* world, const AuctionParams* auction, ActorRef dispatcher,
+                       std::vector<TaskInfo> tasks, bool round_robin, std::size_t budget)
+    : world_(world),
+      auction_(auction),
+      dispatcher_(dispatcher),
+      tasks_(std::move(tasks)),
+      round_robin_(round_robin),
+      budget_(budget) {}
 
 void TaskSource::on_start(Context& ctx) {
   if (!round_robin_) {
@@ -131,7 +136,7 @@ void TaskSource::on_start(Context& ctx) {
 }
 
 void TaskSource::reveal(Context& ctx, RobotId robot) {
-  if (tasks_.empty()) return;
+  if (tasks_.empty() || spawned_ >= budget_) return;
   TaskInfo t = tasks_[errand_of_[robot] % tasks_.size()];  // the file is cycled
   errand_of_[robot] += world_->robot_count();
   t.id = static_cast<TaskId>(spawned_++);

@@ -36,12 +36,13 @@ std::vector<TaskInfo> tasks_from_errands(const TaskParams& p, const std::vector<
 
 /// Spawns one Task actor per arrival, at its arrival time. In round-robin mode (League of
 /// Robot Runners 2023: numTasksReveal 1) robot i gets errands i, i + n, i + 2n, ... of the
-/// list, cycling, each revealed when the robot delivered its previous one.
+/// list, cycling, each revealed when the robot delivered its previous one, until `budget`
+/// errands were revealed in all.
 class TaskSource {
  public:
   using Handles = hac::Handles<NextArrival, TaskDone, HeldBy>;
-  TaskSource(World* world, const AuctionParams* auction, ActorRef dispatcher, std::vector<TaskInfo> tasks,
-             bool round_robin = false);
+  TaskSource(World* world, const AuctionParams* auction, ActorRef dispatcher,
+             std::vector<TaskInfo> tasks, bool round_robin = false, std::size_t budget = 0);
   void on_start(Context& ctx);
   void on(Context& ctx, const NextArrival&);
   void on(Context& ctx, const TaskDone& d);
@@ -57,6 +58,7 @@ class TaskSource {
   ActorRef dispatcher_;
   std::vector<TaskInfo> tasks_;
   bool round_robin_;
+  std::size_t budget_;  ///< round robin: errands to reveal in all
   std::size_t next_ = 0;
   std::size_t spawned_ = 0;
   std::vector<std::uint64_t> errand_of_;  ///< round robin: the next errand index per robot

@@ -82,6 +82,7 @@ struct TaskRecord {
   std::uint32_t bids = 0;
   bool lost = false;  ///< expired because its load was on a robot declared failed
   bool blocked = false;  ///< expired because its pickup or drop was held by a body
+  bool unreachable = false;  ///< expired because the robot it was dealt to cannot get there
   ActorRef actor;     ///< the task actor (a split run: valid in member 0, which runs it)
   std::uint32_t rejections = 0;
   /// Wall clock (steady, ns) at the first announcement and at the award: how long the

@@ -8,6 +8,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "scratch_dir.hpp"
+
 namespace hac::fleet {
 namespace {
 
@@ -125,6 +127,71 @@ TEST(Simulation, BadMapFileIsAClearError) {
   ASSERT_FALSE(out.has_value());
   EXPECT_TRUE(out.error().bad_input);
   EXPECT_NE(out.error().message.find("/nonexistent/dir/x.map"), std::string::npos) << out.error().message;
+}
+
+// League of Robot Runners round robin on a small instance: robot i gets errands i, i + n,
+// ... of the file, cycled, one at a time, until tasks.count errands were revealed.
+class RoundRobin : public test::ScratchDir {
+ protected:
+  // 4 x 8, open but for a wall in row 1; cells are row * 8 + col.
+  FleetConfig instance(const std::string& tasks, std::size_t count,
+                       const std::string& map_rows = "........\n.@@@@@@.\n........\n........\n") {
+    std::filesystem::create_directories(dir() / "maps");
+    test::write_file(dir() / "maps/rr.map", "type octile\nheight 4\nwidth 8\nmap\n" + map_rows);
+    test::write_file(dir() / "rr.agents", "2\n0\n31\n");
+    test::write_file(dir() / "rr.tasks", tasks);
+    test::write_file(
+        dir() / "rr.json",
+        "{\"mapFile\": \"maps/rr.map\", \"agentFile\": \"rr.agents\", \"teamSize\": 2, "
+        "\"taskFile\": \"rr.tasks\", \"numTasksReveal\": 1, \"taskAssignmentStrategy\": "
+        "\"roundrobin\"}");
+    FleetConfig cfg;
+    cfg.map.kind = MapSource::Kind::lorr;
+    cfg.map.path = (dir() / "rr.json").string();
+    cfg.robots = 2;
+    cfg.classes = {cfg.classes.front()};
+    cfg.allocator = AllocatorKind::roundrobin;
+    cfg.tasks.count = count;
+    cfg.sim.duration = 0;  // until every errand revealed has ended
+    cfg.sim.threads = 1;
+    cfg.output.clear();
+    return cfg;
+  }
+};
+
+TEST_F(RoundRobin, RevealsTasksCountErrandsCyclingTheFile) {
+  for (std::size_t count : {1u, 3u, 7u}) {
+    auto out = run_simulation(instance("3\n5\n26\n20\n", count));
+    ASSERT_TRUE(out.has_value()) << out.error().message;
+    const Results& r = out->results;
+    EXPECT_EQ(r.tasks_created, count);
+    EXPECT_EQ(r.tasks_completed_on_time + r.tasks_completed_late, count)
+        << "pending " << r.tasks_pending;
+    EXPECT_FALSE(out->stalled);
+  }
+}
+
+// An errand its robot cannot reach expires as unreachable, and that robot gets its next
+// errand at once: it is neither carried out from afar nor offered round until the horizon.
+//   ........   robot 0 at cell 0; errands 2 (cell 7) is the only one it reaches
+//   @@@@@@@.
+//   ......@@   errands 0, 1, 2 at cells 26, 20, 28: nobody is on this side
+//   ......@.   robot 1 at cell 31, walled in
+TEST_F(RoundRobin, AnErrandItsRobotCannotReachExpiresAndTheRobotGoesOn) {
+  FleetConfig cfg =
+      instance("5\n26\n20\n28\n2\n7\n", 6, "........\n@@@@@@@.\n......@@\n......@.\n");
+  auto out = run_simulation(cfg);
+  ASSERT_TRUE(out.has_value()) << out.error().message;
+  const Results& r = out->results;
+  // Robot 0 gets errands 0, 2, 4 (cells 26, 28, 7), robot 1 errands 1, 3, 5 = 0 (cells 20, 2,
+  // 26): six in all, of which only cell 7 is reachable by its robot.
+  EXPECT_EQ(r.tasks_created, 6u);
+  EXPECT_EQ(r.tasks_completed_on_time + r.tasks_completed_late, 1u);
+  EXPECT_EQ(r.tasks_expired, 5u);
+  EXPECT_EQ(r.tasks_expired_unreachable, 5u);
+  EXPECT_EQ(r.tasks_pending, 0u);
+  EXPECT_FALSE(out->stalled);
+  EXPECT_LT(r.sim_seconds, 100.0) << "the run waited for errands nobody reaches";
 }
 
 }  // namespace
