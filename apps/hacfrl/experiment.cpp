@@ -687,6 +687,13 @@ int run_faults(const ExperimentOptions& o, FleetConfig base, const std::string& 
   else base.sim.duration = o.duration;
   base.faults.crash_start = 60;
   base.faults.crash_end = std::min(300.0, base.sim.duration / 2);
+  if (base.faults.crash_end <= base.faults.crash_start) {
+    complain("--duration " + short_number(base.sim.duration) +
+             ": the faults sweeps crash robots between 60 s and half the run (at most 300 s), so a "
+             "run must be "
+             "longer than 120 s");
+    return exit_input;
+  }
   auto num = [](double v) { return short_number(v); };
   std::vector<FaultPoint> points;
   for (double l : {0.05, 0.1, 0.2, 0.4, 0.8})

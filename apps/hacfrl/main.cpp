@@ -519,21 +519,21 @@ int run_fleet(const RunOptions& o) {
   if (!out->complete) return exit_ok;  // another member: member 0 writes the results
 
   bool written = true;
-  std::vector<std::pair<std::string, std::string>> files;  // what, path
+  std::vector<std::pair<std::string, std::string>> files;  // what, path (or why it is missing)
+  auto put = [&](const char* what, const std::string& path, auto&& write) {
+    const bool ok = write_output(path, write);
+    written &= ok;
+    files.emplace_back(what, ok ? path : path + " NOT WRITTEN (the error above)");
+  };
   if (!cfg->output.empty()) {
-    written &= write_output(
-        cfg->output, [&](std::ostream& s) { hac::fleet::write_results_json(out->results, s); });
-    const std::string wall = hac::fleet::wall_stats_path(cfg->output).string();
-    written &=
-        write_output(wall, [&](std::ostream& s) { hac::fleet::write_wall_json(out->wall, s); });
-    files.emplace_back("results", cfg->output);
-    files.emplace_back("wall stats", wall);
+    put("results", cfg->output,
+        [&](std::ostream& s) { hac::fleet::write_results_json(out->results, s); });
+    put("wall stats", hac::fleet::wall_stats_path(cfg->output).string(),
+        [&](std::ostream& s) { hac::fleet::write_wall_json(out->wall, s); });
   }
-  if (!cfg->series.empty()) {
-    written &= write_output(cfg->series,
-                            [&](std::ostream& s) { hac::fleet::write_series_csv(out->series, s); });
-    files.emplace_back("series", cfg->series);
-  }
+  if (!cfg->series.empty())
+    put("series", cfg->series,
+        [&](std::ostream& s) { hac::fleet::write_series_csv(out->series, s); });
   if (!cfg->trace.empty()) files.emplace_back("trace", cfg->trace);
 
   std::string summary = hac::fleet::summary_table(out->results, out->wall);

@@ -1,5 +1,6 @@
 #include "hac/fleet/config_io.hpp"
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -1011,6 +1012,15 @@ std::expected<FleetConfig, ConfigError> parse_config_yaml(std::string_view text,
     std::vector<YAML::Node> docs;
     try {
       docs = YAML::LoadAll(std::string(text));
+    } catch (const YAML::DeepRecursion& e) {
+      const Position at = position_of(e.mark);
+      return std::unexpected(
+          ConfigError{source_name,
+                      at.line,
+                      at.column,
+                      {},
+                      "YAML nested more than 2000 levels deep (yaml-cpp's limit; a configuration "
+                      "needs 4)"});
     } catch (const YAML::Exception& e) {
       const Position at = position_of(e.mark);
       return std::unexpected(

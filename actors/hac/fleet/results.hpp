@@ -50,7 +50,7 @@ struct Results {
       0;                                   ///< of which: dealt to a robot that cannot get there
   std::uint64_t tasks_pending = 0;         ///< still open when the run ended
   double success_rate = 0;                 ///< on time / created
-  std::uint64_t deadline_misses = 0;       ///< late + expired
+  std::uint64_t deadline_misses = 0;  ///< late + expired + pending past their deadline at the end
   Distribution completion_time;            ///< s from arrival to delivery
   Distribution auction_latency;            ///< s of virtual time from first announce to award
   std::uint64_t announcements = 0;         ///< including re-announcements

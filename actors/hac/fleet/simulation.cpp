@@ -16,6 +16,7 @@
 #include "hac/fleet/config_io.hpp"
 #include "hac/fleet/dispatcher.hpp"
 #include "hac/fleet/edge_server.hpp"
+#include "hac/fleet/results_io.hpp"
 #include "hac/fleet/robot.hpp"
 #include "hac/fleet/task_source.hpp"
 #include "hac/fleet/world.hpp"
@@ -487,6 +488,26 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
 
   // Robots: classes and start cells.
   std::vector<std::uint32_t> classes = assign_classes(cfg, rng);
+  // validate_config checked the classes with a share; with few robots some of them get none.
+  if (cfg.robots > 0) {
+    double carries = 0;
+    for (std::uint32_t k : classes) carries = std::max(carries, cfg.classes[k].payload_capacity);
+    if (cfg.tasks.payload_min > carries) {
+      std::string none;
+      for (std::size_t k = 0; k < cfg.classes.size(); ++k)
+        if (cfg.classes[k].share > 0 &&
+            std::find(classes.begin(), classes.end(), k) == classes.end()) {
+          if (!none.empty()) none += ", ";
+          none += cfg.classes[k].name;
+        }
+      return bad(
+          "tasks.payload_min: " + format_number(cfg.tasks.payload_min) + " kg is more than " +
+          (cfg.robots == 1 ? std::string("the one robot")
+                           : "any of the " + std::to_string(cfg.robots) + " robots") +
+          " carries (at most " + format_number(carries) + " kg): no task could be delivered" +
+          (none.empty() ? std::string() : "; too few robots for a share of " + none));
+    }
+  }
   std::vector<CellIndex> starts;
   if (!loaded->starts.empty()) {
     if (loaded->starts.size() < cfg.robots)
@@ -1033,6 +1054,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   r.tasks_created = world.task_count();
   std::vector<double> completion, latency, wall_latency_us;
   double task_energy = 0;
+  std::uint64_t overdue = 0;  // pending at the end, past their deadline: late at best
   for (TaskId id = 0; id < world.task_count(); ++id) {
     const TaskRecord& t = world.task_record(id);
     switch (t.state) {
@@ -1043,7 +1065,10 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
         if (t.blocked) ++r.tasks_expired_blocked;
         if (t.unreachable) ++r.tasks_expired_unreachable;
         break;
-      default: ++r.tasks_pending; break;
+      default:
+        ++r.tasks_pending;
+        if (t.info.deadline < r.sim_seconds) ++overdue;
+        break;
     }
     if (t.completed >= 0) {
       completion.push_back(t.completed - t.info.created);
@@ -1058,7 +1083,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   }
   (void)task_energy;
   r.success_rate = r.tasks_created ? static_cast<double>(r.tasks_completed_on_time) / static_cast<double>(r.tasks_created) : 0;
-  r.deadline_misses = r.tasks_completed_late + r.tasks_expired;
+  r.deadline_misses = r.tasks_completed_late + r.tasks_expired + overdue;
   r.completion_time = summarise(std::move(completion));
   r.auction_latency = summarise(std::move(latency));
   std::uint64_t tasks_with_deadlock = 0;

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 #include "hac/mapping/movingai.hpp"
 #include "hac/mapping/text_file.hpp"
@@ -46,14 +47,16 @@ std::size_t line_at(std::string_view text, std::size_t pos) {
                  std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(pos), '\n'));
 }
 
-/// 1-based line where `"key"` first appears in the json text, 0 when it does not.
-std::size_t line_of_key(std::string_view text, std::string_view key) {
+/// 1-based line where `"key"` first appears in the json text (`nth` = 2: appears again), 0
+/// when it does not.
+std::size_t line_of_key(std::string_view text, std::string_view key, int nth = 1) {
   std::string quoted;
   quoted.reserve(key.size() + 2);
   quoted.push_back('"');
   quoted.append(key);
   quoted.push_back('"');
-  const auto pos = text.find(quoted);
+  auto pos = text.find(quoted);
+  for (int i = 1; i < nth && pos != std::string_view::npos; ++i) pos = text.find(quoted, pos + 1);
   return pos == std::string_view::npos ? 0 : line_at(text, pos);
 }
 
@@ -74,8 +77,24 @@ std::expected<InstanceJson, LoadError> parse_json(std::string_view text, const s
                                      std::string(key), std::move(what)});
   };
   nlohmann::json j;
+  // A key given twice: nlohmann keeps the last silently, which of the two was meant is unknown.
+  std::vector<std::vector<std::string>> keys;  // per open object, its keys so far
+  std::string twice;
+  auto see = [&](int, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+    using E = nlohmann::json::parse_event_t;
+    if (event == E::object_start) keys.emplace_back();
+    if (event == E::object_end && !keys.empty()) keys.pop_back();
+    if (event == E::key && !keys.empty()) {
+      const std::string& k = parsed.get_ref<const std::string&>();
+      if (twice.empty() &&
+          std::find(keys.back().begin(), keys.back().end(), k) != keys.back().end())
+        twice = k;
+      keys.back().push_back(k);
+    }
+    return true;
+  };
   try {
-    j = nlohmann::json::parse(text);
+    j = nlohmann::json::parse(text, see);
   } catch (const nlohmann::json::parse_error& e) {
     return std::unexpected(LoadError{
         LoadErrc::bad_json, file, line_at(text, e.byte == 0 ? 0 : e.byte - 1), "json", e.what()});
@@ -83,6 +102,9 @@ std::expected<InstanceJson, LoadError> parse_json(std::string_view text, const s
     return std::unexpected(LoadError{LoadErrc::bad_json, file, 0, "json", e.what()});
   }
   if (!j.is_object()) return fail("json", "the top level must be an object");
+  if (!twice.empty())
+    return std::unexpected(LoadError{LoadErrc::bad_json, file, line_of_key(text, twice, 2), twice,
+                                     "given twice in one object (which one is meant?)"});
 
   InstanceJson out;
   auto string_field = [&](std::string_view key,

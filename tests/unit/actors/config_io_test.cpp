@@ -293,6 +293,13 @@ TEST(ConfigYaml, SyntaxErrorNamesTheLine) {
   EXPECT_EQ(indent.line, 2u);
 }
 
+TEST(ConfigYaml, NestingBeyondTheParsersLimitIsSaidSo) {
+  const ConfigError e =
+      parse_error("robots: " + std::string(5000, '[') + std::string(5000, ']') + "\n");
+  EXPECT_EQ(e.line, 1u);
+  EXPECT_NE(e.what.find("nested more than 2000 levels deep"), std::string::npos) << e.what;
+}
+
 TEST(ConfigYaml, DuplicateKeyIsAnError) {
   const ConfigError e = parse_error("robots: 10\nallocator: greedy\nrobots: 20\n");
   EXPECT_EQ(e.line, 3u);

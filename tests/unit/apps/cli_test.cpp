@@ -110,6 +110,13 @@ TEST_F(Cli, BadOptionValuesExitWithTwoAndNameTheOption) {
                    "--allocator: allocator: roundrobin deals out the errands of a League of Robot "
                    "Runners instance");
   expect_bad_input("run --reservation maybe", "--reservation maybe: expected on or off");
+  // Both classes have a share, but one robot is of one class only: nothing would be carried.
+  expect_bad_input(
+      "run --robots 1 --robot-mix agv:1,heavy:1 --set tasks.payload_min=80 --set "
+      "tasks.payload_max=90",
+      "tasks.payload_min: 80 kg is more than the one robot carries (at most 50 kg): no task could "
+      "be "
+      "delivered; too few robots for a share of heavy");
   expect_bad_input("run --window -1", "--window -1: reservation.window: must not be negative");
   expect_bad_input("run --window x", "--window x: reservation.window: expected a whole number");
   expect_bad_input("run --set reservation.delta=1",
@@ -198,6 +205,9 @@ TEST_F(Cli, AStalledRunSaysWhyItStopped) {
           "1800 s while 3 were open"),
       std::string::npos)
       << o.err;
+  // The 3 open tasks are past their deadlines (at most 600 s): misses, though not ended.
+  EXPECT_NE(read_file(dir() / "r.json").find("\"deadline_misses\": 3,"), std::string::npos)
+      << read_file(dir() / "r.json");
 }
 
 // A rate so low that no arrival comes within the horizon (arrival times past what virtual
@@ -262,6 +272,26 @@ TEST_F(Cli, UnwritableOutputIsFoundBeforeTheRun) {
   write_file(dir() / "in.yaml", "robots: 10\n");
   expect_bad_input("run --config in.yaml --series in.yaml",
                    "--series: in.yaml is the --config file");
+}
+
+// A write that fails after the run (here: files are limited to 2 KiB, and the results file is
+// larger) is an error, exit 1, and the summary does not list the file as written.
+TEST_F(Cli, AFailedWriteIsAnErrorAndTheSummarySaysSo) {
+  const std::string cmd =
+      "cd '" + dir().string() + "' && (trap '' XFSZ; ulimit -f 2; exec '" + HACFRL_BIN +
+      "' run --robots 5 --tasks 5 --no-progress --output r.json 2>stderr.txt) | cat > stdout.txt";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);  // the pipeline's status is cat's
+  const std::string out = read_file(dir() / "stdout.txt"), err = read_file(dir() / "stderr.txt");
+  EXPECT_NE(err.find("cannot write r.json"), std::string::npos) << err;
+  EXPECT_NE(out.find("results: r.json NOT WRITTEN"), std::string::npos) << out;
+  EXPECT_NE(out.find("wall stats: r.wall.json\n"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(dir() / "r.json"));
+  const std::string status =
+      "cd '" + dir().string() + "' && (trap '' XFSZ; ulimit -f 2; exec '" + HACFRL_BIN +
+      "' run --robots 5 --tasks 5 --no-progress --output r.json) > /dev/null 2>&1";
+  const int rc = std::system(status.c_str());
+  ASSERT_TRUE(WIFEXITED(rc));
+  EXPECT_EQ(WEXITSTATUS(rc), 1);
 }
 
 // --- The effective configuration ----------------------------------------------------------
@@ -524,6 +554,8 @@ TEST_F(Cli, LorrExperimentOnASmallInstance) {
 
 TEST_F(Cli, ExperimentBadOptionsExitWithTwo) {
   expect_bad_input("experiment --kind speed", "--kind speed: expected density, lorr, faults or policy");
+  expect_bad_input("experiment --kind faults --duration 100",
+                   "--duration 100: the faults sweeps crash robots between 60 s and half the run");
   expect_bad_input("experiment --kind lorr", "--kind lorr needs --instance FILE");
   expect_bad_input("experiment --kind lorr --instance missing.json",
                    "--instance missing.json: does not exist");

@@ -280,6 +280,13 @@ TEST_F(LorrFiles, InvalidJson) {
   failure(instance("2\n0\n3\n", "1\n1\n", "[1, 2]\n"), LoadErrc::bad_json, "small.json", 0, "json");
 }
 
+// nlohmann keeps the last of two equal keys: which one was meant is unknown, so neither is taken.
+TEST_F(LorrFiles, AKeyGivenTwiceIsAnError) {
+  const LoadError e = failure(instance("2\n0\n3\n", "1\n1\n", json(",\n  \"teamSize\": 1")),
+                              LoadErrc::bad_json, "small.json", 7, "teamSize");
+  EXPECT_NE(e.what.find("twice"), std::string::npos) << e.message();
+}
+
 TEST_F(LorrFiles, MissingFilesNameThePathTheJsonGave) {
   const auto json_path = instance("2\n0\n3\n", "1\n1\n");
   std::filesystem::remove(dir() / "tasks" / "small.tasks");
