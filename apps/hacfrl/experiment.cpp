@@ -424,6 +424,37 @@ constexpr std::array<Variant, 3> variants = {{
     {"phase1-only", false, false, "no reservation: robots ignore each other (collides)"},
 }};
 
+/// --out, and the paired CSV beside it, may be written: a writable place that is none of
+/// the experiment's inputs (`inputs`: what, path; empty paths are skipped). Else says why.
+bool out_is_safe(const std::string& out_file,
+                 const std::vector<std::pair<std::string, std::string>>& inputs) {
+  if (auto ok = hac::fleet::check_writable(out_file); !ok) {
+    complain("--out: " + ok.error());
+    return false;
+  }
+  for (const std::string& out : {out_file, hac::fleet::beside(out_file, ".paired.csv").string()})
+    for (const auto& [what, path] : inputs)
+      if (!path.empty() && hac::fleet::same_file(out, path)) {
+        complain("--out: " + out + " is " + what + " (" + path + "): writing it would destroy it");
+        return false;
+      }
+  return true;
+}
+
+/// The files an experiment reads, before any run: --config, the base's map and task file,
+/// --instance, the --policy weights.
+std::vector<std::pair<std::string, std::string>> experiment_inputs(const ExperimentOptions& o,
+                                                                   const FleetConfig& base) {
+  std::vector<std::pair<std::string, std::string>> in{{"the --config file", o.config_file},
+                                                      {"the base's map.path", base.map.path},
+                                                      {"the base's tasks.file", base.tasks.file},
+                                                      {"the --instance file", o.instance}};
+  for (const std::string& spec : o.policies)
+    if (const auto eq = spec.find('='); eq != std::string::npos)
+      in.emplace_back("a --policy file", spec.substr(eq + 1));
+  return in;
+}
+
 int run_density(const ExperimentOptions& o, FleetConfig base, const std::string& out_file) {
   std::vector<double> points = o.points;
   if (!was_given(o.points_opt))
@@ -575,6 +606,10 @@ int run_lorr(const ExperimentOptions& o, FleetConfig base, const std::string& ou
     complain("--instance: " + inst.error().message());
     return exit_input;
   }
+  if (!out_is_safe(out_file, {{"the instance's mapFile", inst->map_file.string()},
+                              {"the instance's agentFile", inst->agent_file.string()},
+                              {"the instance's taskFile", inst->task_file.string()}}))
+    return exit_input;
   const std::uint64_t steps = was_given(o.steps_opt) ? o.steps : (o.quick ? 200 : 5000);
   const unsigned seeds = was_given(o.seeds_opt) ? o.seeds : 1u;
   const auto team = static_cast<std::size_t>(inst->team_size);
@@ -1035,20 +1070,14 @@ int run_experiment(const ExperimentOptions& o) {
       base->tasks.rate = 4;
     }
     const std::string out_file = o.out.empty() ? "experiment-faults.csv" : o.out;
-    if (auto ok = hac::fleet::check_writable(out_file); !ok) {
-      complain("--out: " + ok.error());
-      return exit_input;
-    }
+    if (!out_is_safe(out_file, experiment_inputs(o, *base))) return exit_input;
     return run_faults(o, std::move(*base), out_file);
   }
   if (o.kind == "policy") {
     std::optional<FleetConfig> base = base_config(o);
     if (!base) return exit_input;
     const std::string out_file = o.out.empty() ? "experiment-policy.csv" : o.out;
-    if (auto ok = hac::fleet::check_writable(out_file); !ok) {
-      complain("--out: " + ok.error());
-      return exit_input;
-    }
+    if (!out_is_safe(out_file, experiment_inputs(o, *base))) return exit_input;
     return run_policy(o, *base, out_file);
   }
   if (!density && o.kind != "lorr") {
@@ -1102,10 +1131,7 @@ int run_experiment(const ExperimentOptions& o) {
     return exit_input;
   }
   const std::string out_file = o.out.empty() ? "experiment-" + o.kind + ".csv" : o.out;
-  if (auto ok = hac::fleet::check_writable(out_file); !ok) {
-    complain("--out: " + ok.error());
-    return exit_input;
-  }
+  if (!out_is_safe(out_file, experiment_inputs(o, *base))) return exit_input;
   return density ? run_density(o, std::move(*base), out_file)
                  : run_lorr(o, std::move(*base), out_file);
 }

@@ -7,13 +7,16 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <hac/fleet/config_io.hpp>
 #include <hac/fleet/learned_bid.hpp>
 #include <hac/fleet/progress.hpp>
 #include <hac/fleet/results_io.hpp>
 #include <hac/fleet/simulation.hpp>
+#include <hac/fleet/telemetry_format.hpp>
 #include <hac/learning/policy_file.hpp>
 #include <hac/transport/roudi_guard.hpp>
 #include <map>
@@ -378,15 +381,24 @@ int run_fleet(const RunOptions& o) {
   }
   const std::optional<FleetConfig> cfg = effective_config(o);
   if (!cfg) return exit_input;
-  if (!o.config_file.empty())
-    for (const auto& [key, path] : hac::fleet::output_files(*cfg))
-      if (hac::fleet::same_file(path, o.config_file)) {  // each key's option is --key
-        complain("--" + key + ": " + path.string() + " is the --config file: writing it would destroy it");
-        return exit_input;
-      }
+  for (const auto& [input, file] :
+       {std::pair{"--config", o.config_file}, std::pair{"--policy", o.policy}})
+    if (!file.empty())
+      for (const auto& [key, path] : hac::fleet::output_files(*cfg))
+        if (hac::fleet::same_file(path, file)) {  // each key's option is --key
+          complain("--" + key + ": " + path.string() + " is the " + input +
+                   " file: writing it would destroy it");
+          return exit_input;
+        }
   if (o.print_config) {
     const std::string yaml = hac::fleet::dump_config_yaml(*cfg);
-    std::fwrite(yaml.data(), 1, yaml.size(), stdout);
+    // Often redirected into a file: a short write is an error, not a success.
+    if (std::fwrite(yaml.data(), 1, yaml.size(), stdout) != yaml.size() ||
+        std::fflush(stdout) != 0 || std::ferror(stdout)) {
+      complain(std::string("--print-config: cannot write the configuration to standard output: ") +
+               std::strerror(errno));
+      return exit_runtime;
+    }
     return exit_ok;
   }
   const bool member = o.member > 0;  // started by member 0 of a split run
@@ -409,6 +421,10 @@ int run_fleet(const RunOptions& o) {
   }
   if (!o.embed.empty() && o.group.empty()) {
     complain("--embed: name the group with --group NAME, so that the embedded robot can join it");
+    return exit_input;
+  }
+  if (!o.group.empty() && !hacfrl_telemetry::valid_name(o.group)) {
+    complain("--group " + o.group + ": a name of 1 to 64 letters, digits, '-', '_' or '.'");
     return exit_input;
   }
   if (members_total > max_members) {

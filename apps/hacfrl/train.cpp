@@ -122,6 +122,12 @@ int run_train(const TrainOptions& o) {
     complain(outputs[i].by + ": " + outputs[i].path.string() + " is also where " + outputs[j].by + " is written");
     return exit_input;
   }
+  if (!o.config.empty())
+    for (const auto& [by, path] : outputs)
+      if (hac::fleet::same_file(path, o.config)) {
+        complain(by + ": " + path.string() + " is the --config file: writing it would destroy it");
+        return exit_input;
+      }
 
   hac::fleet::TrainConfig tc;
   if (!o.config.empty()) {

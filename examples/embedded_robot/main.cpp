@@ -14,11 +14,13 @@
 #include <signal.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <hac/fleet/config_io.hpp>
 #include <hac/fleet/driver.hpp>
 #include <hac/fleet/simulation.hpp>
+#include <hac/fleet/telemetry_format.hpp>
 #include <hac/fleet/world.hpp>
 #include <hac/transport/shm_transport.hpp>
 #include <memory>
@@ -95,7 +97,18 @@ int main(int argc, char** argv) {
   app.add_option("--config", config, "the run's configuration file");
   app.add_option("--set", sets, "the run's --set KEY=VALUE overrides")->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   app.add_flag("--verbose", verbose, "log every move, not only handling and charging");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);  // prints the message (or the help)
+    return rc == 0 ? 0 : 2;
+  }
+  if (!hacfrl_telemetry::valid_name(group)) {
+    std::fprintf(stderr,
+                 "embedded_robot: --group %s: a name of 1 to 64 letters, digits, '-', '_' or '.'\n",
+                 group.c_str());
+    return 2;
+  }
 
   hac::fleet::FleetConfig cfg;
   if (!config.empty()) {
@@ -120,6 +133,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "embedded_robot: --member %u: the embedded members are %u..%u\n", member, procs, total - 1);
     return 2;
   }
+  // What can be checked here is, at once; the run checks the rest when we join it.
+  for (std::size_t i = 0; i < embed.size(); ++i)
+    if (embed[i] >= cfg.robots ||
+        std::find(embed.begin(), embed.begin() + static_cast<std::ptrdiff_t>(i), embed[i]) !=
+            embed.begin() + static_cast<std::ptrdiff_t>(i)) {
+      std::fprintf(
+          stderr,
+          "embedded_robot: --embed %u: not a robot of this fleet (0 to %zu), or given twice\n",
+          embed[i], cfg.robots - 1);
+      return 2;
+    }
   const std::uint32_t robot = embed[member - procs];
 
   hac::fleet::RunHooks hooks;

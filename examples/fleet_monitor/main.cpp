@@ -58,8 +58,10 @@ int main(int argc, char** argv) {
       }
     } else if (std::strcmp(argv[i], "--timeout") == 0 && i + 1 < argc) {
       timeout = std::strtod(argv[++i], &end);
-      if (*end != '\0' || !(timeout > 0)) {
-        std::fprintf(stderr, "fleet_monitor: --timeout: seconds above 0, got %s\n", argv[i]);
+      if (*end != '\0' || !(timeout > 0) || !(timeout <= 86400)) {
+        std::fprintf(stderr,
+                     "fleet_monitor: --timeout: seconds above 0, at most 86400 (a day), got %s\n",
+                     argv[i]);
         return 2;
       }
     } else {

@@ -850,6 +850,10 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
   if (!(share_sum > 0))
     return std::unexpected(
         invalid("robot_classes", "the shares sum to 0; give at least one class a positive share"));
+  if (!std::isfinite(share_sum))
+    return std::unexpected(invalid("robot_classes",
+                                   "the shares sum to more than a double holds; shares are "
+                                   "relative: scale them down"));
   // A tick is the time the fastest class takes for a cell; slower classes move every n ticks.
   double fastest = 0, slowest = inf;
   std::size_t slowest_index = 0;
@@ -892,6 +896,11 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
     return std::unexpected(invalid("tasks.deadline_max", "is " + number_text(t.deadline_max) +
                                                              ", less than tasks.deadline_min (" +
                                                              number_text(t.deadline_min) + ")"));
+  if (!std::isfinite(t.share_transport + t.share_pick + t.share_restock))
+    return std::unexpected(
+        invalid("tasks",
+                "share_transport + share_pick + share_restock is more than a double "
+                "holds; shares are relative: scale them down"));
   if (!(t.share_transport + t.share_pick + t.share_restock > 0))
     return std::unexpected(invalid(
         "tasks", "share_transport + share_pick + share_restock is 0; one must be positive"));

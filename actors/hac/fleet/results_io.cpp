@@ -30,25 +30,6 @@ std::string fixed(double v, int decimals) {
   return s;
 }
 
-std::string json_string(std::string_view s) {
-  std::string q = "\"";
-  for (unsigned char c : s) {
-    if (c == '"' || c == '\\') {
-      q += '\\';
-      q += static_cast<char>(c);
-    } else if (c < 0x20) {
-      static constexpr char hex[] = "0123456789abcdef";
-      q += "\\u00";
-      q += hex[c >> 4];
-      q += hex[c & 15];
-    } else {
-      q += static_cast<char>(c);
-    }
-  }
-  q += '"';
-  return q;
-}
-
 std::string hex64(std::uint64_t v) {
   std::array<char, 17> buf{};
   for (int i = 15; i >= 0; --i) {
@@ -595,7 +576,8 @@ std::expected<void, std::string> write_file_atomic(const std::filesystem::path& 
   int fd = -1;
   for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
     std::string tmp_name = ".";  // appends only: GCC 12 warns (-Wrestrict) about "x" + string
-    tmp_name += file.filename().string();
+    // The file's name in it, cut so that the whole stays within a file name's 255 bytes.
+    tmp_name += file.filename().string().substr(0, 200);
     tmp_name += ".tmp.";
     tmp_name += std::to_string(::getpid());
     tmp_name += '.';
@@ -634,6 +616,54 @@ std::expected<void, std::string> write_file_atomic(const std::filesystem::path& 
   if (::rename(tmp.c_str(), file.c_str()) != 0)
     return fail("cannot rename " + tmp.string() + " to it", errno);
   return {};
+}
+
+std::string json_string(std::string_view s) {
+  std::string q = "\"";
+  for (std::size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c == '"' || c == '\\') {
+      q += '\\';
+      q += static_cast<char>(c);
+      ++i;
+    } else if (c < 0x20) {
+      static constexpr char hex[] = "0123456789abcdef";
+      q += "\\u00";
+      q += hex[c >> 4];
+      q += hex[c & 15];
+      ++i;
+    } else if (c < 0x80) {
+      q += static_cast<char>(c);
+      ++i;
+    } else {
+      // A well-formed UTF-8 sequence is copied; any other byte becomes U+FFFD, so that the
+      // file stays JSON (which is UTF-8) whatever bytes a file name held.
+      const std::size_t n = c >= 0xF0 && c <= 0xF4   ? 4
+                            : c >= 0xE0              ? 3
+                            : c >= 0xC2 && c <= 0xDF ? 2
+                                                     : 0;
+      bool ok = n > 0 && i + n <= s.size();
+      for (std::size_t k = 1; ok && k < n; ++k)
+        ok = (static_cast<unsigned char>(s[i + k]) & 0xC0) == 0x80;
+      if (ok && n == 3) {  // no overlong forms, no surrogates
+        const auto c1 = static_cast<unsigned char>(s[i + 1]);
+        ok = !(c == 0xE0 && c1 < 0xA0) && !(c == 0xED && c1 >= 0xA0);
+      }
+      if (ok && n == 4) {
+        const auto c1 = static_cast<unsigned char>(s[i + 1]);
+        ok = !(c == 0xF0 && c1 < 0x90) && !(c == 0xF4 && c1 >= 0x90);
+      }
+      if (ok) {
+        q.append(s.substr(i, n));
+        i += n;
+      } else {
+        q += "\xEF\xBF\xBD";
+        ++i;
+      }
+    }
+  }
+  q += '"';
+  return q;
 }
 
 }  // namespace hac::fleet

@@ -22,6 +22,10 @@ namespace hac::fleet {
 /// "36000", "1.5e-07"), `null` for NaN and infinities. Independent of the C and C++ locales.
 std::string format_number(double v);
 
+/// `s` as a JSON string, quotes included: `"` and `\` escaped, control characters as \u00XX,
+/// bytes that are not well-formed UTF-8 as U+FFFD (a file name may hold any bytes).
+std::string json_string(std::string_view s);
+
 /// Seconds as `h:mm:ss` (rounded to the second; "-" when negative or not finite).
 std::string format_clock(double seconds);
 

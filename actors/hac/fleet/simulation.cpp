@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <numeric>
 #include <type_traits>
@@ -38,7 +39,14 @@ struct Loaded {
   std::shared_ptr<mapping::GridMap> map;
   std::vector<CellIndex> starts;                 // LoRR agent starts
   std::vector<std::vector<CellIndex>> errands;   // LoRR tasks
+  std::vector<std::pair<std::string, std::filesystem::path>> inputs;  // files a LoRR json named
 };
+
+void add_instance_files(Loaded& out, const std::string& key, const mapping::LorrInstance& inst) {
+  out.inputs.emplace_back(key + "'s mapFile", inst.map_file);
+  out.inputs.emplace_back(key + "'s agentFile", inst.agent_file);
+  out.inputs.emplace_back(key + "'s taskFile", inst.task_file);
+}
 
 std::expected<Loaded, std::string> load_map(const FleetConfig& cfg) {
   Loaded out;
@@ -58,6 +66,7 @@ std::expected<Loaded, std::string> load_map(const FleetConfig& cfg) {
     case MapSource::Kind::lorr: {
       auto inst = mapping::load_lorr_instance(cfg.map.path);
       if (!inst) return std::unexpected(inst.error().message());
+      add_instance_files(out, "map.path", *inst);
       out.map = std::make_shared<mapping::GridMap>(std::move(inst->map));
       out.starts = std::move(inst->agent_starts);
       out.errands = std::move(inst->tasks);
@@ -69,6 +78,7 @@ std::expected<Loaded, std::string> load_map(const FleetConfig& cfg) {
   if (!cfg.tasks.file.empty() && cfg.map.kind != MapSource::Kind::lorr) {
     auto inst = mapping::load_lorr_instance(cfg.tasks.file);
     if (!inst) return std::unexpected(inst.error().message());
+    add_instance_files(out, "tasks.file", *inst);
     if (inst->map.rows() != out.map->rows() || inst->map.cols() != out.map->cols())
       return std::unexpected(cfg.tasks.file + ": task file's map is " + std::to_string(inst->map.rows()) + "x" +
                              std::to_string(inst->map.cols()) + ", the run's map " + std::to_string(out.map->rows()) +
@@ -482,6 +492,12 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   auto bad = [](std::string m) { return std::unexpected(RunError{true, std::move(m)}); };
   auto loaded = load_map(cfg);
   if (!loaded) return bad(loaded.error());
+  // validate_config kept the outputs off map.path and tasks.file; these are the files they name.
+  for (const auto& [key, path] : output_files(cfg))
+    for (const auto& [what, input] : loaded->inputs)
+      if (same_file(path, input))
+        return bad(key + ": " + path.string() + " is " + what + " (" + input.string() +
+                   "): writing it would destroy it");
   const mapping::GridMap& map = *loaded->map;
   if (cfg.classes.empty()) return bad("robot_classes: at least one class is needed");
   SplitMix64 rng(detail::mix64(cfg.sim.seed ^ 0x666C656574ull /* "fleet" */));

@@ -1,5 +1,7 @@
 #include "hac/fleet/world.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
 #include <deque>
@@ -7,8 +9,7 @@
 #include <mutex>
 #include <unordered_map>
 
-#include <spdlog/spdlog.h>
-
+#include "hac/fleet/results_io.hpp"
 #include "hac/planning/distance_field.hpp"
 
 namespace hac::fleet {
@@ -371,9 +372,10 @@ bool World::open_trace(const std::string& path) {
     return false;
   }
   // The first line describes the run, so a reader can replay it on the right map.
-  *trace_ << "{\"format\":\"hacfrl-trace\",\"version\":1,\"map\":\"" << map_->name() << "\",\"rows\":"
-          << map_->rows() << ",\"cols\":" << map_->cols() << ",\"robots\":" << pos_.size()
-          << ",\"tick_seconds\":" << tick_seconds_ << ",\"aerial\":[";
+  *trace_ << "{\"format\":\"hacfrl-trace\",\"version\":1,\"map\":" << json_string(map_->name())
+          << ",\"rows\":" << map_->rows() << ",\"cols\":" << map_->cols()
+          << ",\"robots\":" << pos_.size() << ",\"tick_seconds\":" << tick_seconds_
+          << ",\"aerial\":[";
   for (RobotId r = 0; r < pos_.size(); ++r) *trace_ << (r ? "," : "") << (aerial(r) ? 1 : 0);
   *trace_ << "]}\n";
   return true;

@@ -218,8 +218,8 @@ TEST_F(Procs, AnEmbeddedRobotJoinsTheRunAndTheResultsAreTheSame) {
   EXPECT_NE(file("e3.txt").find("waiting for embedded robot 5"), std::string::npos) << file("e3.txt");
 }
 
-// An embedded robot started with another configuration, or for a robot the fleet does not
-// have, must not leave the others running without it (a lost member is a Phase 3 failure,
+// An embedded robot started with another configuration, or another --embed list, must not
+// leave the others running without it (a lost member is a Phase 3 failure,
 // and the run would end 0): every process stops with exit 2 and says what differs.
 TEST_F(Procs, AnEmbeddedRobotThatDoesNotMatchTheRunStopsEveryProcess) {
   const std::string sets = "--set robots=40 --set tasks.count=60 --set sim.seed=3";
@@ -227,7 +227,7 @@ TEST_F(Procs, AnEmbeddedRobotThatDoesNotMatchTheRunStopsEveryProcess) {
     std::string robot_args, expect;
   };
   const Case cases[] = {
-      {"--embed 99 " + sets, "embedded robot 99: not a robot of this fleet"},
+      {"--embed 6 " + sets, "member 1 was given --embed 6, this one 5"},
       {"--embed 5 " + sets + " --set tasks.count=61", "tasks.count is '61' there and '60' here"},
       {"--embed 5 " + sets + " --set robot_classes[1].speed=3",
        "robot_classes[1].speed is '3' there and '2' here"},
@@ -290,6 +290,23 @@ TEST_F(Procs, ASignalEndsTheWaitForAnEmbeddedRobot) {
       << file("w.txt");
 }
 
+// What embedded_robot can check alone it checks at once, with exit 2 (no run is started).
+TEST_F(Procs, EmbeddedRobotRefusesBadOptionsAtOnce) {
+  for (const char* args :
+       {"", "--procs 0 --group g --member 1 --embed 3", "--group g --member 1 --embed 3 --foo",
+        "--group g --member x --embed 3", "--group g --member 1 --procs 1 --embed 5000",
+        "--group g --member 1 --procs 1 --embed 3 3",
+        "--group 'a b' --member 1 --procs 1 --embed 3"}) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::string cmd =
+        "timeout 30 '" + std::string(EMBEDDED_ROBOT_BIN) + "' " + args + " > /dev/null 2>&1";
+    const int status = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(status)) << args;
+    EXPECT_EQ(WEXITSTATUS(status), 2) << args;
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10)) << args;
+  }
+}
+
 TEST_F(Procs, OptionsThatCannotWorkAreBadInput) {
   EXPECT_EQ(WEXITSTATUS(run("--robots 10 --tasks 10 --trace t.jsonl", 2, "t.json")), 2) << file("t.json.txt");
   EXPECT_NE(file("t.json.txt").find("--trace"), std::string::npos);
@@ -300,6 +317,10 @@ TEST_F(Procs, OptionsThatCannotWorkAreBadInput) {
   EXPECT_EQ(WEXITSTATUS(run("--robots 10 --tasks 10", 65, "p.json")), 2);
   EXPECT_EQ(WEXITSTATUS(run("--robots 10 --tasks 10 --embed 3", 1, "g.json")), 2) << "--embed without --group";
   EXPECT_NE(file("g.json.txt").find("--group"), std::string::npos) << file("g.json.txt");
+  EXPECT_EQ(WEXITSTATUS(run("--robots 10 --tasks 10 --group 'a b'", 2, "n.json")), 2)
+      << file("n.json.txt");
+  EXPECT_NE(file("n.json.txt").find("--group a b: a name of"), std::string::npos)
+      << file("n.json.txt");
 }
 
 }  // namespace

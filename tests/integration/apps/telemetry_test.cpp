@@ -86,6 +86,17 @@ TEST(Telemetry, TwoRunsCannotPublishUnderOneName) {
   std::filesystem::remove(out);
 }
 
+TEST(Telemetry, FleetMonitorRefusesBadOptions) {
+  for (const char* args :
+       {"x --timeout inf", "x --timeout 1e300", "x --timeout 0", "x --every -5", "'a b'"}) {
+    const std::string cmd =
+        std::string("'") + FLEET_MONITOR_BIN + "' " + args + " > /dev/null 2>&1";
+    const int status = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(status)) << args;
+    EXPECT_EQ(WEXITSTATUS(status), 2) << args;
+  }
+}
+
 TEST(Telemetry, ABadTopicNameIsBadInput) {
   const std::string cmd = std::string("'") + HACFRL_BIN + "' run --robots 5 --tasks 5 --telemetry 'a b' --output '' > /dev/null 2>&1";
   const int status = std::system(cmd.c_str());

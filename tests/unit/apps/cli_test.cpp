@@ -274,6 +274,76 @@ TEST_F(Cli, UnwritableOutputIsFoundBeforeTheRun) {
                    "--series: in.yaml is the --config file");
 }
 
+// No output of any subcommand may be written over a file it reads: the files a LoRR
+// instance names, a --policy, train's --config, experiment's inputs.
+TEST_F(Cli, NoOutputOverwritesAnInput) {
+  write_file(dir() / "m.map",
+             "type octile\nheight 4\nwidth 6\nmap\n......\n.@@@@.\n......\n......\n");
+  write_file(dir() / "a.agents", "3\n0\n5\n18\n");
+  write_file(dir() / "t.tasks", "6\n13\n20\n3\n17\n22\n1\n");
+  write_file(dir() / "inst.json",
+             "{\"mapFile\": \"m.map\", \"agentFile\": \"a.agents\", \"teamSize\": 3,\n"
+             " \"taskFile\": \"t.tasks\", \"numTasksReveal\": 1}\n");
+  expect_bad_input("run --map inst.json --robots 3 --tasks 6 --output m.map",
+                   "output: m.map is map.path's mapFile");
+  expect_bad_input("run --map inst.json --robots 3 --tasks 6 --trace a.agents",
+                   "trace: a.agents is map.path's agentFile");
+  expect_bad_input("run --map m.map --robots 3 --task-file inst.json --series t.tasks",
+                   "series: t.tasks is tasks.file's taskFile");
+  expect_bad_input("run --map inst.json --robots 3 --tasks 6 --output ./t.tasks",
+                   "is map.path's taskFile");
+  write_file(dir() / "p.bin", "weights");
+  expect_bad_input("run --robots 5 --tasks 5 --policy p.bin --output p.bin",
+                   "--output: p.bin is the --policy file: writing it would destroy it");
+  write_file(dir() / "k.yaml", "robots: 10\n");
+  expect_bad_input("train --quick --config k.yaml --out k.yaml",
+                   "--out: k.yaml is the --config file");
+  expect_bad_input("train --quick --config k.yaml --log ./k.yaml",
+                   "--log: ./k.yaml is the --config file");
+  expect_bad_input("experiment --kind density --points 2 --config k.yaml --out k.yaml",
+                   "--out: k.yaml is the --config file");
+  expect_bad_input("experiment --kind lorr --instance inst.json --steps 5 --out t.tasks",
+                   "--out: t.tasks is the instance's taskFile");
+  expect_bad_input("experiment --kind policy --policy a=p.bin --out p.bin",
+                   "--out: p.bin is a --policy file");
+  for (const char* f : {"m.map", "a.agents", "t.tasks", "p.bin", "k.yaml"})
+    EXPECT_EQ(read_file(dir() / f).find("{"), std::string::npos) << f << " was written over";
+}
+
+// Names near the file name limit are written (the temporary file beside them too), quotes
+// and stray bytes in a map's name still give JSON, and shares whose sum overflows a double
+// are bad input.
+TEST_F(Cli, OddNamesAndHugeSharesAreHandled) {
+  const std::string long_name(240, 'c');
+  const Outcome o =
+      hacfrl("run --robots 5 --tasks 5 --no-progress --output " + long_name + ".json");
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_TRUE(std::filesystem::exists(dir() / (long_name + ".json")));
+  EXPECT_TRUE(std::filesystem::exists(dir() / (long_name + ".wall.json")));
+  write_file(dir() / "we\"ird\\\xff.map", "type octile\nheight 2\nwidth 3\nmap\n...\n...\n");
+  const Outcome q =
+      hacfrl("run --map 'we\"ird\\\xff.map' --robots 2 --tasks 3 --trace t.jsonl --output r.json");
+  ASSERT_EQ(q.code, 0) << q.err;
+  std::istringstream trace(read_file(dir() / "t.jsonl"));
+  std::string first;
+  std::getline(trace, first);
+  EXPECT_NO_THROW((void)nlohmann::json::parse(first)) << first;
+  EXPECT_NO_THROW((void)nlohmann::json::parse(read_file(dir() / "r.json")));
+  expect_bad_input("run --robots 2 --tasks 2 --robot-mix agv:1e308,fast:1e308",
+                   "robot_classes: the shares sum to more than a double holds");
+  expect_bad_input(
+      "run --robots 2 --tasks 2 --set tasks.share_transport=1e308 --set tasks.share_pick=1e308",
+      "tasks: share_transport + share_pick + share_restock is more than a double holds");
+}
+
+TEST_F(Cli, PrintConfigThatCannotBeWrittenIsAnError) {
+  const std::string cmd =
+      "'" + std::string(HACFRL_BIN) + "' run --print-config > /dev/full 2>/dev/null";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+}
+
 // A write that fails after the run (here: files are limited to 2 KiB, and the results file is
 // larger) is an error, exit 1, and the summary does not list the file as written.
 TEST_F(Cli, AFailedWriteIsAnErrorAndTheSummarySaysSo) {
