@@ -566,6 +566,17 @@ int run_fleet(const RunOptions& o) {
                  "while %llu were open (pending in the results)\n",
                  out->results.sim_seconds, hac::fleet::stall_seconds(*cfg),
                  static_cast<unsigned long long>(out->results.tasks_pending));
+  // A task file with fewer tasks than asked for gives what it has (or arrivals were cut by the
+  // end).
+  if ((cfg->map.kind == hac::fleet::MapSource::Kind::lorr || !cfg->tasks.file.empty()) &&
+      cfg->allocator != hac::fleet::AllocatorKind::roundrobin &&
+      out->results.tasks_created < cfg->tasks.count)
+    std::fprintf(
+        stderr,
+        "hacfrl: note: %llu tasks were created, fewer than the %llu of tasks.count: the task file "
+        "holds fewer, or the rest had not arrived when the run ended\n",
+        static_cast<unsigned long long>(out->results.tasks_created),
+        static_cast<unsigned long long>(cfg->tasks.count));
   // Poisson tasks still to arrive at the horizon are in no count of the results: say so.
   if (cfg->map.kind != hac::fleet::MapSource::Kind::lorr && cfg->tasks.file.empty() &&
       out->results.tasks_created < cfg->tasks.count)

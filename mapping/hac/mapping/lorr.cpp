@@ -113,6 +113,8 @@ std::expected<InstanceJson, LoadError> parse_json(std::string_view text, const s
     if (it == j.end()) return fail(key, "missing (a path relative to the json)");
     if (!it->is_string() || it->get_ref<const std::string&>().empty())
       return fail(key, "expected a non-empty string, found " + it->dump());
+    if (it->get_ref<const std::string&>().find('\0') != std::string::npos)
+      return fail(key, "a path with a NUL character in it: " + it->dump());
     into = it->get<std::string>();
     return {};
   };

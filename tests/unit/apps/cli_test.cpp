@@ -336,6 +336,20 @@ TEST_F(Cli, OddNamesAndHugeSharesAreHandled) {
       "tasks: share_transport + share_pick + share_restock is more than a double holds");
 }
 
+TEST_F(Cli, ATaskFileWithFewerTasksThanAskedSaysSo) {
+  write_file(dir() / "m.map", "type octile\nheight 2\nwidth 3\nmap\n...\n...\n");
+  write_file(dir() / "a.agents", "2\n0\n5\n");
+  write_file(dir() / "t.tasks", "1\n3\n");
+  write_file(dir() / "i.json",
+             "{\"mapFile\": \"m.map\", \"agentFile\": \"a.agents\", \"teamSize\": 2, "
+             "\"taskFile\": \"t.tasks\", \"numTasksReveal\": 1}");
+  const Outcome o = hacfrl("run --map i.json --robots 2 --tasks 6 --output '' --no-progress");
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.err.find("note: 1 tasks were created, fewer than the 6 of tasks.count"),
+            std::string::npos)
+      << o.err;
+}
+
 TEST_F(Cli, PrintConfigThatCannotBeWrittenIsAnError) {
   const std::string cmd =
       "'" + std::string(HACFRL_BIN) + "' run --print-config > /dev/full 2>/dev/null";

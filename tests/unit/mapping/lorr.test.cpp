@@ -280,6 +280,14 @@ TEST_F(LorrFiles, InvalidJson) {
   failure(instance("2\n0\n3\n", "1\n1\n", "[1, 2]\n"), LoadErrc::bad_json, "small.json", 0, "json");
 }
 
+TEST_F(LorrFiles, APathWithANulIsAnError) {
+  failure(instance("2\n0\n3\n", "1\n1\n",
+                   "{\n  \"mapFile\": \"maps/small.map\\u0000x\",\n  \"agentFile\": "
+                   "\"agents/small.agents\",\n"
+                   "  \"teamSize\": 2,\n  \"taskFile\": \"tasks/small.tasks\"\n}\n"),
+          LoadErrc::bad_json, "small.json", 2, "mapFile");
+}
+
 // nlohmann keeps the last of two equal keys: which one was meant is unknown, so neither is taken.
 TEST_F(LorrFiles, AKeyGivenTwiceIsAnError) {
   const LoadError e = failure(instance("2\n0\n3\n", "1\n1\n", json(",\n  \"teamSize\": 1")),
