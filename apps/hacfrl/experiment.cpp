@@ -425,33 +425,34 @@ constexpr std::array<Variant, 3> variants = {{
 }};
 
 /// --out, and the paired CSV beside it, may be written: a writable place that is none of
-/// the experiment's inputs (`inputs`: what, path; empty paths are skipped). Else says why.
-bool out_is_safe(const std::string& out_file,
-                 const std::vector<std::pair<std::string, std::string>>& inputs) {
+/// the experiment's inputs. Else says why.
+bool out_is_safe(const std::string& out_file, const std::vector<hac::fleet::InputFile>& inputs) {
   if (auto ok = hac::fleet::check_writable(out_file); !ok) {
     complain("--out: " + ok.error());
     return false;
   }
-  for (const std::string& out : {out_file, hac::fleet::beside(out_file, ".paired.csv").string()})
-    for (const auto& [what, path] : inputs)
-      if (!path.empty() && hac::fleet::same_file(out, path)) {
-        complain("--out: " + out + " is " + what + " (" + path + "): writing it would destroy it");
-        return false;
-      }
+  const hac::fleet::OutputFile outputs[] = {{"--out", out_file},
+                                            {"--out", hac::fleet::beside(out_file, ".paired.csv")}};
+  if (const auto hit = hac::fleet::overwritten_input(outputs, inputs)) {
+    const auto& [i, j] = *hit;
+    complain("--out: " + outputs[i].path.string() + " is " + inputs[j].what + " (" +
+             inputs[j].path.string() + "): writing it would destroy it");
+    return false;
+  }
   return true;
 }
 
 /// The files an experiment reads, before any run: --config, the base's map and task file,
 /// --instance, the --policy weights.
-std::vector<std::pair<std::string, std::string>> experiment_inputs(const ExperimentOptions& o,
-                                                                   const FleetConfig& base) {
-  std::vector<std::pair<std::string, std::string>> in{{"the --config file", o.config_file},
-                                                      {"the base's map.path", base.map.path},
-                                                      {"the base's tasks.file", base.tasks.file},
-                                                      {"the --instance file", o.instance}};
+std::vector<hac::fleet::InputFile> experiment_inputs(const ExperimentOptions& o,
+                                                     const FleetConfig& base) {
+  std::vector<hac::fleet::InputFile> in{{"the --config file", o.config_file},
+                                        {"the base's map.path", base.map.path},
+                                        {"the base's tasks.file", base.tasks.file},
+                                        {"the --instance file", o.instance}};
   for (const std::string& spec : o.policies)
     if (const auto eq = spec.find('='); eq != std::string::npos)
-      in.emplace_back("a --policy file", spec.substr(eq + 1));
+      in.push_back({"a --policy file", spec.substr(eq + 1)});
   return in;
 }
 
@@ -606,9 +607,9 @@ int run_lorr(const ExperimentOptions& o, FleetConfig base, const std::string& ou
     complain("--instance: " + inst.error().message());
     return exit_input;
   }
-  if (!out_is_safe(out_file, {{"the instance's mapFile", inst->map_file.string()},
-                              {"the instance's agentFile", inst->agent_file.string()},
-                              {"the instance's taskFile", inst->task_file.string()}}))
+  if (!out_is_safe(out_file, {{"the instance's mapFile", inst->map_file},
+                              {"the instance's agentFile", inst->agent_file},
+                              {"the instance's taskFile", inst->task_file}}))
     return exit_input;
   const std::uint64_t steps = was_given(o.steps_opt) ? o.steps : (o.quick ? 200 : 5000);
   const unsigned seeds = was_given(o.seeds_opt) ? o.seeds : 1u;

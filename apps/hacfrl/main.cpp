@@ -381,15 +381,17 @@ int run_fleet(const RunOptions& o) {
   }
   const std::optional<FleetConfig> cfg = effective_config(o);
   if (!cfg) return exit_input;
-  for (const auto& [input, file] :
-       {std::pair{"--config", o.config_file}, std::pair{"--policy", o.policy}})
-    if (!file.empty())
-      for (const auto& [key, path] : hac::fleet::output_files(*cfg))
-        if (hac::fleet::same_file(path, file)) {  // each key's option is --key
-          complain("--" + key + ": " + path.string() + " is the " + input +
-                   " file: writing it would destroy it");
-          return exit_input;
-        }
+  {
+    const std::vector<hac::fleet::OutputFile> outputs = hac::fleet::output_files(*cfg);
+    const hac::fleet::InputFile inputs[] = {{"the --config file", o.config_file},
+                                            {"the --policy file", o.policy}};
+    if (const auto hit = hac::fleet::overwritten_input(outputs, inputs)) {
+      const auto& [i, j] = *hit;  // each key's option is --key
+      complain("--" + outputs[i].by + ": " + outputs[i].path.string() + " is " + inputs[j].what +
+               ": writing it would destroy it");
+      return exit_input;
+    }
+  }
   if (o.print_config) {
     const std::string yaml = hac::fleet::dump_config_yaml(*cfg);
     // Often redirected into a file: a short write is an error, not a success.
@@ -566,27 +568,20 @@ int run_fleet(const RunOptions& o) {
                  "while %llu were open (pending in the results)\n",
                  out->results.sim_seconds, hac::fleet::stall_seconds(*cfg),
                  static_cast<unsigned long long>(out->results.tasks_pending));
-  // A task file with fewer tasks than asked for gives what it has (or arrivals were cut by the
-  // end).
-  if ((cfg->map.kind == hac::fleet::MapSource::Kind::lorr || !cfg->tasks.file.empty()) &&
-      cfg->allocator != hac::fleet::AllocatorKind::roundrobin &&
+  // Tasks still to arrive at the horizon are in no count of the results, and a task file may
+  // hold fewer than tasks.count: say so. (Round robin deals out errands while the run lasts.)
+  const bool from_file =
+      cfg->map.kind == hac::fleet::MapSource::Kind::lorr || !cfg->tasks.file.empty();
+  if (cfg->allocator != hac::fleet::AllocatorKind::roundrobin &&
       out->results.tasks_created < cfg->tasks.count)
-    std::fprintf(
-        stderr,
-        "hacfrl: note: %llu tasks were created, fewer than the %llu of tasks.count: the task file "
-        "holds fewer, or the rest had not arrived when the run ended\n",
-        static_cast<unsigned long long>(out->results.tasks_created),
-        static_cast<unsigned long long>(cfg->tasks.count));
-  // Poisson tasks still to arrive at the horizon are in no count of the results: say so.
-  if (cfg->map.kind != hac::fleet::MapSource::Kind::lorr && cfg->tasks.file.empty() &&
-      out->results.tasks_created < cfg->tasks.count)
-    std::fprintf(
-        stderr,
-        "hacfrl: note: %llu of the %llu tasks had not arrived when the run ended at %.0f s "
-        "(tasks.rate %g per s; sim.duration or sim.max_duration ends a run)\n",
-        static_cast<unsigned long long>(cfg->tasks.count - out->results.tasks_created),
-        static_cast<unsigned long long>(cfg->tasks.count), out->results.sim_seconds,
-        cfg->tasks.rate);
+    std::fprintf(stderr,
+                 "hacfrl: note: %llu of the %llu tasks %s when the run ended at %.0f s (tasks.rate "
+                 "%g per s; "
+                 "sim.duration or sim.max_duration ends a run)\n",
+                 static_cast<unsigned long long>(cfg->tasks.count - out->results.tasks_created),
+                 static_cast<unsigned long long>(cfg->tasks.count),
+                 from_file ? "are not in the task file, or had not arrived," : "had not arrived",
+                 out->results.sim_seconds, cfg->tasks.rate);
 
   // The other members sent their totals before member 0's run returned: the results are
   // complete. A member that then fails to exit is still an error.

@@ -122,12 +122,13 @@ int run_train(const TrainOptions& o) {
     complain(outputs[i].by + ": " + outputs[i].path.string() + " is also where " + outputs[j].by + " is written");
     return exit_input;
   }
-  if (!o.config.empty())
-    for (const auto& [by, path] : outputs)
-      if (hac::fleet::same_file(path, o.config)) {
-        complain(by + ": " + path.string() + " is the --config file: writing it would destroy it");
-        return exit_input;
-      }
+  const hac::fleet::InputFile inputs[] = {{"the --config file", o.config}};
+  if (const auto hit = hac::fleet::overwritten_input(outputs, inputs)) {
+    const auto& [i, j] = *hit;
+    complain(outputs[i].by + ": " + outputs[i].path.string() + " is " + inputs[j].what +
+             ": writing it would destroy it");
+    return exit_input;
+  }
 
   hac::fleet::TrainConfig tc;
   if (!o.config.empty()) {

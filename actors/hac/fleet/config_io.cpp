@@ -944,11 +944,14 @@ std::expected<void, ConfigError> check_relations(const FleetConfig& c) {
 
   // Output files must not overwrite the run's inputs, nor each other.
   const std::vector<OutputFile> outputs = output_files(c);
-  for (const auto& [field, path] : outputs)
-    for (const auto& [input, in_path] : {std::pair{"map.path", c.map.path}, std::pair{"tasks.file", c.tasks.file}})
-      if (!in_path.empty() && same_file(path, in_path))
-        return std::unexpected(
-            invalid(field, quote(path.string()) + " is the run's " + input + ": writing it would destroy it"));
+  const InputFile inputs[] = {{"the run's map.path", c.map.path},
+                              {"the run's tasks.file", c.tasks.file}};
+  if (const auto hit = overwritten_input(outputs, inputs)) {
+    const auto& [i, j] = *hit;
+    return std::unexpected(invalid(outputs[i].by, quote(outputs[i].path.string()) + " is " +
+                                                      inputs[j].what +
+                                                      ": writing it would destroy it"));
+  }
   if (const auto clash = clashing_outputs(outputs)) {
     const auto& [i, j] = *clash;
     return std::unexpected(invalid(outputs[i].by, quote(outputs[i].path.string()) + " is also where " +

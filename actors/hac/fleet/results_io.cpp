@@ -536,6 +536,15 @@ std::optional<std::pair<std::size_t, std::size_t>> clashing_outputs(std::span<co
   return std::nullopt;
 }
 
+std::optional<std::pair<std::size_t, std::size_t>> overwritten_input(
+    std::span<const OutputFile> outputs, std::span<const InputFile> inputs) {
+  for (std::size_t i = 0; i < outputs.size(); ++i)
+    for (std::size_t j = 0; j < inputs.size(); ++j)
+      if (!inputs[j].path.empty() && same_file(outputs[i].path, inputs[j].path))
+        return std::pair{i, j};
+  return std::nullopt;
+}
+
 std::expected<void, std::string> check_writable(const std::filesystem::path& file) {
   if (file.empty()) return std::unexpected("no file name given");
   const std::string name = file.string();

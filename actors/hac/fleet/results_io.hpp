@@ -75,6 +75,17 @@ struct OutputFile {
 /// such as a results file and the wall statistics beside it, are not compared.)
 std::optional<std::pair<std::size_t, std::size_t>> clashing_outputs(std::span<const OutputFile> files);
 
+/// A file a program reads, as messages name it ("the --config file", "map.path's mapFile").
+struct InputFile {
+  std::string what;
+  std::filesystem::path path;
+};
+
+/// The first output that is one of the inputs (empty input paths are skipped), as (output
+/// index, input index); nothing if none is. Writing it would destroy the input.
+std::optional<std::pair<std::size_t, std::size_t>> overwritten_input(
+    std::span<const OutputFile> outputs, std::span<const InputFile> inputs);
+
 /// Checks that `file` could be written: its directory exists, is a directory and a file can
 /// be created in it, and `file` is not a directory. The error names the path and the reason.
 std::expected<void, std::string> check_writable(const std::filesystem::path& file);

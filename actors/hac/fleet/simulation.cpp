@@ -39,7 +39,7 @@ struct Loaded {
   std::shared_ptr<mapping::GridMap> map;
   std::vector<CellIndex> starts;                 // LoRR agent starts
   std::vector<std::vector<CellIndex>> errands;   // LoRR tasks
-  std::vector<std::pair<std::string, std::filesystem::path>> inputs;  // files a LoRR json named
+  std::vector<InputFile> inputs;                 // the files a LoRR json named
 };
 
 void add_instance_files(Loaded& out, const std::string& key, const mapping::LorrInstance& inst) {
@@ -440,9 +440,8 @@ struct Agreement {
     }
     if (other.world != world)
       return m +
-             " builds a different world from the same configuration (different map or task file "
-             "contents, "
-             "or a different --policy)";
+             " builds a different world from the same configuration (different map or "
+             "task file contents, or a different --policy)";
     return {};
   }
 };
@@ -493,11 +492,12 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   auto loaded = load_map(cfg);
   if (!loaded) return bad(loaded.error());
   // validate_config kept the outputs off map.path and tasks.file; these are the files they name.
-  for (const auto& [key, path] : output_files(cfg))
-    for (const auto& [what, input] : loaded->inputs)
-      if (same_file(path, input))
-        return bad(key + ": " + path.string() + " is " + what + " (" + input.string() +
-                   "): writing it would destroy it");
+  const std::vector<OutputFile> outputs = output_files(cfg);
+  if (const auto hit = overwritten_input(outputs, loaded->inputs)) {
+    const auto& [i, j] = *hit;
+    return bad(outputs[i].by + ": " + outputs[i].path.string() + " is " + loaded->inputs[j].what +
+               " (" + loaded->inputs[j].path.string() + "): writing it would destroy it");
+  }
   const mapping::GridMap& map = *loaded->map;
   if (cfg.classes.empty()) return bad("robot_classes: at least one class is needed");
   SplitMix64 rng(detail::mix64(cfg.sim.seed ^ 0x666C656574ull /* "fleet" */));

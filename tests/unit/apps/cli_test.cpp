@@ -345,7 +345,8 @@ TEST_F(Cli, ATaskFileWithFewerTasksThanAskedSaysSo) {
              "\"taskFile\": \"t.tasks\", \"numTasksReveal\": 1}");
   const Outcome o = hacfrl("run --map i.json --robots 2 --tasks 6 --output '' --no-progress");
   EXPECT_EQ(o.code, 0) << o.err;
-  EXPECT_NE(o.err.find("note: 1 tasks were created, fewer than the 6 of tasks.count"),
+  EXPECT_NE(o.err.find("note: 5 of the 6 tasks are not in the task file, or had not arrived, when "
+                       "the run ended"),
             std::string::npos)
       << o.err;
 }
