@@ -1104,8 +1104,11 @@ int run_experiment(const ExperimentOptions& o) {
     }
   if (density) {
     for (double p : o.points)
-      if (!std::isfinite(p) || p <= 0) {
-        complain("--points: robots per zone must be greater than 0, got " + short_number(p));
+      if (!std::isfinite(p) || p <= 0 || p > 1e6) {
+        complain("--points: robots per zone must be greater than 0 and at most 1e6, got " +
+                 (std::isfinite(p) ? short_number(p)
+                  : std::isnan(p)  ? std::string("nan")
+                                   : std::string("inf")));
         return exit_input;
       }
     if (was_given(o.points_opt) && o.points.empty()) {

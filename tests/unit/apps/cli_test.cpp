@@ -639,6 +639,11 @@ TEST_F(Cli, LorrExperimentOnASmallInstance) {
 
 TEST_F(Cli, ExperimentBadOptionsExitWithTwo) {
   expect_bad_input("experiment --kind speed", "--kind speed: expected density, lorr, faults or policy");
+  expect_bad_input("experiment --kind density --points nan",
+                   "--points: robots per zone must be greater than 0 and "
+                   "at most 1e6, got nan");
+  expect_bad_input("experiment --kind density --points 99999999999999999999",
+                   "robots per zone must be greater than 0 and at most 1e6");
   expect_bad_input("experiment --kind faults --duration 100",
                    "--duration 100: the faults sweeps crash robots between 60 s and half the run");
   expect_bad_input("experiment --kind lorr", "--kind lorr needs --instance FILE");
