@@ -4,10 +4,19 @@
 
 #include <gtest/gtest.h>
 
+#include <condition_variable>
+#include <deque>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
+#include "hac/fleet/bid.hpp"
+#include "hac/fleet/results_io.hpp"
+#include "hac/runtime/process_group.hpp"
+#include "hac/runtime/transport.hpp"
 #include "scratch_dir.hpp"
 
 namespace hac::fleet {
@@ -192,6 +201,142 @@ TEST_F(RoundRobin, AnErrandItsRobotCannotReachExpiresAndTheRobotGoesOn) {
   EXPECT_EQ(r.tasks_pending, 0u);
   EXPECT_FALSE(out->stalled);
   EXPECT_LT(r.sim_seconds, 100.0) << "the run waited for errands nobody reaches";
+}
+
+// --- A split run in one process ----------------------------------------------------------
+// Members of a split run as threads: control messages through a shared hub, envelopes
+// through LoopbackNetwork (the shared-memory group is tested in tests/integration/apps).
+
+struct Hub {
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::deque<std::vector<std::byte>>> queues;
+  std::vector<bool> gone;  // per member: its run returned
+};
+
+class HubGroup final : public LockstepGroup {
+ public:
+  HubGroup(Hub& hub, std::uint32_t index, std::uint32_t size)
+      : LockstepGroup(index, size, true), hub_(hub) {}
+  ~HubGroup() override {
+    std::lock_guard lock(hub_.mutex);
+    hub_.gone[index()] = true;
+    hub_.cv.notify_all();
+  }
+  NodeId node_of(std::uint32_t i) const override { return static_cast<NodeId>(i + 1); }
+
+ private:
+  bool post(std::uint32_t to, std::span<const std::byte> bytes) override {
+    std::lock_guard lock(hub_.mutex);
+    if (hub_.gone[to]) return false;
+    hub_.queues[{index(), to}].emplace_back(bytes.begin(), bytes.end());
+    hub_.cv.notify_all();
+    return true;
+  }
+  std::expected<std::vector<std::byte>, LinkError> take(std::uint32_t from) override {
+    std::unique_lock lock(hub_.mutex);
+    auto& q = hub_.queues[{from, index()}];
+    if (!hub_.cv.wait_for(lock, std::chrono::seconds(60),
+                          [&] { return !q.empty() || hub_.gone[from]; }))
+      return std::unexpected(LinkError{false, "member " + std::to_string(from) + " is silent"});
+    if (q.empty())
+      return std::unexpected(LinkError{true, "member " + std::to_string(from) + " is gone"});
+    auto m = std::move(q.front());
+    q.pop_front();
+    return m;
+  }
+  Hub& hub_;
+};
+
+/// Runs member i of a split run with cfgs[i] and hooks[i], each on its own thread.
+std::vector<std::expected<RunOutput, RunError>> run_members(const std::vector<FleetConfig>& cfgs,
+                                                            std::vector<RunHooks> hooks) {
+  const auto n = static_cast<std::uint32_t>(cfgs.size());
+  Hub hub;
+  hub.gone.assign(n, false);
+  LoopbackNetwork net;
+  std::mutex net_mutex;
+  std::vector<std::expected<RunOutput, RunError>> out(n, std::unexpected(RunError{}));
+  std::vector<std::thread> threads;
+  for (std::uint32_t m = 0; m < n; ++m) {
+    hooks[m].procs = n;
+    hooks[m].proc_index = m;
+    hooks[m].join_group =
+        [&, m](ActorSystem& sys) -> std::expected<std::unique_ptr<ProcessGroup>, std::string> {
+      std::lock_guard lock(net_mutex);
+      net.join(sys);
+      return std::make_unique<HubGroup>(hub, m, n);
+    };
+    threads.emplace_back([&, m] { out[m] = run_simulation(cfgs[m], hooks[m]); });
+  }
+  for (std::thread& t : threads) t.join();
+  return out;
+}
+
+std::string results_json(const Results& r) {
+  std::ostringstream os;
+  write_results_json(r, os);
+  return os.str();
+}
+
+TEST(SplitRun, TwoMembersInOneProcessGiveTheOneProcessResults) {
+  const FleetConfig cfg = small(5, 1);
+  auto one = run_simulation(cfg);
+  ASSERT_TRUE(one.has_value()) << one.error().message;
+  auto two = run_members({cfg, cfg}, {RunHooks{}, RunHooks{}});
+  ASSERT_TRUE(two[0].has_value()) << two[0].error().message;
+  ASSERT_TRUE(two[1].has_value()) << two[1].error().message;
+  EXPECT_TRUE(two[0]->complete);
+  EXPECT_FALSE(two[1]->complete);
+  EXPECT_EQ(results_json(two[0]->results), results_json(one->results));
+}
+
+/// A bid adjustment that adds a constant: another policy than phi = 0.
+struct Constant final : BidAdjustment {
+  double adjustment(const BidState&, std::uint32_t) const override { return 0.5; }
+  std::uint64_t fingerprint() const override { return 7; }
+};
+
+// Members that would not run the same fleet stop at set-up, every one of them, with bad input
+// naming what differs; the embedded member's own error reaches the others.
+TEST(SplitRun, MembersThatDisagreeStopAtSetUpWithWhatDiffers) {
+  const FleetConfig cfg = small(5, 1);
+  FleetConfig seed = cfg;
+  seed.sim.seed = 6;
+  RunHooks policy;
+  policy.phi = std::make_shared<Constant>();
+  RunHooks embed_ok, embed_bad;
+  embed_ok.embedded = {3};
+  embed_bad.embedded = {99};
+  struct Case {
+    std::vector<FleetConfig> cfgs;
+    std::vector<RunHooks> hooks;
+    std::string member0_says, member1_says;
+  } cases[] = {
+      {{cfg, seed},
+       {RunHooks{}, RunHooks{}},
+       "member 1 runs a different configuration: sim.seed is '6' there and '5' here",
+       "member 0 runs a different configuration: sim.seed is '5' there and '6' here"},
+      {{cfg, cfg},
+       {RunHooks{}, policy},
+       "member 1 builds a different world",
+       "member 0 builds a different world"},
+      {{cfg, cfg},
+       {embed_ok, embed_bad},
+       "member 1: embedded robot 99: not a robot of this fleet",
+       "embedded robot 99: not a robot of this fleet"},
+  };
+  for (const Case& c : cases) {
+    auto out = run_members(c.cfgs, c.hooks);
+    ASSERT_FALSE(out[0].has_value());
+    ASSERT_FALSE(out[1].has_value());
+    EXPECT_TRUE(out[0].error().bad_input);
+    EXPECT_TRUE(out[1].error().bad_input);
+    EXPECT_NE(out[0].error().message.find(c.member0_says), std::string::npos)
+        << out[0].error().message;
+    EXPECT_NE(out[1].error().message.find(c.member1_says), std::string::npos)
+        << out[1].error().message;
+  }
 }
 
 }  // namespace
