@@ -69,6 +69,7 @@ std::string fixed(double v, int decimals) {
 std::string short_number(double v) {
   if (!std::isfinite(v)) return "-";
   const double a = std::fabs(v);
+  if (a >= 1e12) return hac::fleet::format_number(v);
   if (a >= 1e7) return fixed(v / 1e6, 1) + "M";
   if (a >= 1e5) return fixed(v / 1e3, 0) + "k";
   if (a >= 100) return fixed(v, 0);
@@ -503,8 +504,19 @@ int run_density(const ExperimentOptions& o, FleetConfig base, const std::string&
                " of them free on average)");
       return exit_input;
     }
-    const auto tasks = std::max<std::size_t>(
-        1, static_cast<std::size_t>(std::llround(per_robot * static_cast<double>(robots))));
+    const double want = std::round(per_robot * static_cast<double>(robots));
+    if (want < 1) {
+      complain("--tasks-per-robot " + short_number(per_robot) + ": less than one task for the " +
+               std::to_string(robots) + " robots of --points " + short_number(p));
+      return exit_input;
+    }
+    if (want > 1e7) {
+      complain("--tasks-per-robot " + short_number(per_robot) + ": " + short_number(want) +
+               " tasks for the " + std::to_string(robots) + " robots of --points " +
+               short_number(p) + "; tasks.count is at most 1e7");
+      return exit_input;
+    }
+    const auto tasks = static_cast<std::size_t>(want);
     plans.push_back({p, robots, tasks, static_cast<double>(tasks) / arrivals});
   }
 
@@ -993,6 +1005,30 @@ int run_policy(const ExperimentOptions& o, const FleetConfig& base, const std::s
   return exit_ok;
 }
 
+/// The robots per zone of `--points`: numbers separated by commas, none of them empty.
+std::expected<std::vector<double>, std::string> parse_points(const std::string& list) {
+  std::vector<double> points;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = std::min(list.find(',', start), list.size());
+    const std::string item = list.substr(start, comma - start);
+    double v = 0;
+    const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
+    if (item.empty())
+      return std::unexpected("entry " + std::to_string(points.size() + 1) + " of '" + list +
+                             "' is empty");
+    if (ec == std::errc::result_out_of_range)
+      return std::unexpected("entry " + std::to_string(points.size() + 1) + " of '" + list +
+                             "' is out of range: '" + item + "'");
+    if (ec != std::errc{} || ptr != item.data() + item.size())
+      return std::unexpected("entry " + std::to_string(points.size() + 1) + " of '" + list +
+                             "' is not a number: '" + item + "'");
+    points.push_back(v);
+    if (comma == list.size()) return points;
+    start = comma + 1;
+  }
+}
+
 }  // namespace
 
 void add_experiment_options(CLI::App& sub, ExperimentOptions& o) {
@@ -1028,11 +1064,20 @@ void add_experiment_options(CLI::App& sub, ExperimentOptions& o) {
       ->type_name("KEY=VALUE")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  o.points_opt = sub.add_option("--points", o.points,
-                                "density: robots per zone, comma-separated. Default: "
-                                "10,25,50,100,200,300")
-                     ->type_name("LIST")
-                     ->delimiter(',');
+  // One value split here rather than by CLI11's delimiter, which drops empty entries ("1,,2"
+  // ran two points) and lets "--points ," take the next argument.
+  o.points_opt =
+      sub.add_option_function<std::string>(
+             "--points", [&o](const std::string& list) { o.points = *parse_points(list); },
+             "density: robots per zone, comma-separated. Default: "
+             "10,25,50,100,200,300")
+          ->type_name("LIST")
+          ->check(CLI::Validator(
+              [](std::string& list) -> std::string {
+                const auto points = parse_points(list);
+                return points ? std::string() : points.error();
+              },
+              ""));
   o.duration_opt = sub.add_option("--duration", o.duration,
                                   "density: seconds of simulated time per run. Default: 900 "
                                   "(120 with --quick)")

@@ -658,6 +658,17 @@ TEST_F(Cli, ExperimentBadOptionsExitWithTwo) {
   expect_bad_input("experiment --seeds x", "--seeds");
   expect_bad_input("experiment --points 0", "--points: robots per zone must be greater than 0");
   expect_bad_input("experiment --points 0.001", "--points 0.00100: less than one robot");
+  expect_bad_input("experiment --points 1,,2", "entry 2 of '1,,2' is empty");
+  expect_bad_input("experiment --points 10,", "entry 2 of '10,' is empty");
+  expect_bad_input("experiment --points , --seeds 1", "entry 1 of ',' is empty");
+  expect_bad_input("experiment --points 10,x", "entry 2 of '10,x' is not a number: 'x'");
+  expect_bad_input("experiment --points 1e400", "entry 1 of '1e400' is out of range");
+  expect_bad_input("experiment --points 10 --tasks-per-robot 1e-9",
+                   "--tasks-per-robot 1e-09: less than one task for the 168 robots of "
+                   "--points 10.0");
+  expect_bad_input("experiment --points 10 --tasks-per-robot 1e300",
+                   "--tasks-per-robot 1e+300: 1.68e+302 tasks for the 168 robots of --points "
+                   "10.0; tasks.count is at most 1e7");
   const Outcome help = hacfrl("experiment --help");
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.out.find("faults (Phase 3 sweeps"), std::string::npos) << help.out;
