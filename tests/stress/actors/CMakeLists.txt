@@ -8,3 +8,10 @@ hac_add_gtest(fleet_stress_reservation_properties
   LIBS hac::fleet rapidcheck rapidcheck_gtest
   LABELS "stress;actors"
   TIMEOUT 300)
+
+# The default warehouse at 30% of its free cells occupied: every task ends (about 15 s).
+hac_add_gtest(fleet_stress_high_density
+  SOURCES high_density_test.cpp
+  LIBS hac::fleet
+  LABELS "stress;actors"
+  TIMEOUT 300)
