@@ -1,6 +1,9 @@
 // The default warehouse with 30% of its free cells occupied by robots (issue 4's density
 // guarantee): the run must not stall. Every task ends (none pending when the run stops by
 // itself, before sim.max_duration), no battery runs flat, and the validator sees no conflict.
+// These runs end (in about 1,000 s) before the robots need to charge; longer ones at this
+// density lose robots on their way to the chargers, a known gap (docs/design/phase2.md,
+// "What this does not do"), which this test does not cover.
 #include <gtest/gtest.h>
 
 #include <cstdint>
