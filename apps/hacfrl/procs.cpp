@@ -1,16 +1,18 @@
 #include "procs.hpp"
 
-#include <algorithm>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <thread>
-
 #include <hac/transport/shm_transport.hpp>
+#include <thread>
 
 extern char** environ;
 
@@ -96,9 +98,21 @@ std::expected<void, std::string> Members::wait(std::chrono::seconds timeout, con
 
 namespace {
 std::atomic<bool> g_stop{false};
+std::atomic<std::int64_t> g_first_signal_ns{0};
 static_assert(std::atomic<bool>::is_always_lock_free);  // set from a signal handler
+static_assert(std::atomic<std::int64_t>::is_always_lock_free);
 extern "C" void on_stop_signal(int sig) {
-  if (g_stop.exchange(true)) {  // the second one: do as the default would
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);  // async-signal-safe
+  const std::int64_t now = std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
+  if (!g_stop.exchange(true)) {
+    g_first_signal_ns.store(now);
+    return;
+  }
+  // A second signal does as the default would, unless it comes within a second of the
+  // first: then it is one request delivered twice (timeout(1), for one, sends it to its
+  // child and again to its process group), and killing the run would lose its results.
+  if (now - g_first_signal_ns.load() >= 1'000'000'000) {
     signal(sig, SIG_DFL);
     raise(sig);
   }

@@ -274,7 +274,11 @@ TEST_F(Procs, ASignalEndsTheWaitForAnEmbeddedRobot) {
           ("(" + leader + "; echo $?" + in_dir + "w.rc') & echo $!" + in_dir + "w.pid'").c_str()),
       0);
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // into the wait
-  const std::string term = "pkill -TERM -P $(cat '" + (dir_ / "w.pid").string() + "') -x timeout";
+  // Twice, as timeout(1) itself does (to its child, then to its group): one request. A first
+  // version took the second for a second Ctrl-C and died of it, now and then.
+  const std::string term =
+      "P=$(pgrep -P $(pgrep -P $(cat '" + (dir_ / "w.pid").string() +
+      "') -x timeout)) && kill -TERM $P && { kill -TERM $P 2>/dev/null; true; }";
   ASSERT_EQ(std::system(term.c_str()), 0) << file("w.txt");
   const auto sent = std::chrono::steady_clock::now();
   std::string rc;
