@@ -15,7 +15,10 @@
 ///
 /// All messages are trivially copyable: they may cross processes unchanged.
 
+#include <algorithm>
+#include <cstddef>
 #include <cstdint>
+#include <iterator>
 #include <string_view>
 
 #include "hac/fleet/config.hpp"
@@ -487,6 +490,44 @@ struct TaskDone {
   TaskId task = 0;
   RobotId robot = no_robot;
 };
+
+// ---- Radio size ------------------------------------------------------------------------
+
+/// Bytes a message takes on the radio (World::radio_send counts them): its fixed fields and
+/// the used entries of its bounded arrays, as a length-prefixed encoding would send it. The
+/// structs are fixed-size for the runtime and shared memory; a radio sends no unused entries
+/// (a Heartbeat of a robot holding no task and no claim is 40 B, not 552).
+template <class M>
+constexpr std::size_t wire_size(const M&) {
+  return sizeof(M);
+}
+inline std::size_t wire_size(const Heartbeat& h) {
+  const std::size_t tasks = std::min<std::size_t>(h.task_count, Heartbeat::max_tasks);
+  const std::size_t claims = std::min<std::size_t>(h.claim_count, Heartbeat::max_claims);
+  return sizeof(Heartbeat) - (Heartbeat::max_tasks - tasks) * sizeof(HeldTask) -
+         (Heartbeat::max_claims - claims) * (sizeof(CellIndex) + sizeof(std::uint32_t));
+}
+inline std::size_t wire_size(const CycleMember& m) {
+  const std::size_t route = std::min<std::size_t>(m.route_length, CycleMember::max_route);
+  return sizeof(CycleMember) - (CycleMember::max_route - route) * sizeof(CellIndex);
+}
+inline std::size_t wire_size(const Probe& p) {
+  const std::size_t n = std::min<std::size_t>(p.length, max_probe_path);
+  std::size_t bytes = sizeof(Probe) - (max_probe_path - n) * sizeof(CycleMember);
+  for (std::size_t i = 0; i < n; ++i) bytes -= sizeof(CycleMember) - wire_size(p.path[i]);
+  return bytes;
+}
+inline std::size_t wire_size(const Yield& y) {
+  const std::size_t n = std::min<std::size_t>(y.length, max_probe_path);
+  const std::size_t route = std::min<std::size_t>(y.route_count, Yield::max_route);
+  return sizeof(Yield) - (max_probe_path - n) * (2 * sizeof(CellIndex) + sizeof(RobotId)) -
+         (Yield::max_route - route) * sizeof(CellIndex);
+}
+inline std::size_t wire_size(const MakeWay& m) {
+  constexpr std::size_t max_avoid = std::size(MakeWay{}.avoid);
+  const std::size_t n = std::min<std::size_t>(m.avoid_count, max_avoid);
+  return sizeof(MakeWay) - (max_avoid - n) * sizeof(CellIndex);
+}
 
 /// TaskSource / Dispatcher -> itself.
 struct NextArrival {};

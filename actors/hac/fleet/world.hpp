@@ -254,7 +254,7 @@ class World {
     }
     const NetworkParams& n = cfg_.network;
     radio_messages_.fetch_add(1, std::memory_order_relaxed);
-    radio_bytes_.fetch_add(sizeof(std::decay_t<M>), std::memory_order_relaxed);
+    radio_bytes_.fetch_add(wire_size(m), std::memory_order_relaxed);
     const double now = static_cast<double>(ctx.now().count()) * 1e-9;
     if (partitioned(from, now) != partitioned(at, now)) {  // across the cut: nothing passes
       radio_lost_.fetch_add(1, std::memory_order_relaxed);

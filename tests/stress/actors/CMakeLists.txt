@@ -9,7 +9,7 @@ hac_add_gtest(fleet_stress_reservation_properties
   LABELS "stress;actors"
   TIMEOUT 300)
 
-# The default warehouse at 30% of its free cells occupied: every task ends (about 15 s).
+# The default warehouse at 30% of its free cells occupied: every task ends (about 8 s).
 hac_add_gtest(fleet_stress_high_density
   SOURCES high_density_test.cpp
   LIBS hac::fleet

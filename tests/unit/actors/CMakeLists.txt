@@ -12,6 +12,7 @@ hac_add_gtest(fleet_unit_tests
     task_actor_test.cpp
     robot_test.cpp
     assignment_test.cpp
+    wire_size_test.cpp
   LIBS hac::fleet hac::runtime_testing
   LABELS "unit;actors")
 hac_add_gtest(fleet_simulation_tests
