@@ -259,9 +259,14 @@ class TimerService {
   /// Schedules `node`; returns an id for cancel().
   std::uint64_t add(Time due, MailNode* node, std::function<void(MailNode*)> fire) {
     std::unique_lock lock(mutex_);
+    const std::uint64_t id = order_++;
+    if (stopping_) {  // the system is going down (an actor still running arms a timer): drop it
+      node->destroy_payload();
+      MessagePool::release(node);
+      return id;
+    }
     if (!fire_) fire_ = std::move(fire);
     if (!thread_.joinable()) thread_ = std::thread([this] { loop(); });
-    const std::uint64_t id = order_++;
     heap_.push(Entry{due.count(), id, node});
     pending_.store(heap_.size() - cancelled_.size(), std::memory_order_relaxed);
     cv_.notify_one();
@@ -277,12 +282,16 @@ class TimerService {
   }
   std::size_t pending() const { return pending_.load(std::memory_order_relaxed); }
   void stop() {
+    std::thread timer;
     {
+      // Under the lock, so that no add() starts the thread again after this (workers may
+      // still run while the system is destroyed).
       std::lock_guard lock(mutex_);
       stopping_ = true;
       cv_.notify_one();
+      timer = std::move(thread_);
     }
-    if (thread_.joinable()) thread_.join();
+    if (timer.joinable()) timer.join();
     std::lock_guard lock(mutex_);
     while (!heap_.empty()) {
       MailNode* n = heap_.top().node;
