@@ -510,15 +510,37 @@ int run_density(const ExperimentOptions& o, FleetConfig base, const std::string&
                std::to_string(robots) + " robots of --points " + short_number(p));
       return exit_input;
     }
-    if (want > 1e7) {
+    // Only a count that converts exactly; the point's configuration below names the limit.
+    if (want > 1e15) {
       complain("--tasks-per-robot " + short_number(per_robot) + ": " + short_number(want) +
                " tasks for the " + std::to_string(robots) + " robots of --points " +
-               short_number(p) + "; tasks.count is at most 1e7");
+               short_number(p) + " is not a task count");
       return exit_input;
     }
     const auto tasks = static_cast<std::size_t>(want);
     plans.push_back({p, robots, tasks, static_cast<double>(tasks) / arrivals});
   }
+  const auto point_config = [&](const Plan& plan, const Variant& v) {
+    FleetConfig cfg = base;
+    cfg.robots = plan.robots;
+    cfg.tasks.count = plan.tasks;
+    cfg.tasks.rate = plan.rate;
+    cfg.sim.duration = duration;
+    cfg.reservation.enabled = v.reservation;
+    cfg.reservation.deadlock_handling = v.deadlock_handling;
+    return cfg;
+  };
+  // Every point's configuration is checked before the first run, so that a bad last point
+  // does not end a sweep hours in.
+  for (const Plan& plan : plans)
+    for (const Variant& v : variants)
+      if (auto ok = hac::fleet::validate_config(point_config(plan, v)); !ok) {
+        complain("--points " + short_number(plan.per_zone) + " with --tasks-per-robot " +
+                 short_number(per_robot) + " (" + std::to_string(plan.robots) + " robots, " +
+                 short_number(static_cast<double>(plan.tasks)) + " tasks, " + std::string(v.name) +
+                 "): " + ok.error().message());
+        return exit_input;
+      }
 
   const std::vector<std::string> key_names = {
       "variant",   "robots", "robots_per_zone", "robots_per_free_cell", "free_cells",
@@ -540,15 +562,8 @@ int run_density(const ExperimentOptions& o, FleetConfig base, const std::string&
 
   for (const Plan& plan : plans) {
     for (const Variant& v : variants) {
-      FleetConfig cfg = base;
-      cfg.robots = plan.robots;
-      cfg.tasks.count = plan.tasks;
-      cfg.tasks.rate = plan.rate;
-      cfg.sim.duration = duration;
-      cfg.reservation.enabled = v.reservation;
-      cfg.reservation.deadlock_handling = v.deadlock_handling;
+      const FleetConfig cfg = point_config(plan, v);
       const std::string what = std::string(v.name) + ", " + std::to_string(plan.robots) + " robots";
-      if (!check_run_config(cfg, what)) return exit_input;
       auto collected = runner.collect(cfg, seeds, base.sim.seed, metrics, [&](std::uint64_t seed) {
         return what + " (" + short_number(plan.per_zone) + " per zone), seed " + std::to_string(seed);
       });
@@ -1008,21 +1023,18 @@ int run_policy(const ExperimentOptions& o, const FleetConfig& base, const std::s
 /// The robots per zone of `--points`: numbers separated by commas, none of them empty.
 std::expected<std::vector<double>, std::string> parse_points(const std::string& list) {
   std::vector<double> points;
+  const auto bad = [&](const std::string& what) {
+    return std::unexpected("entry " + std::to_string(points.size() + 1) + " of '" + list + "' " + what);
+  };
   std::size_t start = 0;
   for (;;) {
     const std::size_t comma = std::min(list.find(',', start), list.size());
     const std::string item = list.substr(start, comma - start);
     double v = 0;
     const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
-    if (item.empty())
-      return std::unexpected("entry " + std::to_string(points.size() + 1) + " of '" + list +
-                             "' is empty");
-    if (ec == std::errc::result_out_of_range)
-      return std::unexpected("entry " + std::to_string(points.size() + 1) + " of '" + list +
-                             "' is out of range: '" + item + "'");
-    if (ec != std::errc{} || ptr != item.data() + item.size())
-      return std::unexpected("entry " + std::to_string(points.size() + 1) + " of '" + list +
-                             "' is not a number: '" + item + "'");
+    if (item.empty()) return bad("is empty");
+    if (ec == std::errc::result_out_of_range) return bad("is out of range: '" + item + "'");
+    if (ec != std::errc{} || ptr != item.data() + item.size()) return bad("is not a number: '" + item + "'");
     points.push_back(v);
     if (comma == list.size()) return points;
     start = comma + 1;
@@ -1066,18 +1078,16 @@ void add_experiment_options(CLI::App& sub, ExperimentOptions& o) {
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   // One value split here rather than by CLI11's delimiter, which drops empty entries ("1,,2"
   // ran two points) and lets "--points ," take the next argument.
-  o.points_opt =
-      sub.add_option_function<std::string>(
-             "--points", [&o](const std::string& list) { o.points = *parse_points(list); },
-             "density: robots per zone, comma-separated. Default: "
-             "10,25,50,100,200,300")
-          ->type_name("LIST")
-          ->check(CLI::Validator(
-              [](std::string& list) -> std::string {
-                const auto points = parse_points(list);
-                return points ? std::string() : points.error();
-              },
-              ""));
+  o.points_opt = sub.add_option_function<std::string>(
+                     "--points",
+                     [&o](const std::string& list) {
+                       auto points = parse_points(list);
+                       if (!points) throw CLI::ValidationError("--points", points.error());
+                       o.points = std::move(*points);
+                     },
+                     "density: robots per zone, comma-separated. Default: "
+                     "10,25,50,100,200,300")
+                     ->type_name("LIST");
   o.duration_opt = sub.add_option("--duration", o.duration,
                                   "density: seconds of simulated time per run. Default: 900 "
                                   "(120 with --quick)")

@@ -668,7 +668,11 @@ TEST_F(Cli, ExperimentBadOptionsExitWithTwo) {
                    "--points 10.0");
   expect_bad_input("experiment --points 10 --tasks-per-robot 1e300",
                    "--tasks-per-robot 1e+300: 1.68e+302 tasks for the 168 robots of --points "
-                   "10.0; tasks.count is at most 1e7");
+                   "10.0 is not a task count");
+  // Each point's configuration is checked before the first run: the last point is bad here.
+  expect_bad_input("experiment --points 10,600 --tasks-per-robot 2000",
+                   "--points 600 with --tasks-per-robot 2000 (10078 robots, 20.2M tasks, "
+                   "hacfrl): tasks.count: must be in [1, 1e+07], is 20156000");
   const Outcome help = hacfrl("experiment --help");
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.out.find("faults (Phase 3 sweeps"), std::string::npos) << help.out;
