@@ -1024,7 +1024,8 @@ int run_policy(const ExperimentOptions& o, const FleetConfig& base, const std::s
 std::expected<std::vector<double>, std::string> parse_points(const std::string& list) {
   std::vector<double> points;
   const auto bad = [&](const std::string& what) {
-    return std::unexpected("entry " + std::to_string(points.size() + 1) + " of '" + list + "' " + what);
+    return std::unexpected("entry " + std::to_string(points.size() + 1) + " of '" + list + "' " +
+                           what);
   };
   std::size_t start = 0;
   for (;;) {
@@ -1034,7 +1035,8 @@ std::expected<std::vector<double>, std::string> parse_points(const std::string& 
     const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
     if (item.empty()) return bad("is empty");
     if (ec == std::errc::result_out_of_range) return bad("is out of range: '" + item + "'");
-    if (ec != std::errc{} || ptr != item.data() + item.size()) return bad("is not a number: '" + item + "'");
+    if (ec != std::errc{} || ptr != item.data() + item.size())
+      return bad("is not a number: '" + item + "'");
     points.push_back(v);
     if (comma == list.size()) return points;
     start = comma + 1;
@@ -1079,14 +1081,14 @@ void add_experiment_options(CLI::App& sub, ExperimentOptions& o) {
   // One value split here rather than by CLI11's delimiter, which drops empty entries ("1,,2"
   // ran two points) and lets "--points ," take the next argument.
   o.points_opt = sub.add_option_function<std::string>(
-                     "--points",
-                     [&o](const std::string& list) {
-                       auto points = parse_points(list);
-                       if (!points) throw CLI::ValidationError("--points", points.error());
-                       o.points = std::move(*points);
-                     },
-                     "density: robots per zone, comma-separated. Default: "
-                     "10,25,50,100,200,300")
+                        "--points",
+                        [&o](const std::string& list) {
+                          auto points = parse_points(list);
+                          if (!points) throw CLI::ValidationError("--points", points.error());
+                          o.points = std::move(*points);
+                        },
+                        "density: robots per zone, comma-separated. Default: "
+                        "10,25,50,100,200,300")
                      ->type_name("LIST");
   o.duration_opt = sub.add_option("--duration", o.duration,
                                   "density: seconds of simulated time per run. Default: 900 "
