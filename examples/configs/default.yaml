@@ -13,7 +13,8 @@ map:                             # where the map comes from
     border_width: 3              # free corridor around the blocks, cells (>= 1)
     pick_stations: 400           # pick cells spread over the shelf faces
     drop_stations: 64            # drop cells, alternately on the left and right edge
-    chargers: 120                # charger cells along the top edge
+    chargers: 120                # charger cells along the top (and bottom) edge
+    charger_edges: 2             # 1: chargers on the top edge; 2: half top, half bottom
     name: hac_warehouse          # map name, as reported in the results
 robots: 1000                     # robots in the fleet
 robot_classes:                   # robot kinds, mixed by share (a list replaces the defaults)

@@ -224,7 +224,8 @@ void fields(V& v, W& w) {
   v.leaf("border_width", w.border_width, "free corridor around the blocks, cells (>= 1)");
   v.leaf("pick_stations", w.pick_stations, "pick cells spread over the shelf faces");
   v.leaf("drop_stations", w.drop_stations, "drop cells, alternately on the left and right edge");
-  v.leaf("chargers", w.chargers, "charger cells along the top edge");
+  v.leaf("chargers", w.chargers, "charger cells along the top (and bottom) edge");
+  v.leaf("charger_edges", w.charger_edges, "1: chargers on the top edge; 2: half top, half bottom");
   v.leaf("name", w.name, "map name, as reported in the results");
 }
 

@@ -270,7 +270,16 @@ float Robot::effective_priority(std::uint64_t tick) const {
   // robots took turns pushing each other back (docs/design/phase2.md).
   const bool pursuing = goal_ != mapping::invalid_cell && going(leg_mode());
   const std::uint64_t aged = pursuing && tick > goal_started_ ? tick - goal_started_ : 0;
-  return priority() + 0.02f * static_cast<float>(aged);
+  // Far above any ageing (0.02 a tick reaches it after 50,000 ticks on one leg): at 30% of
+  // the free cells, robots on their way to charge were pushed and re-routed through the
+  // crowd until they ran flat, four times the cells of their path (docs/design/phase2.md).
+  return priority() + 0.02f * static_cast<float>(aged) +
+         (short_of_energy() ? low_battery_rank : 0.0f);
+}
+
+bool Robot::short_of_energy() const {
+  return leg_mode() == Mode::to_charger &&
+         driver_->battery() < 2 * env_.auction->battery_reserve * class_->battery_capacity;
 }
 
 CellIndex Robot::available_at() const {
@@ -436,6 +445,7 @@ void Robot::start_next(Context& ctx) {
       mode_ = Mode::idle;
       env_.world->robot_record(id_).activity = RobotActivity::idle;
       leave_station(ctx);
+      watch_idle_battery(ctx);
     }
     return;
   }
@@ -632,8 +642,16 @@ void Robot::on(Context& ctx, const Step& s) {
       }
       return;
     }
-    case Mode::idle:  // waiting on a station to be pushed on (leave_station)
-      if (!current_ && queue_.empty()) leave_station(ctx);
+    case Mode::idle:  // waiting on a station to be pushed on (leave_station), or run low
+      if (!current_ && queue_.empty() && battery_fraction() < env_.sim->battery_low) {
+        go_charge(ctx);
+        if (mode_ == Mode::to_charger) report_status(ctx);
+        return;
+      }
+      if (!current_ && queue_.empty()) {
+        leave_station(ctx);
+        watch_idle_battery(ctx);
+      }
       return;
     case Mode::dead:
       return;
@@ -736,6 +754,17 @@ void Robot::finish_job(Context& ctx) {
   current_.reset();
   start_next(ctx);
   report_status(ctx);
+}
+
+void Robot::watch_idle_battery(Context& ctx) {
+  // Standing idle drains the battery too: look again when it would cross battery_low.
+  if (mode_ != Mode::idle || class_->energy_idle <= 0) return;
+  const double seconds =
+      (driver_->battery() - env_.sim->battery_low * class_->battery_capacity) / class_->energy_idle;
+  if (now_s(ctx) + seconds > env_.sim->horizon()) return;  // not before the run ends (LoRR: 1e12 J)
+  schedule_step(ctx, static_cast<std::uint64_t>(
+                         std::ceil(std::max(seconds, 0.0) / env_.world->tick_seconds())) +
+                         1);
 }
 
 void Robot::go_charge(Context& ctx, CellIndex except) {

@@ -155,6 +155,8 @@ class Robot {
   void arrive(Context& ctx);
   void finish_job(Context& ctx);
   void go_charge(Context& ctx, CellIndex except = mapping::invalid_cell);
+  /// Idle: a Step for when idle drain alone takes the battery below battery_low.
+  void watch_idle_battery(Context& ctx);
   void schedule_step(Context& ctx, std::uint64_t ticks_ahead);
   void report_status(Context& ctx);
   void die(Context& ctx);
@@ -162,6 +164,10 @@ class Robot {
   double now_s(const Context& ctx) const;
   float priority() const;
   float effective_priority(std::uint64_t tick) const;
+  /// On the way to a charger with less than twice the battery reserve left: it outranks
+  /// every robot that is not (low_battery_rank), so it is not held up or pushed about.
+  bool short_of_energy() const;
+  static constexpr float low_battery_rank = 1000.0f;
 
   // Phase 2.
   bool reserving() const;

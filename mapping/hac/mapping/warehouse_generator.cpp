@@ -70,10 +70,15 @@ std::expected<void, LoadError> validate_warehouse_params(const WarehouseParams& 
                           std::to_string(e.cols) + " cells, more than " +
                           std::to_string(max_map_cells));
   }
-  const std::int64_t charger_slots = e.cols - 2 * std::int64_t{p.border_width};
+  if (p.charger_edges != 1 && p.charger_edges != 2)
+    return bad("charger_edges",
+               "must be 1 (top) or 2 (top and bottom), is " + std::to_string(p.charger_edges));
+  const std::int64_t charger_slots = p.charger_edges * (e.cols - 2 * std::int64_t{p.border_width});
   if (p.chargers > charger_slots)
-    return bad("chargers", std::to_string(p.chargers) + " chargers do not fit on the " +
-                               std::to_string(charger_slots) + " top-edge cells");
+    return bad("chargers",
+               std::to_string(p.chargers) + " chargers do not fit on the " +
+                   std::to_string(charger_slots) +
+                   (p.charger_edges == 1 ? " top-edge cells" : " top- and bottom-edge cells"));
   const std::int64_t drop_slots = 2 * (e.rows - 2 * std::int64_t{p.border_width});
   if (p.drop_stations > drop_slots)
     return bad("drop_stations", std::to_string(p.drop_stations) +
@@ -99,13 +104,18 @@ std::expected<GridMap, LoadError> generate_warehouse(const WarehouseParams& p) {
           map.set_terrain(map.index({r, c}), Terrain::obstacle);
     }
 
-  // Chargers on row 0 and drops on the outer columns, both between the border corners, so they
-  // never share a cell.
+  // Chargers on row 0 (and the last row) and drops on the outer columns, all between the
+  // border corners, so they never share a cell.
   const std::int64_t charger_slots = cols - 2 * b;
-  for (std::int64_t i = 0; i < p.chargers; ++i)
-    map.set_terrain(
-        map.index({0, static_cast<std::int32_t>(b + spread(i, p.chargers, charger_slots))}),
-        Terrain::charger);
+  const std::int64_t top_chargers = p.charger_edges == 1 ? p.chargers : (p.chargers + 1) / 2;
+  const auto place_chargers = [&](std::int32_t row, std::int64_t count) {
+    for (std::int64_t i = 0; i < count; ++i)
+      map.set_terrain(
+          map.index({row, static_cast<std::int32_t>(b + spread(i, count, charger_slots))}),
+          Terrain::charger);
+  };
+  place_chargers(0, top_chargers);
+  place_chargers(rows - 1, p.chargers - top_chargers);
   const std::int64_t side_slots = rows - 2 * b;
   const std::int64_t left_drops = (p.drop_stations + 1) / 2;
   const std::int64_t right_drops = p.drop_stations / 2;

@@ -2,10 +2,11 @@
 /// \file
 /// A deterministic generator of warehouse layouts: a grid of solid shelf blocks separated by
 /// aisles, ringed by a corridor, with drop stations on the left and right edges, chargers along
-/// the top edge and pick stations on shelf faces. 3 x 3 blocks of 2 x 5, aisle 1, border 2,
-/// 6 picks, 4 drops, 4 chargers (the output of write_movingai_map):
+/// the top and bottom edges (or the top edge only) and pick stations on shelf faces. 3 x 3
+/// blocks of 2 x 5, aisle 1, border 2, 6 picks, 4 drops, 4 chargers on two edges (the output of
+/// write_movingai_map):
 ///
-///     ....C...C...C...C....      C  charger: top edge, between the border corners
+///     ......C.......C......      C  charger: top and bottom edge, between the border corners
 ///     ..........E..........      @  shelf block (shelf_block_height x shelf_block_width)
 ///     ..@@@@@.@@@@@.@@@@@..      E  pick station: a free cell beside a shelf
 ///     ..@@@@@.@@@@@E@@@@@..      S  drop station: left and right edges, alternately
@@ -16,7 +17,7 @@
 ///     S.@@@@@.@@@@@E@@@@@.S
 ///     ..@@@@@.@@@@@.@@@@@..
 ///     ...........E.........
-///     .....................
+///     ......C.......C......
 ///
 /// Every free cell reaches every other one (aisles and border are at least one cell wide).
 
@@ -39,7 +40,10 @@ struct WarehouseParams {
   std::int32_t border_width = 3;        ///< free corridor between the blocks and the edges (>= 1)
   std::int32_t pick_stations = 400;     ///< Terrain::pick cells, spread over the shelf faces
   std::int32_t drop_stations = 64;      ///< Terrain::drop cells, alternately left and right edge
-  std::int32_t chargers = 120;          ///< Terrain::charger cells along the top edge
+  std::int32_t chargers = 120;          ///< Terrain::charger cells along the top (and bottom) edge
+  /// 1: every charger on the top edge; 2: half on the top edge, half on the bottom (the top
+  /// takes the odd one). Two edges halve the way to a charger and the crowd at each edge.
+  std::int32_t charger_edges = 2;
   std::string name = "hac_warehouse";   ///< GridMap::name()
 };
 
@@ -47,8 +51,9 @@ struct WarehouseParams {
 /// HAC-FRL fleet size) fill 9.5% of them, a working density for a warehouse fleet.
 WarehouseParams default_warehouse_params();
 
-/// Checks the parameters: positive sizes, at most max_map_cells cells, chargers <= the border's
-/// top-edge cells between the corners (cols - 2 * border), drops <= 2 * (rows - 2 * border).
+/// Checks the parameters: positive sizes, at most max_map_cells cells, charger_edges 1 or 2,
+/// chargers <= charger_edges * (cols - 2 * border) (the edge cells between the border corners),
+/// drops <= 2 * (rows - 2 * border).
 /// LoadErrc::bad_param, `field` names the parameter. (generate_warehouse additionally checks
 /// that the pick stations fit on the shelf faces.)
 std::expected<void, LoadError> validate_warehouse_params(const WarehouseParams& p);

@@ -253,6 +253,60 @@ TEST(Parking, ARobotThatHasChargedParksClearOfTheChargers) {
   EXPECT_EQ(h.at(0), h.map->index({0, 10}));
 }
 
+// A robot on its way to charge with less than twice the battery reserve left outranks every
+// other robot (Robot::low_battery_rank). Robot 0 has been on its way east for 25
+// ticks and ranks above robot 1 by age when robot 1, short of energy, sets out west for the
+// charger: they meet head on past the pocket, and robot 0 is the one that backs into it.
+// Without the rank, robot 1 backed off east instead. At 30% of the default warehouse's free cells,
+// robots on the way to charge were pushed about and re-routed through the crowd until they
+// ran flat (docs/design/phase2.md, "Charging is urgent").
+TEST(MakeWay, ARobotShortOfEnergyOnItsWayToChargeOutranksEveryOther) {
+  RobotClass cls = Harness::unit_class();
+  cls.battery_capacity = 10000;
+  cls.energy_per_cell = 1;
+  cls.energy_idle = 0;
+  Harness h(
+      {"C.......................................", "@@@@@@@@@@@@@@@@@@@@@@@@@@@@@.@@@@@@@@@@"},
+      {{0, 1}, {0, 38}}, cls);
+  const CellIndex pocket = h.map->index({1, 29});
+  h.award(0, {0, 39}, {0, 39}, 0.9f);
+  h.run_ticks(25);                        // robot 0 at (0, 26), aged 25 ticks (+0.5)
+  h.sys->send(h.robots[1], Drain{0.15});  // 1,500 J: short of 2 x reserve (0.1) = 2,000 J
+  h.award(1, {0, 39}, {0, 39}, 0.9f);     // cannot afford it: gives it back, goes to charge
+  bool zero_in_pocket = false, one_in_pocket = false, one_charged = false;
+  for (int k = 0; k < 200 && !one_charged; ++k) {
+    h.run_ticks(1);
+    zero_in_pocket = zero_in_pocket || h.at(0) == pocket;
+    one_in_pocket = one_in_pocket || h.at(1) == pocket;
+    one_charged = h.robot(1).mode() == Robot::Mode::charging;
+  }
+  EXPECT_TRUE(one_charged);
+  EXPECT_TRUE(zero_in_pocket);
+  EXPECT_FALSE(one_in_pocket);
+  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
+  EXPECT_EQ(h.world->edge_conflicts(), 0u);
+}
+
+// An idle robot whose battery idle drain takes below battery_low goes to charge by itself.
+// Before, an idle robot looked at its battery only when something moved it, and one that
+// stood idle long enough could run flat where it stood.
+TEST(Parking, AnIdleRobotThatDrainsBelowBatteryLowGoesToCharge) {
+  RobotClass cls = Harness::unit_class();
+  cls.battery_capacity = 1000;
+  cls.energy_idle = 1;
+  Harness h({"C.........."}, {{0, 10}}, cls);  // battery_low 0.25: 750 s of standing idle
+  h.award(0, {0, 10}, {0, 10});
+  ASSERT_TRUE(h.run_until_delivered(1, 20));
+  bool charging = false;
+  while (!charging && static_cast<double>(h.tick) * h.world->tick_seconds() < 900) {
+    h.run_ticks(1);
+    charging = h.robot(0).mode() == Robot::Mode::charging;
+  }
+  EXPECT_TRUE(charging);
+  // Not before the drain took it below 25%: 920 J after the two loads, 670 s to 250 J.
+  EXPECT_GT(static_cast<double>(h.tick) * h.world->tick_seconds(), 670.0);
+}
+
 // A boxed-in robot passes a MakeWay on towards the nearest room, here through a robot that
 // crashed (2, on the right). The crashed one never moves; after three tries (relay_patience)
 // robot 1 remembers its cell, pushes down through 3 and 4 instead, and robot 0 gets in

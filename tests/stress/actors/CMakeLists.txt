@@ -9,9 +9,10 @@ hac_add_gtest(fleet_stress_reservation_properties
   LABELS "stress;actors"
   TIMEOUT 300)
 
-# The default warehouse at 30% of its free cells occupied: every task ends (about 8 s).
+# The default warehouse at 30% of its free cells occupied: every task ends (about 8 s for
+# 3,000 tasks, about 80 s for 10,000).
 hac_add_gtest(fleet_stress_high_density
   SOURCES high_density_test.cpp
   LIBS hac::fleet
   LABELS "stress;actors"
-  TIMEOUT 300)
+  TIMEOUT 600)

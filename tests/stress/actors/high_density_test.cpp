@@ -1,9 +1,8 @@
 // The default warehouse with 30% of its free cells occupied by robots (issue 4's density
 // guarantee): the run must not stall. Every task ends (none pending when the run stops by
-// itself, before sim.max_duration), no battery runs flat, and the validator sees no conflict.
-// These runs end (in about 1,000 s) before the robots need to charge; longer ones at this
-// density lose robots on their way to the chargers, a known gap (docs/design/phase2.md,
-// "What this does not do"), which this test does not cover.
+// itself, before sim.max_duration), and the validator sees no conflict. The first test ends
+// (in about 1,000 s) before the robots need to charge, and no battery may run flat; the
+// second goes on for about an hour, through the fleet's first rush to the chargers.
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -13,28 +12,54 @@
 namespace hac::fleet {
 namespace {
 
+/// 3,144 robots on the built-in warehouse (10,480 free cells), `tasks` at 4 per second.
+Results thirty_percent(std::size_t tasks, std::uint64_t seed) {
+  FleetConfig cfg;
+  cfg.robots = 3144;
+  cfg.tasks.count = tasks;
+  cfg.tasks.rate = 4;
+  cfg.sim.seed = seed;
+  cfg.sim.threads = 2;
+  cfg.output.clear();
+  auto out = run_simulation(cfg);
+  EXPECT_TRUE(out.has_value()) << out.error().message;
+  return out ? out->results : Results{};
+}
+
 TEST(HighDensity, TheDefaultWarehouseAtThirtyPercentEndsEveryTask) {
+  const FleetConfig defaults;
   for (std::uint64_t seed : {1u, 2u, 3u}) {
-    FleetConfig cfg;  // the built-in warehouse: 10,480 free cells
-    cfg.robots = 3144;
-    cfg.tasks.count = 3000;
-    cfg.tasks.rate = 4;
-    cfg.sim.seed = seed;
-    cfg.sim.threads = 2;
-    cfg.output.clear();
-    auto out = run_simulation(cfg);
-    ASSERT_TRUE(out.has_value()) << out.error().message;
-    const Results& r = out->results;
+    const Results r = thirty_percent(3000, seed);
     EXPECT_NEAR(r.robots_per_free_cell, 0.30, 0.001);
     EXPECT_EQ(r.tasks_created, 3000u) << "seed " << seed;
     EXPECT_EQ(r.tasks_pending, 0u) << "seed " << seed;
-    EXPECT_LT(static_cast<double>(r.ticks) * r.tick_seconds, cfg.sim.max_duration)
+    EXPECT_LT(static_cast<double>(r.ticks) * r.tick_seconds, defaults.sim.max_duration)
         << "seed " << seed;
     EXPECT_EQ(r.robots_depleted, 0u) << "seed " << seed;
     EXPECT_EQ(r.vertex_conflicts, 0u) << "seed " << seed;
     EXPECT_EQ(r.edge_conflicts, 0u) << "seed " << seed;
     // Not only ended: delivered, most of them on time (97.5% at seed 1 when this was written).
     EXPECT_GE(r.tasks_completed_on_time, 2700u) << "seed " << seed;
+  }
+}
+
+// 10,000 tasks at 4 per second (about what the fleet delivers at this density): about 1,000
+// to 1,300 charging trips. When this was written, at seeds 1 to 3: 8, 28 and 1 batteries run
+// flat, every task ended by 3,619, 4,620 and 3,259 s, 9,361, 9,072 and 9,621 on time. With all
+// the chargers on the top edge, and before a robot short of energy outranked the others, seed
+// 1 stalled at 23,372 s with 317 flat and 19 tasks open (docs/design/phase2.md, "Parking").
+// Robots still run flat: a few dozen of 3,144 are allowed here, not hundreds.
+TEST(HighDensity, TheDefaultWarehouseAtThirtyPercentEndsEveryTaskThroughCharging) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const Results r = thirty_percent(10000, seed);
+    EXPECT_EQ(r.tasks_created, 10000u) << "seed " << seed;
+    EXPECT_EQ(r.tasks_pending, 0u) << "seed " << seed;
+    EXPECT_LT(static_cast<double>(r.ticks) * r.tick_seconds, 3 * 3600.0) << "seed " << seed;
+    EXPECT_GT(r.charging_trips, 500u) << "seed " << seed;  // the fleet did charge
+    EXPECT_LE(r.robots_depleted, 60u) << "seed " << seed;
+    EXPECT_EQ(r.vertex_conflicts, 0u) << "seed " << seed;
+    EXPECT_EQ(r.edge_conflicts, 0u) << "seed " << seed;
+    EXPECT_GE(r.tasks_completed_on_time, 8800u) << "seed " << seed;
   }
 }
 

@@ -53,7 +53,33 @@ TEST(WarehouseGenerator, PlacesExactlyTheStationsAskedFor) {
   }
   EXPECT_EQ(left, 32u);
   EXPECT_EQ(right, 32u);
+  std::size_t top = 0, bottom = 0;
+  for (CellIndex i : map->cells_of(Terrain::charger)) {
+    const Cell cell = map->cell(i);
+    EXPECT_TRUE(cell.row == 0 || cell.row == map->rows() - 1) << i;
+    EXPECT_GE(cell.col, p.border_width);
+    EXPECT_LT(cell.col, map->cols() - p.border_width);
+    (cell.row == 0 ? top : bottom) += 1;
+  }
+  EXPECT_EQ(top, 60u);
+  EXPECT_EQ(bottom, 60u);
+}
+
+TEST(WarehouseGenerator, OneChargerEdgeIsTheTopEdge) {
+  WarehouseParams p = default_warehouse_params();
+  p.charger_edges = 1;
+  p.chargers = 7;
+  const auto map = generate_warehouse(p);
+  ASSERT_TRUE(map.has_value()) << map.error().message();
+  EXPECT_EQ(count_terrain(*map)[Terrain::charger], 7u);
   for (CellIndex i : map->cells_of(Terrain::charger)) EXPECT_EQ(map->cell(i).row, 0) << i;
+  p.charger_edges = 2;  // the odd one on the top edge
+  const auto two = generate_warehouse(p);
+  ASSERT_TRUE(two.has_value()) << two.error().message();
+  std::size_t top = 0;
+  for (CellIndex i : two->cells_of(Terrain::charger)) top += two->cell(i).row == 0 ? 1 : 0;
+  EXPECT_EQ(top, 4u);
+  EXPECT_EQ(count_terrain(*two)[Terrain::charger], 7u);
 }
 
 TEST(WarehouseGenerator, IsDeterministic) {
@@ -116,7 +142,7 @@ TEST(WarehouseGenerator, TheHeaderPictureIsItsOutput) {
   write_movingai_map(*map, out);
   EXPECT_EQ(out.str(),
             "type octile\nheight 12\nwidth 21\nmap\n"
-            "....C...C...C...C....\n"
+            "......C.......C......\n"
             "..........E..........\n"
             "..@@@@@.@@@@@.@@@@@..\n"
             "..@@@@@.@@@@@E@@@@@..\n"
@@ -127,7 +153,7 @@ TEST(WarehouseGenerator, TheHeaderPictureIsItsOutput) {
             "S.@@@@@.@@@@@E@@@@@.S\n"
             "..@@@@@.@@@@@.@@@@@..\n"
             "...........E.........\n"
-            ".....................\n");
+            "......C.......C......\n");
 }
 
 TEST(WarehouseGenerator, EveryShapeIsConnected) {
@@ -227,7 +253,17 @@ INSTANTIATE_TEST_SUITE_P(
                   "shelf_block_width"},
         BadParams{"too_tall_blocks", [](WarehouseParams& p) { p.shelf_block_height = 100000; },
                   "shelf_block_height"},
-        BadParams{"too_many_chargers", [](WarehouseParams& p) { p.chargers = 167; }, "chargers"},
+        BadParams{"too_many_chargers", [](WarehouseParams& p) { p.chargers = 333; }, "chargers"},
+        BadParams{"too_many_chargers_on_one_edge",
+                  [](WarehouseParams& p) {
+                    p.charger_edges = 1;
+                    p.chargers = 167;
+                  },
+                  "chargers"},
+        BadParams{"three_charger_edges", [](WarehouseParams& p) { p.charger_edges = 3; },
+                  "charger_edges"},
+        BadParams{"no_charger_edge", [](WarehouseParams& p) { p.charger_edges = 0; },
+                  "charger_edges"},
         BadParams{"too_many_drops", [](WarehouseParams& p) { p.drop_stations = 189; },
                   "drop_stations"},
         BadParams{"too_many_picks", [](WarehouseParams& p) { p.pick_stations = 100000; },
@@ -236,13 +272,18 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(WarehouseGenerator, StationLimitsAreInclusive) {
   WarehouseParams p = default_warehouse_params();
-  p.chargers = 94;        // cols - 2 * border
-  p.drop_stations = 140;  // 2 * (rows - 2 * border)
+  p.chargers = 332;       // 2 edges * (cols - 2 * border): every cell between the corners
+  p.drop_stations = 188;  // 2 * (rows - 2 * border)
   const auto map = generate_warehouse(p);
   ASSERT_TRUE(map.has_value()) << map.error().message();
   const TerrainCounts c = count_terrain(*map);
-  EXPECT_EQ(c[Terrain::charger], 94u);
-  EXPECT_EQ(c[Terrain::drop], 140u);
+  EXPECT_EQ(c[Terrain::charger], 332u);
+  EXPECT_EQ(c[Terrain::drop], 188u);
+  p.charger_edges = 1;
+  p.chargers = 166;
+  const auto one = generate_warehouse(p);
+  ASSERT_TRUE(one.has_value()) << one.error().message();
+  EXPECT_EQ(count_terrain(*one)[Terrain::charger], 166u);
 }
 
 }  // namespace
