@@ -89,6 +89,9 @@ auction:                         # Phase 1: the fast auction
   backoff_max: 8                 # s, cap of the doubling backoff (>= backoff_initial)
   max_queue: 3                   # tasks a robot may hold besides its current one
   battery_reserve: 0.1           # fraction kept beyond trip + way to a charger
+  crowd_limit: 35                # robots within crowd_radius of a task's pickup or drop above which it waits to be announced; 0 = never
+  crowd_radius: 5                # cells, for crowd_limit
+  crowd_wait: 2                  # s a task held back by crowd_limit waits before it looks again
 reservation:                     # Phase 2: cell reservation and deadlocks
   enabled: true                  # reserve cells before entering them (false = Phase 1 only)
   window: 1                      # W: cells reserved ahead of the robot; 0 = the whole path

@@ -72,6 +72,11 @@ struct AuctionParams {
   double backoff_max = 8.0;      ///< s, cap of the doubling backoff
   std::uint32_t max_queue = 3;   ///< tasks a robot may hold besides the current one
   double battery_reserve = 0.1;  ///< fraction kept beyond trip + way to a charger
+  /// Admission: a task is not announced while more than crowd_limit robots stand within
+  /// crowd_radius cells of its pickup or its drop; it looks again every crowd_wait s. 0 = off.
+  std::uint32_t crowd_limit = 35;
+  double crowd_radius = 5.0;  ///< cells
+  double crowd_wait = 2.0;    ///< s
 };
 
 /// Phase 2: cell reservation, deadlock detection and resolution (SYSTEM.md, Algorithm 3).

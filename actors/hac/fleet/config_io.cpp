@@ -286,6 +286,12 @@ void fields(V& v, A& a) {
   v.leaf("max_queue", a.max_queue, "tasks a robot may hold besides its current one");
   v.leaf("battery_reserve", a.battery_reserve, "fraction kept beyond trip + way to a charger",
          unit_fraction);
+  v.leaf("crowd_limit", a.crowd_limit,
+         "robots within crowd_radius of a task's pickup or drop above which it waits to be "
+         "announced; 0 = never");
+  v.leaf("crowd_radius", a.crowd_radius, "cells, for crowd_limit", positive);
+  v.leaf("crowd_wait", a.crowd_wait,
+         "s a task held back by crowd_limit waits before it looks again", positive);
 }
 
 template <class V, Is<ReservationParams> R>

@@ -49,6 +49,8 @@ struct Results {
   std::uint64_t tasks_expired_unreachable =
       0;                                   ///< of which: dealt to a robot that cannot get there
   std::uint64_t tasks_pending = 0;         ///< still open when the run ended
+  std::uint64_t tasks_held = 0;            ///< held back at least once by auction.crowd_limit
+  double task_hold_seconds = 0;            ///< their time held back, in all
   double success_rate = 0;                 ///< on time / created
   std::uint64_t deadline_misses = 0;  ///< late + expired + pending past their deadline at the end
   Distribution completion_time;            ///< s from arrival to delivery

@@ -255,6 +255,8 @@ std::ostream& write_results_json(const Results& r, std::ostream& out) {
   j.field("tasks_expired_blocked", r.tasks_expired_blocked);
   j.field("tasks_expired_unreachable", r.tasks_expired_unreachable);
   j.field("tasks_pending", r.tasks_pending);
+  j.field("tasks_held", r.tasks_held);
+  j.field("task_hold_seconds", r.task_hold_seconds);
   j.field("conservation", conservation_equation(r));
   j.field("conservation_holds", conservation_holds(r));
   j.field("success_rate", r.success_rate);
@@ -402,6 +404,10 @@ std::string summary_table(const Results& r, const WallStats& w) {
            " dealt to a robot that cannot get there";
   t.row("expired", std::to_string(r.tasks_expired), why);
   t.row("pending at end", std::to_string(r.tasks_pending));
+  if (r.tasks_held > 0)
+    t.row("held back", std::to_string(r.tasks_held),
+          "by auction.crowd_limit; " +
+              human(r.task_hold_seconds / static_cast<double>(r.tasks_held)) + " s each, mean");
   t.row("deadline misses", std::to_string(r.deadline_misses),
         percent(r.deadline_misses, r.tasks_created) + " of created");
   t.row("conservation", conservation_holds(r) ? "holds" : "BROKEN", conservation_equation(r));

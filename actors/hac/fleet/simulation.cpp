@@ -1094,6 +1094,8 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     if (t.wall_award_ns > 0 && t.wall_announce_ns > 0)
       wall_latency_us.push_back(static_cast<double>(t.wall_award_ns - t.wall_announce_ns) * 1e-3);
     r.announcements += t.announcements;
+    if (t.crowd_holds > 0) ++r.tasks_held;
+    r.task_hold_seconds += t.crowd_holds * cfg.auction.crowd_wait;
     r.bids += t.bids;
     r.awards_rejected += t.rejections;
   }

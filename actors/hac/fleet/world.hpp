@@ -85,6 +85,7 @@ struct TaskRecord {
   bool unreachable = false;  ///< expired because the robot it was dealt to cannot get there
   ActorRef actor;     ///< the task actor (a split run: valid in member 0, which runs it)
   std::uint32_t rejections = 0;
+  std::uint32_t crowd_holds = 0;  ///< announcements held back by AuctionParams::crowd_limit
   /// Wall clock (steady, ns) at the first announcement and at the award: how long the
   /// decision took in real time. Not deterministic; reported in WallStats only.
   std::int64_t wall_announce_ns = 0, wall_award_ns = 0;

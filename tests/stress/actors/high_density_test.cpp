@@ -44,13 +44,15 @@ TEST(HighDensity, TheDefaultWarehouseAtThirtyPercentEndsEveryTask) {
 }
 
 // 10,000 tasks at 4 per second (about what the fleet delivers at this density): about 1,000
-// to 1,300 charging trips. When this was written, at seeds 1 to 3: 8, 28 and 1 batteries run
-// flat, every task ended by 3,619, 4,620 and 3,259 s, 9,361, 9,072 and 9,621 on time. With all
-// the chargers on the top edge, and before a robot short of energy outranked the others, seed
-// 1 stalled at 23,372 s with 317 flat and 19 tasks open (docs/design/phase2.md, "Parking").
-// Robots still run flat: a few dozen of 3,144 are allowed here, not hundreds.
+// to 1,300 charging trips. Seeds 5 and 6 are the two of 1 to 10 that stalled before the crowd
+// limit on announcements (7 and 2 tasks open, 75 and 104 batteries flat). When this was
+// written, at seeds 1, 5 and 6: 19, 21 and 14 batteries run flat, every task ended by 4,090,
+// 4,254 and 3,896 s, 9,111, 8,883 and 9,028 on time. With all the chargers on the top edge,
+// and before a robot short of energy outranked the others, seed 1 stalled at 23,372 s with
+// 317 flat and 19 tasks open (docs/design/phase2.md, "Parking" and "Admission"). Robots still
+// run flat: a few dozen of 3,144 are allowed here.
 TEST(HighDensity, TheDefaultWarehouseAtThirtyPercentEndsEveryTaskThroughCharging) {
-  for (std::uint64_t seed : {1u, 2u, 3u}) {
+  for (std::uint64_t seed : {1u, 5u, 6u}) {
     const Results r = thirty_percent(10000, seed);
     EXPECT_EQ(r.tasks_created, 10000u) << "seed " << seed;
     EXPECT_EQ(r.tasks_pending, 0u) << "seed " << seed;

@@ -133,6 +133,45 @@ TEST(TaskActor, NoBidMeansReannounceWithDoublingBackoff) {
   EXPECT_EQ(s.world->task_record(0).announcements, 3u);
 }
 
+// Admission (auction.crowd_limit): with more robots than the limit near its pickup or drop, a
+// task is not announced; it looks again every crowd_wait seconds, and is announced once the
+// crowd has thinned. At 30% of the default warehouse's free cells, tasks kept sending robots
+// into a jam along the left edge that never cleared (docs/design/phase2.md, "Admission").
+TEST(TaskActor, ACrowdedPickupHoldsTheAnnouncementUntilTheCrowdThins) {
+  Bench s({1, 2, 3});  // three robots within 3 cells of the pickup (0) and the drop (1)
+  s.cfg.auction.crowd_limit = 2;
+  s.cfg.auction.crowd_radius = 3;
+  s.cfg.auction.crowd_wait = 2.0;
+  const ActorRef task = s.fx.spawn<Task>(s.world.get(), &s.cfg.auction, ActorRef{}, s.task(0));
+  s.fx.run();
+  EXPECT_TRUE(s.fx.no_mail_left());  // no Announce
+  EXPECT_EQ(s.world->task_record(0).crowd_holds, 1u);
+  s.fx.advance_time(2s);
+  s.fx.expect<Reannounce>().to(task);
+  EXPECT_TRUE(s.fx.no_mail_left());  // still three: held again
+  EXPECT_EQ(s.world->task_record(0).crowd_holds, 2u);
+  s.world->move_body(2, 25);  // one leaves
+  s.world->commit_tick(1);
+  s.fx.advance_time(2s);
+  s.fx.expect<Reannounce>().to(task);
+  s.fx.expect<Announce>().from(task).to(s.robots[0]).with([](const Announce& a) {
+    return a.round == 3;
+  });
+  s.fx.expect<Announce>().from(task).to(s.robots[1]);
+  EXPECT_EQ(s.world->task_record(0).crowd_holds, 2u);
+  EXPECT_EQ(s.world->task_record(0).announcements, 1u);
+}
+
+// The limit is "more than": as many robots as the limit do not hold a task back.
+TEST(TaskActor, AsManyRobotsAsTheCrowdLimitDoNotHoldATask) {
+  Bench s({1, 2, 3});
+  s.cfg.auction.crowd_limit = 3;
+  s.cfg.auction.crowd_radius = 3;
+  const ActorRef task = s.fx.spawn<Task>(s.world.get(), &s.cfg.auction, ActorRef{}, s.task(0));
+  for (RobotId r = 0; r < 3; ++r) s.fx.expect<Announce>().from(task).to(s.robots[r]);
+  EXPECT_EQ(s.world->task_record(0).crowd_holds, 0u);
+}
+
 TEST(TaskActor, ExpiresAtTheDeadlineWhenUnassigned) {
   Bench s({25});  // nobody in range
   TaskInfo t = s.task(0);
