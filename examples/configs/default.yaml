@@ -134,6 +134,7 @@ sim:                             # simulation
   duration: 0                    # s of simulated time; 0 = until every task has ended
   max_duration: 36000            # s, hard horizon when duration is 0
   battery_low: 0.25              # battery fraction below which a robot goes to charge
+  rescue_after: 0                # s after a robot runs flat that its battery is swapped where it stands (it comes back full); 0 = never
   dispatch_period: 1             # s between rounds of greedy / optimal
 output: results.json             # results JSON ("" = none); wall stats go to <stem>.wall.json
 trace: ""                        # JSON Lines trace of every tick ("" = none)

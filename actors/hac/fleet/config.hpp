@@ -139,6 +139,9 @@ struct SimParams {
   double duration = 0.0;         ///< s of simulated time; 0 = until every task has ended
   double max_duration = 36'000;  ///< s, a hard horizon when duration is 0
   double battery_low = 0.25;     ///< below this fraction a robot goes to charge
+  /// s after a robot runs flat that staff swap its battery where it stands: a fresh robot
+  /// with a full battery in the old body. 0 = never (the body stays for good).
+  double rescue_after = 0;
   double dispatch_period = 1.0;  ///< s between rounds of the central allocators
 
   /// s at which a run ends at the latest: duration, or max_duration when duration is 0.

@@ -359,6 +359,10 @@ void fields(V& v, S& s) {
          Range{0, sim_seconds.hi, true, false});
   v.leaf("battery_low", s.battery_low, "battery fraction below which a robot goes to charge",
          unit_fraction);
+  v.leaf("rescue_after", s.rescue_after,
+         "s after a robot runs flat that its battery is swapped where it stands (it comes back "
+         "full); 0 = never",
+         sim_seconds);
   v.leaf("dispatch_period", s.dispatch_period, "s between rounds of greedy / optimal", positive);
 }
 

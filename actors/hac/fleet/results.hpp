@@ -65,6 +65,7 @@ struct Results {
   std::uint64_t distance_cells = 0;        ///< cells moved by all robots
   std::uint64_t charging_trips = 0;
   std::uint64_t robots_depleted = 0;       ///< batteries that reached zero
+  std::uint64_t robots_rescued = 0;        ///< flat batteries swapped (sim.rescue_after), each time
 
   // Safety, from the independent validator (every tick).
   std::uint64_t vertex_conflicts = 0;

@@ -279,6 +279,7 @@ std::ostream& write_results_json(const Results& r, std::ostream& out) {
   j.field("distance_cells", r.distance_cells);
   j.field("charging_trips", r.charging_trips);
   j.field("robots_depleted", r.robots_depleted);
+  j.field("robots_rescued", r.robots_rescued);
   j.close();
 
   j.open("safety");
@@ -429,7 +430,10 @@ std::string summary_table(const Results& r, const WallStats& w) {
         "total " + human(r.energy_total_j) + " J");
   t.row("distance", std::to_string(r.distance_cells) + " cells");
   t.row("charging trips", std::to_string(r.charging_trips));
-  t.row("batteries depleted", std::to_string(r.robots_depleted));
+  t.row("batteries depleted", std::to_string(r.robots_depleted),
+        r.robots_rescued > 0
+            ? std::to_string(r.robots_rescued) + " swapped by staff (sim.rescue_after)"
+            : "");
 
   t.section("Conflicts (independent validator, every tick)");
   t.row("vertex conflicts", std::to_string(r.vertex_conflicts));

@@ -439,20 +439,24 @@ void Robot::start_next(Context& ctx) {
   }
   if (queue_.empty()) {
     current_.reset();
-    if (battery_fraction() < env_.sim->battery_low) {
-      go_charge(ctx);
-    } else {
-      mode_ = Mode::idle;
-      env_.world->robot_record(id_).activity = RobotActivity::idle;
-      leave_station(ctx);
-      watch_idle_battery(ctx);
-    }
+    rest(ctx);
     return;
   }
   current_ = queue_.front();
   queue_.erase(queue_.begin());
   current_->started_energy = env_.world->robot_record(id_).energy_used;
   start_leg(ctx, current_->info.pickup, Mode::to_pickup);
+}
+
+void Robot::rest(Context& ctx) {
+  if (battery_fraction() < env_.sim->battery_low) {
+    go_charge(ctx);
+    return;
+  }
+  mode_ = Mode::idle;
+  env_.world->robot_record(id_).activity = RobotActivity::idle;
+  leave_station(ctx);
+  watch_idle_battery(ctx);
 }
 
 void Robot::start_leg(Context& ctx, CellIndex target, Mode moving, bool around_traffic) {
@@ -643,14 +647,9 @@ void Robot::on(Context& ctx, const Step& s) {
       return;
     }
     case Mode::idle:  // waiting on a station to be pushed on (leave_station), or run low
-      if (!current_ && queue_.empty() && battery_fraction() < env_.sim->battery_low) {
-        go_charge(ctx);
-        if (mode_ == Mode::to_charger) report_status(ctx);
-        return;
-      }
       if (!current_ && queue_.empty()) {
-        leave_station(ctx);
-        watch_idle_battery(ctx);
+        rest(ctx);
+        if (mode_ == Mode::to_charger) report_status(ctx);
       }
       return;
     case Mode::dead:
@@ -784,7 +783,10 @@ void Robot::die(Context& ctx) {
   RobotRecord& rec = env_.world->robot_record(id_);
   rec.activity = RobotActivity::dead;
   rec.depleted = true;
+  rec.depleted_at = now_s(ctx);
   rec.battery = 0;
+  env_.world->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::flat), id_,
+                      driver_->position(), 0, ctx.self_logical()});
   // The body stays where it is and keeps its cell: an obstacle until removed. What it had
   // asked for ahead is given back.
   if (reserving()) {
@@ -793,6 +795,9 @@ void Robot::die(Context& ctx) {
     unblock(ctx);
   }
   report_status(ctx);
+  // Staff will swap the battery (sim.rescue_after): a fresh actor takes the body then, as
+  // after a crash, and this one must not answer for it meanwhile.
+  if (env_.sim->rescue_after > 0) ctx.stop();
 }
 
 void Robot::report_status(Context& ctx) {

@@ -149,6 +149,9 @@ class Robot {
   double battery_fraction() const;
   bool can_take_more() const;
   void start_next(Context& ctx);
+  /// No job left: charge if below sim.battery_low, else stand idle (off any station) and
+  /// watch the battery.
+  void rest(Context& ctx);
   bool can_afford(const TaskInfo& t) const;
   void give_back_all(Context& ctx);
   void start_leg(Context& ctx, CellIndex target, Mode moving, bool around_traffic = false);

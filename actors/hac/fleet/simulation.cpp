@@ -736,8 +736,22 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
   }
   std::size_t next_fault = 0;
   std::vector<std::uint32_t> incarnation(cfg.robots, 0);
+  std::vector<std::uint32_t> rescued(cfg.robots, 0);
+  std::vector<double> rescued_flat_at(cfg.robots, -1);  // the depleted_at each rescue answered
   std::vector<RobotId> respawned;  // this tick, by this process
   bool others_respawned = false;   // this tick, by another process
+  // A fresh robot actor in the old body, at the cell it stopped in, with `joules`: nothing
+  // of its former state survives. Its incarnation is above every one it had (comebacks,
+  // rescues and failure verdicts all raise it).
+  auto respawn = [&](RobotId r, double joules) {
+    const std::uint32_t inc = world.robot_record(r).incarnation + 1;
+    auto driver = make_driver(r, world.position(r), joules);
+    world.robot_record(r).activity = RobotActivity::idle;
+    world.set_robot_ref(
+        r, sys.spawn_with<Robot>(SpawnOptions{robot_logical(r) ^ detail::mix64(inc)}, env, r,
+                                 std::move(driver), inc));
+    respawned.push_back(r);
+  };
   auto inject = [&](std::uint64_t tick) {
     respawned.clear();
     others_respawned = false;
@@ -753,21 +767,29 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
       switch (f.kind) {
         case Fault::Kind::crash: sys.send(world.robot_ref(f.robot), Crash{}); break;
         case Fault::Kind::drain: sys.send(world.robot_ref(f.robot), Drain{}); break;
-        case Fault::Kind::recover: {
-          // A fresh robot actor in the old body, at the cell it stopped in, with the energy
-          // it had: nothing of its former state survives.
-          // Above every incarnation it had (comebacks and failure verdicts both raise it).
-          const std::uint32_t inc = world.robot_record(f.robot).incarnation + 1;
+        case Fault::Kind::recover:  // with the energy it had
           ++incarnation[f.robot];
-          const double joules = world.robot_record(f.robot).battery * world.robot_class(f.robot).battery_capacity;
-          auto driver = make_driver(f.robot, world.position(f.robot), joules);
-          world.robot_record(f.robot).activity = RobotActivity::idle;
-          world.set_robot_ref(f.robot, sys.spawn_with<Robot>(SpawnOptions{robot_logical(f.robot) ^ detail::mix64(inc)},
-                                                             env, f.robot, std::move(driver), inc));
-          respawned.push_back(f.robot);
+          respawn(f.robot, world.robot_record(f.robot).battery *
+                               world.robot_class(f.robot).battery_capacity);
           break;
-        }
       }
+    }
+    // Staff swap the battery of a robot that ran flat sim.rescue_after s ago. Every process
+    // sees the same records between two ticks, so all of them count it in the same tick.
+    if (cfg.sim.rescue_after <= 0) return;
+    const double now = static_cast<double>(tick) * world.tick_seconds();
+    for (RobotId r = 0; r < cfg.robots; ++r) {
+      const RobotRecord& rr = world.robot_record(r);
+      if (rr.activity != RobotActivity::dead || rr.depleted_at < 0 ||
+          rr.depleted_at == rescued_flat_at[r] ||
+          now + 1e-9 < rr.depleted_at + cfg.sim.rescue_after)
+        continue;
+      rescued_flat_at[r] = rr.depleted_at;
+      ++rescued[r];
+      if (mine_robot(r))
+        respawn(r, world.robot_class(r).battery_capacity);
+      else
+        others_respawned = true;
     }
   };
 
@@ -1127,6 +1149,7 @@ std::expected<RunOutput, RunError> run_simulation(const FleetConfig& cfg, const 
     r.distance_cells += rr.cells_moved;
     r.charging_trips += rr.charging_trips;
     r.robots_depleted += rr.depleted ? 1 : 0;
+    r.robots_rescued += rescued[i];
     r.robot_seconds_waiting += rr.seconds_waiting;
     r.longest_wait = std::max(r.longest_wait, rr.longest_wait);
     tasks_with_deadlock += rr.tasks_with_deadlock;

@@ -25,6 +25,7 @@ std::string_view event_name(EventKind k) {
     case EventKind::charge: return "charge";
     case EventKind::crash: return "crash";
     case EventKind::lost: return "lost";
+    case EventKind::flat: return "flat";
   }
   return "?";
 }

@@ -45,6 +45,7 @@ struct RobotRecord {
   double seconds_waiting = 0;             ///< blocked on cells held by others
   double longest_wait = 0;
   bool depleted = false;
+  double depleted_at = -1;        ///< s it last ran flat, -1 if never
   RobotId blocked_on = no_robot;  ///< the robot it waits for now (its wait-for edge), if any
   double crashed_at = -1;   ///< s of its (last) injected crash, -1 if none
   std::uint32_t incarnation = 0;  ///< its current incarnation (crash comebacks and failure verdicts)
@@ -103,7 +104,18 @@ struct WorldEvent {
   std::uint64_t order = 0;  ///< sender-side sequence: sorts ties deterministically
 };
 
-enum class EventKind : std::uint8_t { task_created, announce, award, decline, delivered, expired, charge, crash, lost };
+enum class EventKind : std::uint8_t {
+  task_created,
+  announce,
+  award,
+  decline,
+  delivered,
+  expired,
+  charge,
+  crash,
+  lost,
+  flat
+};
 std::string_view event_name(EventKind k);
 
 class World {

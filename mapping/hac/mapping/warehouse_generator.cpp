@@ -105,28 +105,20 @@ std::expected<GridMap, LoadError> generate_warehouse(const WarehouseParams& p) {
     }
 
   // Chargers on row 0 (and the last row) and drops on the outer columns, all between the
-  // border corners, so they never share a cell.
-  const std::int64_t charger_slots = cols - 2 * b;
-  const std::int64_t top_chargers = p.charger_edges == 1 ? p.chargers : (p.chargers + 1) / 2;
-  const auto place_chargers = [&](std::int32_t row, std::int64_t count) {
-    for (std::int64_t i = 0; i < count; ++i)
-      map.set_terrain(
-          map.index({row, static_cast<std::int32_t>(b + spread(i, count, charger_slots))}),
-          Terrain::charger);
+  // border corners, so they never share a cell. `count` items go evenly along one edge:
+  // along a row (`along_row`) or down a column, at the fixed row or column `line`.
+  const auto place_on_edge = [&](bool along_row, std::int32_t line, std::int64_t count, Terrain t) {
+    const std::int64_t slots = (along_row ? cols : rows) - 2 * b;
+    for (std::int64_t i = 0; i < count; ++i) {
+      const auto at = static_cast<std::int32_t>(b + spread(i, count, slots));
+      map.set_terrain(map.index(along_row ? Cell{line, at} : Cell{at, line}), t);
+    }
   };
-  place_chargers(0, top_chargers);
-  place_chargers(rows - 1, p.chargers - top_chargers);
-  const std::int64_t side_slots = rows - 2 * b;
-  const std::int64_t left_drops = (p.drop_stations + 1) / 2;
-  const std::int64_t right_drops = p.drop_stations / 2;
-  for (std::int64_t i = 0; i < left_drops; ++i)
-    map.set_terrain(
-        map.index({static_cast<std::int32_t>(b + spread(i, left_drops, side_slots)), 0}),
-        Terrain::drop);
-  for (std::int64_t i = 0; i < right_drops; ++i)
-    map.set_terrain(
-        map.index({static_cast<std::int32_t>(b + spread(i, right_drops, side_slots)), cols - 1}),
-        Terrain::drop);
+  const std::int64_t top_chargers = p.charger_edges == 1 ? p.chargers : (p.chargers + 1) / 2;
+  place_on_edge(true, 0, top_chargers, Terrain::charger);
+  place_on_edge(true, rows - 1, p.chargers - top_chargers, Terrain::charger);
+  place_on_edge(false, 0, (p.drop_stations + 1) / 2, Terrain::drop);
+  place_on_edge(false, cols - 1, p.drop_stations / 2, Terrain::drop);
 
   // Pick stations: the still-free cells beside a shelf, in index order, spread evenly.
   std::vector<CellIndex> faces;

@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -34,6 +36,45 @@ FleetConfig fleet() {
   cfg.faults.crash_start = 30;
   cfg.faults.crash_end = 120;
   return cfg;
+}
+
+/// From a run's trace: the robots' `event`s (`crash` or `flat`: robot, time) and the tasks
+/// delivered by a robot that won them more than `after` s after its last such event.
+struct Comebacks {
+  std::vector<std::pair<std::uint64_t, double>> events;
+  std::size_t delivered_after = 0;
+};
+Comebacks read_comebacks(const std::filesystem::path& trace, const std::string& event,
+                         double after) {
+  Comebacks c;
+  std::ifstream in(trace);
+  std::map<std::uint64_t, double> last;           // robot -> time of its last event
+  std::map<std::uint64_t, std::uint64_t> winner;  // task -> robot, awards after a comeback
+  for (std::string line; std::getline(in, line);) {
+    if (line.find("\"ev\"") == std::string::npos) continue;
+    const auto e = nlohmann::json::parse(line);
+    const std::string ev = e["ev"];
+    const double t = e["t"];
+    const std::uint64_t a = e["a"], b = e["b"];
+    if (ev == event) {
+      last[a] = t;
+      c.events.emplace_back(a, t);
+    }
+    if (ev == "award" && last.contains(b) && t > last[b] + after) winner[a] = b;
+    if (ev == "delivered" && winner.contains(a) && winner[a] == b) ++c.delivered_after;
+  }
+  return c;
+}
+
+std::string results_json(const Results& r) {
+  std::ostringstream os;
+  write_results_json(r, os);
+  return os.str();
+}
+
+std::filesystem::path trace_path(const std::string& name) {
+  return std::filesystem::temp_directory_path() /
+         ("hacfrl_" + name + "_" + std::to_string(::getpid()) + ".jsonl");
 }
 
 TEST(Faults, CrashedRobotsAreDetectedAndTheirTasksReallocated) {
@@ -79,8 +120,7 @@ TEST(Faults, ARobotTooLateOnItsJobIsDeclaredFailedAndItsTasksMove) {
 TEST(Faults, RobotsBackFromACrashRejoinAndDeliverNewWork) {
   FleetConfig cfg = fleet();
   cfg.faults.recover_after = 30;
-  const std::filesystem::path trace =
-      std::filesystem::temp_directory_path() / ("hacfrl_faults_" + std::to_string(::getpid()) + ".jsonl");
+  const std::filesystem::path trace = trace_path("faults");
   cfg.trace = trace.string();
   auto out = run_simulation(cfg);
   ASSERT_TRUE(out.has_value()) << out.error().message;
@@ -90,23 +130,10 @@ TEST(Faults, RobotsBackFromACrashRejoinAndDeliverNewWork) {
   EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
   EXPECT_TRUE(conservation_holds(r)) << conservation_equation(r);
   // From the trace: robots that crashed and later delivered a task they won after coming back.
-  std::ifstream in(trace);
-  std::map<std::uint64_t, double> crashed_at;
-  std::map<std::uint64_t, std::uint64_t> winner;  // task -> robot, awards after a comeback
-  std::size_t delivered_after_comeback = 0;
-  for (std::string line; std::getline(in, line);) {
-    if (line.find("\"ev\"") == std::string::npos) continue;
-    const auto e = nlohmann::json::parse(line);
-    const std::string ev = e["ev"];
-    const double t = e["t"];
-    const std::uint64_t a = e["a"], b = e["b"];
-    if (ev == "crash") crashed_at[a] = t;
-    if (ev == "award" && crashed_at.contains(b) && t > crashed_at[b] + cfg.faults.recover_after) winner[a] = b;
-    if (ev == "delivered" && winner.contains(a) && winner[a] == b) ++delivered_after_comeback;
-  }
+  const Comebacks c = read_comebacks(trace, "crash", cfg.faults.recover_after);
   std::filesystem::remove(trace);
-  EXPECT_EQ(crashed_at.size(), 18u);
-  EXPECT_GT(delivered_after_comeback, 0u) << "no robot back from a crash delivered new work";
+  EXPECT_EQ(c.events.size(), 18u);
+  EXPECT_GT(c.delivered_after, 0u) << "no robot back from a crash delivered new work";
 }
 
 TEST(Faults, SameSeedSameResultsUnderFaultsAtOneAndTwoThreads) {
@@ -118,9 +145,41 @@ TEST(Faults, SameSeedSameResultsUnderFaultsAtOneAndTwoThreads) {
     cfg.sim.threads = threads;
     auto out = run_simulation(cfg);
     ASSERT_TRUE(out.has_value());
-    std::ostringstream os;
-    write_results_json(out->results, os);
-    json[threads - 1] = os.str();
+    json[threads - 1] = results_json(out->results);
+  }
+  EXPECT_EQ(json[0], json[1]);
+}
+
+/// Batteries drained in flight: some run flat on their way to a charger. With
+/// sim.rescue_after, staff swap each flat battery where the robot stands, rescue_after s
+/// later; the robot comes back full, as a new incarnation, and takes work again.
+TEST(Faults, FlatRobotsGetTheirBatterySwappedAndWorkAgain) {
+  std::string json[2];
+  for (unsigned threads : {1u, 2u}) {
+    FleetConfig cfg = fleet();
+    cfg.faults.crash_fraction = 0;
+    cfg.faults.drain_fraction = 0.3;
+    cfg.sim.rescue_after = 60;
+    cfg.sim.threads = threads;
+    const std::filesystem::path trace = trace_path("rescue");
+    cfg.trace = trace.string();
+    auto out = run_simulation(cfg);
+    ASSERT_TRUE(out.has_value()) << out.error().message;
+    const Results& r = out->results;
+    json[threads - 1] = results_json(r);
+    ASSERT_GT(r.robots_depleted, 0u) << "no battery ran flat: the case tests nothing";
+    EXPECT_EQ(r.vertex_conflicts + r.edge_conflicts, 0u);
+    EXPECT_TRUE(conservation_holds(r)) << conservation_equation(r);
+    EXPECT_EQ(r.tasks_pending, 0u);
+    const Comebacks c = read_comebacks(trace, "flat", cfg.sim.rescue_after);
+    std::filesystem::remove(trace);
+    // One trace event per battery run flat; every one due before the end was swapped.
+    const auto due = std::count_if(c.events.begin(), c.events.end(), [&](const auto& f) {
+      return f.second + cfg.sim.rescue_after <= r.sim_seconds + 1e-9;
+    });
+    EXPECT_GE(c.events.size(), r.robots_depleted);
+    EXPECT_EQ(r.robots_rescued, static_cast<std::uint64_t>(due));
+    EXPECT_GT(c.delivered_after, 0u) << "no robot back from a flat battery delivered new work";
   }
   EXPECT_EQ(json[0], json[1]);
 }

@@ -66,17 +66,21 @@ TEST_F(Procs, SameResultsInOneTwoAndFourProcesses) {
 
 TEST_F(Procs, SameResultsWithCrashesComebacksRadioAndDrones) {
   // Crashed robots come back as new actors (their addresses travel between the processes),
-  // batteries drain, the radio loses and delays messages, drones fly in their own layer.
+  // batteries drain and those that run flat are swapped (new actors too), the radio loses
+  // and delays messages, drones fly in their own layer.
   const std::string args =
-      "--robots 80 --tasks 200 --rate 3 --seed 3 --robot-mix agv:0.6,fast:0.15,heavy:0.1,drone:0.15 "
+      "--robots 80 --tasks 200 --rate 3 --seed 3 --robot-mix "
+      "agv:0.6,fast:0.15,heavy:0.1,drone:0.15 "
       "--set faults.crash_fraction=0.3 --set faults.recover_after=15 --set faults.crash_start=5 "
       "--set faults.crash_end=40 --set faults.drain_fraction=0.1 --set network.enabled=true "
-      "--set network.loss=0.05 --set network.latency_max=0.2";
+      "--set network.loss=0.05 --set network.latency_max=0.2 --set sim.rescue_after=20";
   ASSERT_EQ(run(args + " --threads 1", 1, "f1.json"), 0) << file("f1.json.txt");
   ASSERT_EQ(run(args + " --threads 2", 2, "f2.json"), 0) << file("f2.json.txt");
   ASSERT_EQ(run(args + " --threads 1", 4, "f4.json"), 0) << file("f4.json.txt");
   const std::string one = file("f1.json");
   ASSERT_EQ(one.find("\"robots_crashed\": 0,"), std::string::npos) << "no crash was injected: " << one;
+  ASSERT_EQ(one.find("\"robots_rescued\": 0"), std::string::npos)
+      << "no flat battery was swapped: " << one;
   EXPECT_EQ(one, file("f2.json"));
   EXPECT_EQ(one, file("f4.json"));
 }

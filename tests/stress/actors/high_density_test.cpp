@@ -2,7 +2,8 @@
 // guarantee): the run must not stall. Every task ends (none pending when the run stops by
 // itself, before sim.max_duration), and the validator sees no conflict. The first test ends
 // (in about 1,000 s) before the robots need to charge, and no battery may run flat; the
-// second goes on for about an hour, through the fleet's first rush to the chargers.
+// second goes on for about an hour, through the fleet's first rush to the chargers; the
+// third is overloaded, and ends only because flat batteries are swapped (sim.rescue_after).
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -12,12 +13,15 @@
 namespace hac::fleet {
 namespace {
 
-/// 3,144 robots on the built-in warehouse (10,480 free cells), `tasks` at 4 per second.
-Results thirty_percent(std::size_t tasks, std::uint64_t seed) {
+/// 3,144 robots on the built-in warehouse (10,480 free cells), `tasks` at `rate` per second;
+/// flat batteries swapped after `rescue_after` s (0: never).
+Results thirty_percent(std::size_t tasks, std::uint64_t seed, double rate = 4,
+                       double rescue_after = 0) {
   FleetConfig cfg;
   cfg.robots = 3144;
   cfg.tasks.count = tasks;
-  cfg.tasks.rate = 4;
+  cfg.tasks.rate = rate;
+  cfg.sim.rescue_after = rescue_after;
   cfg.sim.seed = seed;
   cfg.sim.threads = 2;
   cfg.output.clear();
@@ -63,6 +67,21 @@ TEST(HighDensity, TheDefaultWarehouseAtThirtyPercentEndsEveryTaskThroughCharging
     EXPECT_EQ(r.edge_conflicts, 0u) << "seed " << seed;
     EXPECT_GE(r.tasks_completed_on_time, 8800u) << "seed " << seed;
   }
+}
+
+// Three times the rate the fleet delivers: 12 tasks per second. Without rescue, seed 2 ran
+// 679 batteries flat, nearly all in one quadrant, and stalled with 69 tasks open; the bodies
+// walled off the drops and chargers there (docs/design/phase2.md, "Rescue"). With staff
+// swapping each flat battery 300 s later, when this was written: every task ended by
+// 5,816 s; 170 robots ran flat, and each was swapped once.
+TEST(HighDensity, AnOverloadedWarehouseEndsEveryTaskWhenFlatBatteriesAreSwapped) {
+  const Results r = thirty_percent(10000, 2, 12, 300);
+  EXPECT_EQ(r.tasks_created, 10000u);
+  EXPECT_EQ(r.tasks_pending, 0u);
+  EXPECT_LT(static_cast<double>(r.ticks) * r.tick_seconds, 3 * 3600.0);
+  EXPECT_GT(r.robots_rescued, 0u);  // the case is one where batteries do run flat
+  EXPECT_EQ(r.vertex_conflicts, 0u);
+  EXPECT_EQ(r.edge_conflicts, 0u);
 }
 
 }  // namespace
