@@ -562,12 +562,21 @@ int run_fleet(const RunOptions& o) {
   std::fwrite(summary.data(), 1, summary.size(), stdout);
   std::fflush(stdout);
   // A run that ended as stalled (tasks open, nothing ending) says why it stopped early.
-  if (out->stalled)
+  // Bodies of flat robots that stay for good are the usual cause (docs/design/phase2.md, "Rescue").
+  if (out->stalled) {
+    std::string bodies;
+    if (const auto flat = out->results.robots_depleted; flat > 0 && cfg->sim.rescue_after <= 0)
+      bodies = "; " + std::to_string(flat) +
+               (flat == 1 ? " robot ran flat and its body stayed where it stopped"
+                          : " robots ran flat and their bodies stayed where they stopped") +
+               " (--set sim.rescue_after=S swaps a flat battery S seconds later)";
     std::fprintf(stderr,
-                 "hacfrl: note: the run stopped at %.0f s, before sim.max_duration: no task had ended for %.0f s "
-                 "while %llu were open (pending in the results)\n",
+                 "hacfrl: note: the run stopped at %.0f s, before sim.max_duration: no task had "
+                 "ended for %.0f s "
+                 "while %llu were open (pending in the results)%s\n",
                  out->results.sim_seconds, hac::fleet::stall_seconds(*cfg),
-                 static_cast<unsigned long long>(out->results.tasks_pending));
+                 static_cast<unsigned long long>(out->results.tasks_pending), bodies.c_str());
+  }
   // Tasks still to arrive at the horizon are in no count of the results, and a task file may
   // hold fewer than tasks.count: say so. (Round robin deals out errands while the run lasts.)
   const bool from_file =

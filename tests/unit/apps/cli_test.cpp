@@ -210,6 +210,30 @@ TEST_F(Cli, AStalledRunSaysWhyItStopped) {
       << read_file(dir() / "r.json");
 }
 
+// One robot of three is drained and runs flat on its way to the charger at the end of a
+// one-wide corridor: its body cuts the corridor and the run stalls. The note says so and names
+// the setting; with it, the battery is swapped a minute later and every task ends.
+TEST_F(Cli, AStallBehindAFlatRobotNamesRescueAndRescueEndsIt) {
+  write_file(dir() / "line.map",
+             "type octile\nheight 1\nwidth 120\nmap\nC" + std::string(119, '.') + "\n");
+  const std::string args =
+      "run --map line.map --robots 3 --tasks 5 --seed 3 --no-progress --output r.json "
+      "--set faults.drain_fraction=0.34 --set faults.crash_start=1 --set faults.crash_end=2";
+  const Outcome stalled = hacfrl(args);
+  EXPECT_EQ(stalled.code, 0) << stalled.err;
+  EXPECT_NE(stalled.err.find(
+                "no task had ended for 1800 s while 4 were open (pending in the results); 1 robot "
+                "ran flat and its body stayed where it stopped (--set sim.rescue_after=S"),
+            std::string::npos)
+      << stalled.err;
+  const Outcome rescued = hacfrl(args + " --set sim.rescue_after=60");
+  EXPECT_EQ(rescued.code, 0) << rescued.err;
+  EXPECT_EQ(rescued.err.find("the run stopped"), std::string::npos) << rescued.err;
+  const std::string json = read_file(dir() / "r.json");
+  EXPECT_NE(json.find("\"tasks_pending\": 0,"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"robots_rescued\": 1"), std::string::npos) << json;
+}
+
 // A rate so low that no arrival comes within the horizon (arrival times past what virtual
 // time can hold) ends at the horizon instead of spinning on them.
 TEST_F(Cli, ArrivalsBeyondAnyHorizonDoNotHangTheRun) {
