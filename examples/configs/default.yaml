@@ -135,6 +135,8 @@ sim:                             # simulation
   max_duration: 36000            # s, hard horizon when duration is 0
   battery_low: 0.25              # battery fraction below which a robot goes to charge
   rescue_after: 0                # s after a robot runs flat that its battery is swapped where it stands (it comes back full); 0 = never
+  charger_crowd_limit: 20        # robots within charger_crowd_radius of a charger above which a robot going to charge passes it for a farther one; 0 = never
+  charger_crowd_radius: 5        # cells, for charger_crowd_limit
   dispatch_period: 1             # s between rounds of greedy / optimal
 output: results.json             # results JSON ("" = none); wall stats go to <stem>.wall.json
 trace: ""                        # JSON Lines trace of every tick ("" = none)

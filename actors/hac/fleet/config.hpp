@@ -142,6 +142,10 @@ struct SimParams {
   /// s after a robot runs flat that staff swap its battery where it stands: a fresh robot
   /// with a full battery in the old body. 0 = never (the body stays for good).
   double rescue_after = 0;
+  /// A robot going to charge passes a charger with more than charger_crowd_limit robots
+  /// within charger_crowd_radius cells for the nearest one that has fewer. 0 = never.
+  std::uint32_t charger_crowd_limit = 20;
+  double charger_crowd_radius = 5.0;  ///< cells
   double dispatch_period = 1.0;  ///< s between rounds of the central allocators
 
   /// s at which a run ends at the latest: duration, or max_duration when duration is 0.

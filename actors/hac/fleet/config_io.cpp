@@ -363,6 +363,11 @@ void fields(V& v, S& s) {
          "s after a robot runs flat that its battery is swapped where it stands (it comes back "
          "full); 0 = never",
          sim_seconds);
+  v.leaf("charger_crowd_limit", s.charger_crowd_limit,
+         "robots within charger_crowd_radius of a charger above which a robot going to charge "
+         "passes it for a farther one; 0 = never");
+  v.leaf("charger_crowd_radius", s.charger_crowd_radius, "cells, for charger_crowd_limit",
+         positive);
   v.leaf("dispatch_period", s.dispatch_period, "s between rounds of greedy / optimal", positive);
 }
 

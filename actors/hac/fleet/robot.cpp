@@ -767,7 +767,9 @@ void Robot::watch_idle_battery(Context& ctx) {
 }
 
 void Robot::go_charge(Context& ctx, CellIndex except) {
-  const CellIndex charger = env_.world->free_charger(driver_->position(), class_->aerial, except);
+  const CellIndex charger =
+      env_.world->free_charger(driver_->position(), class_->aerial, except, 16,
+                               env_.sim->charger_crowd_limit, env_.sim->charger_crowd_radius);
   if (charger == mapping::invalid_cell) {
     mode_ = Mode::idle;
     return;

@@ -287,13 +287,22 @@ std::uint32_t World::charger_distance(CellIndex cell, bool aerial) const {
 }
 CellIndex World::nearest_charger(CellIndex cell, bool aerial) const { return charger_of_[aerial ? 1 : 0][cell]; }
 
-CellIndex World::free_charger(CellIndex cell, bool aerial, CellIndex except, std::size_t candidates) const {
+CellIndex World::free_charger(CellIndex cell, bool aerial, CellIndex except, std::size_t candidates,
+                              std::uint32_t crowd_limit, double crowd_radius) const {
   if (chargers_.empty()) return mapping::invalid_cell;
   thread_local std::vector<std::pair<std::int32_t, CellIndex>> near;
   near.clear();
   for (CellIndex c : chargers_)
     if (c != except) near.emplace_back(map_->manhattan(cell, c), c);
   if (near.empty()) return nearest_charger(cell, aerial);
+  // Past a crowd (a jam along an edge): robots on their way to charge in one ran flat there.
+  if (crowd_limit > 0) {
+    std::sort(near.begin(), near.end());
+    for (const auto& [d, c] : near)
+      if (!occupied(c, aerial) && count_within(c, crowd_radius) <= crowd_limit &&
+          distance(cell, c, aerial) != planning::unreachable_distance)
+        return c;
+  }
   const std::size_t k = std::min(candidates, near.size());
   std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(k), near.end());
   for (std::size_t i = 0; i < k; ++i)

@@ -181,9 +181,12 @@ class World {
   std::uint32_t charger_distance(CellIndex cell, bool aerial) const;
   CellIndex nearest_charger(CellIndex cell, bool aerial) const;
   /// The nearest charger (of the `candidates` closest by Manhattan distance) that no robot
-  /// occupies, as its status beacon reports; the nearest one if all are taken.
+  /// occupies, as its status beacon reports; the nearest one if all are taken. With
+  /// `crowd_limit` > 0, first the nearest free one (of all) with at most `crowd_limit` robots
+  /// within `crowd_radius` cells.
   CellIndex free_charger(CellIndex cell, bool aerial, CellIndex except = mapping::invalid_cell,
-                         std::size_t candidates = 16) const;
+                         std::size_t candidates = 16, std::uint32_t crowd_limit = 0,
+                         double crowd_radius = 0) const;
   /// A shortest path (ground or aerial) around the cells in `avoid`; empty if none.
   /// Deterministic.
   planning::GridPath plan(CellIndex from, CellIndex to, bool aerial, std::span<const CellIndex> avoid = {},

@@ -307,6 +307,38 @@ TEST(Parking, AnIdleRobotThatDrainsBelowBatteryLowGoesToCharge) {
   EXPECT_GT(static_cast<double>(h.tick) * h.world->tick_seconds(), 670.0);
 }
 
+// A robot that must charge passes the nearer charger, crowded by four idle robots, for the
+// farther one (sim.charger_crowd_limit, here 3 within 2 cells): at 30% of the free cells,
+// robots on their way to a charger in a jam ran flat there. With the limit off it takes the
+// nearer one.
+TEST(Parking, ARobotGoingToChargePassesACrowdedCharger) {
+  RobotClass cls = Harness::unit_class();
+  cls.battery_capacity = 1000;
+  cls.energy_per_cell = 1;
+  cls.energy_per_cell_per_kg = 0;
+  cls.energy_idle = 0;
+  cls.energy_per_load = 400;  // after one task 200 J are left, below battery_low (250 J)
+  for (const std::uint32_t limit : {3u, 0u}) {
+    const auto crowd = [&](FleetConfig& c) {
+      c.sim.charger_crowd_limit = limit;
+      c.sim.charger_crowd_radius = 2;
+    };
+    // clang-format off
+    Harness h({"...........",
+               "C.........C",
+               "..........."},
+              {{1, 4}, {0, 0}, {0, 1}, {2, 0}, {2, 1}}, cls, 1, 1, crowd);
+    // clang-format on
+    h.award(0, {1, 4}, {1, 4});
+    ASSERT_TRUE(h.run_until_delivered(1, 20));
+    for (int k = 0; k < 40 && h.robot(0).mode() != Robot::Mode::charging; ++k) h.run_ticks(1);
+    ASSERT_EQ(h.robot(0).mode(), Robot::Mode::charging) << "limit " << limit;
+    EXPECT_EQ(h.at(0), h.map->index({1, limit > 0 ? 10 : 0})) << "limit " << limit;
+    for (RobotId r = 1; r < 5; ++r) EXPECT_NE(h.at(r), h.at(0));
+    EXPECT_EQ(h.world->vertex_conflicts() + h.world->edge_conflicts(), 0u);
+  }
+}
+
 // A boxed-in robot passes a MakeWay on towards the nearest room, here through a robot that
 // crashed (2, on the right). The crashed one never moves; after three tries (relay_patience)
 // robot 1 remembers its cell, pushes down through 3 and 4 instead, and robot 0 gets in

@@ -50,11 +50,12 @@ TEST(HighDensity, TheDefaultWarehouseAtThirtyPercentEndsEveryTask) {
 // 10,000 tasks at 4 per second (about what the fleet delivers at this density): about 1,000
 // to 1,300 charging trips. Seeds 5 and 6 are the two of 1 to 10 that stalled before the crowd
 // limit on announcements (7 and 2 tasks open, 75 and 104 batteries flat). When this was
-// written, at seeds 1, 5 and 6: 19, 21 and 14 batteries run flat, every task ended by 4,090,
-// 4,254 and 3,896 s, 9,111, 8,883 and 9,028 on time. With all the chargers on the top edge,
-// and before a robot short of energy outranked the others, seed 1 stalled at 23,372 s with
-// 317 flat and 19 tasks open (docs/design/phase2.md, "Parking" and "Admission"). Robots still
-// run flat: a few dozen of 3,144 are allowed here.
+// written, at seeds 1, 5 and 6: 0, 10 and 8 batteries run flat, every task ended by 3,546,
+// 4,048 and 4,108 s, 9,170, 9,082 and 9,024 on time; 19, 21 and 14 flat before robots going
+// to charge passed crowded chargers. With all the chargers on the top edge, and before a
+// robot short of energy outranked the others, seed 1 stalled at 23,372 s with 317 flat and 19
+// tasks open (docs/design/phase2.md, "Parking" and "Admission"). Robots still run flat: up
+// to 30 of 3,144 are allowed here.
 TEST(HighDensity, TheDefaultWarehouseAtThirtyPercentEndsEveryTaskThroughCharging) {
   for (std::uint64_t seed : {1u, 5u, 6u}) {
     const Results r = thirty_percent(10000, seed);
@@ -62,7 +63,7 @@ TEST(HighDensity, TheDefaultWarehouseAtThirtyPercentEndsEveryTaskThroughCharging
     EXPECT_EQ(r.tasks_pending, 0u) << "seed " << seed;
     EXPECT_LT(static_cast<double>(r.ticks) * r.tick_seconds, 3 * 3600.0) << "seed " << seed;
     EXPECT_GT(r.charging_trips, 500u) << "seed " << seed;  // the fleet did charge
-    EXPECT_LE(r.robots_depleted, 60u) << "seed " << seed;
+    EXPECT_LE(r.robots_depleted, 30u) << "seed " << seed;
     EXPECT_EQ(r.vertex_conflicts, 0u) << "seed " << seed;
     EXPECT_EQ(r.edge_conflicts, 0u) << "seed " << seed;
     EXPECT_GE(r.tasks_completed_on_time, 8800u) << "seed " << seed;
@@ -73,7 +74,7 @@ TEST(HighDensity, TheDefaultWarehouseAtThirtyPercentEndsEveryTaskThroughCharging
 // 679 batteries flat, nearly all in one quadrant, and stalled with 69 tasks open; the bodies
 // walled off the drops and chargers there (docs/design/phase2.md, "Rescue"). With staff
 // swapping each flat battery 300 s later, when this was written: every task ended by
-// 5,816 s; 170 robots ran flat, and each was swapped once.
+// 5,622 s; 161 robots ran flat, and each was swapped once.
 TEST(HighDensity, AnOverloadedWarehouseEndsEveryTaskWhenFlatBatteriesAreSwapped) {
   const Results r = thirty_percent(10000, 2, 12, 300);
   EXPECT_EQ(r.tasks_created, 10000u);
