@@ -107,6 +107,19 @@ class ShmTransportTest : public ::testing::Test {
 
   virtual ShmOptions options() const { return {}; }
 
+  /// The transport's counters once at least `received` envelopes are counted (at most 5 s).
+  /// The receive thread counts a batch after it has delivered all of it, so an actor can
+  /// already have handled the batch's last envelope, and the test gone on, before the count.
+  ShmStats stats_once_received(std::uint64_t received) const {
+    const auto deadline = std::chrono::steady_clock::now() + 5s;
+    ShmStats st = shm_->stats();
+    while (st.envelopes_received < received && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(1ms);
+      st = shm_->stats();
+    }
+    return st;
+  }
+
   /// The peer's actor requests from ours, then reports the answer: node 2 -> 1 -> 2 -> 1.
   void expect_ask_back() {
     std::promise<std::uint64_t> report;
@@ -141,7 +154,7 @@ TEST_F(ShmTransportTest, MessagesAndRequestsCrossBothWays) {
 
   expect_ask_back();
 
-  const ShmStats st = shm_->stats();
+  const ShmStats st = stats_once_received(3);
   EXPECT_GE(st.envelopes_sent, 4u);      // two adds, a request, a reply
   EXPECT_GE(st.envelopes_received, 3u);  // a reply, a request, a report
   EXPECT_EQ(st.chunks_rejected, 0u);
@@ -174,7 +187,7 @@ TEST_F(BusyWorkersShmTransportTest, RequestsAndRepliesFlowAndNothingIsLostOrLeft
     if (i % 500 == 0) std::this_thread::sleep_for(2ms);  // the workers park; the receive thread takes over
   }
   expect_ask_back();
-  const ShmStats st = shm_->stats();
+  const ShmStats st = stats_once_received(1001);
   EXPECT_EQ(st.chunks_rejected, 0u);
   EXPECT_EQ(st.envelopes_dropped, 0u);
   EXPECT_GE(st.envelopes_received, 1001u);
@@ -223,7 +236,7 @@ TEST_F(ShmTransportTest, MillionMessagesArriveInOrderPerSenderNoneLost) {
   ASSERT_TRUE(sum) << sum.error().what;
   EXPECT_EQ(sum->value, adds);
 
-  const ShmStats st = shm_->stats();
+  const ShmStats st = stats_once_received(tally.expected);
   EXPECT_EQ(st.chunks_rejected, 0u);
   EXPECT_EQ(st.sequence_gaps, 0u);
   EXPECT_EQ(st.envelopes_dropped, 0u);
