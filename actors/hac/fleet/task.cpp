@@ -46,9 +46,8 @@ void Task::announce(Context& ctx) {
   ++round_;  // a pending Reannounce, BidDeadline or Bid of an earlier round is void
   // Admission: into a crowd (a jam along an edge at 30% of the free cells), another robot
   // only makes it worse; the task waits for it to thin out, or for its deadline.
-  if (const std::uint32_t limit = auction_->crowd_limit;
-      limit > 0 && (world_->count_within(info_.pickup, auction_->crowd_radius) > limit ||
-                    world_->count_within(info_.drop, auction_->crowd_radius) > limit)) {
+  if (world_->crowded(info_.pickup, auction_->crowd_limit, auction_->crowd_radius) ||
+      world_->crowded(info_.drop, auction_->crowd_limit, auction_->crowd_radius)) {
     ++world_->task_record(info_.id).crowd_holds;
     ctx.schedule(secs(auction_->crowd_wait), Reannounce{round_});
     return;

@@ -295,19 +295,20 @@ CellIndex World::free_charger(CellIndex cell, bool aerial, CellIndex except, std
   for (CellIndex c : chargers_)
     if (c != except) near.emplace_back(map_->manhattan(cell, c), c);
   if (near.empty()) return nearest_charger(cell, aerial);
+  const auto free_and_reachable = [&](CellIndex c) {
+    return !occupied(c, aerial) && distance(cell, c, aerial) != planning::unreachable_distance;
+  };
   // Past a crowd (a jam along an edge): robots on their way to charge in one ran flat there.
   if (crowd_limit > 0) {
     std::sort(near.begin(), near.end());
     for (const auto& [d, c] : near)
-      if (!occupied(c, aerial) && count_within(c, crowd_radius) <= crowd_limit &&
-          distance(cell, c, aerial) != planning::unreachable_distance)
-        return c;
+      if (!crowded(c, crowd_limit, crowd_radius) && free_and_reachable(c)) return c;
   }
   const std::size_t k = std::min(candidates, near.size());
-  std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(k), near.end());
+  if (crowd_limit == 0)  // else sorted already
+    std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(k), near.end());
   for (std::size_t i = 0; i < k; ++i)
-    if (!occupied(near[i].second, aerial) && distance(cell, near[i].second, aerial) != planning::unreachable_distance)
-      return near[i].second;
+    if (free_and_reachable(near[i].second)) return near[i].second;
   return near.front().second;
 }
 

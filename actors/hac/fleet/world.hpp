@@ -160,6 +160,10 @@ class World {
   /// last committed tick, in ascending id order.
   void robots_within(CellIndex center, double radius, std::vector<RobotId>& out) const;
   std::uint32_t count_within(CellIndex center, double radius) const;
+  /// More than `limit` robots within `radius` of `center` (count_within); never with limit 0.
+  bool crowded(CellIndex center, std::uint32_t limit, double radius) const {
+    return limit > 0 && count_within(center, radius) > limit;
+  }
   /// Local sensing: is a body (of the same layer) in `c`, as of the last committed tick?
   bool occupied(CellIndex c, bool aerial) const { return (aerial ? air_occupancy_ : occupancy_)[c] != 0; }
   /// The robot sensed in `c` (no_robot if none).
