@@ -407,8 +407,6 @@ bool Robot::can_afford(const TaskInfo& t) const {
   // The rest of the job from here, then the way to a charger, and the reserve.
   const World& w = *env_.world;
   const bool air = class_->aerial;
-  const double here = driver_->position();
-  (void)here;
   const std::uint32_t a = w.distance_once(driver_->position(), t.pickup, air);
   const std::uint32_t b = w.distance_once(t.pickup, t.drop, air);
   const std::uint32_t c = w.charger_distance(t.drop, air);
@@ -462,7 +460,14 @@ void Robot::rest(Context& ctx) {
 void Robot::start_leg(Context& ctx, CellIndex target, Mode moving, bool around_traffic) {
   mode_ = moving;
   leg_target_ = target;
-  env_.world->robot_record(id_).activity = RobotActivity::moving;
+  RobotRecord& rec = env_.world->robot_record(id_);
+  rec.activity = RobotActivity::moving;
+  // The charger booking (World::charger_taker): kept while making way on the way to charge.
+  if (moving == Mode::to_charger) {
+    rec.charger = target;
+  } else if (moving != Mode::making_way || resume_ != Mode::to_charger) {
+    rec.charger = mapping::invalid_cell;
+  }
   // Besides this plan's cells to avoid, the cells that stopped us for good lately (a body
   // that never moved: out of battery, crashed, or parked beyond reach of any push).
   // If there is no way round both, the cells of this plan come first (a cycle we yielded
@@ -521,6 +526,15 @@ void Robot::on(Context& ctx, const Step& s) {
     return;
   }
   if (backing_off_) return;  // BackoffOver restarts the leg
+  // Another robot chose our charger in the same tick, and it has the booking: choose again
+  // (not if every free charger was booked when we chose: we would only go round them).
+  if (mode_ == Mode::to_charger && !took_booked_charger_) {
+    const RobotId taker = env_.world->charger_taker(leg_target_, class_->aerial);
+    if (taker != no_robot && taker != id_) {
+      go_charge(ctx, leg_target_);
+      return;
+    }
+  }
   // On the way to a pickup, every 8 ticks: can we still afford the job? If not (waits and
   // detours cost energy the bid did not foresee), give it back and go charging.
   // Carrying: if the drop and then a charger are out of reach, charge first, load and all.
@@ -769,11 +783,13 @@ void Robot::watch_idle_battery(Context& ctx) {
 void Robot::go_charge(Context& ctx, CellIndex except) {
   const CellIndex charger =
       env_.world->free_charger(driver_->position(), class_->aerial, except, 16,
-                               env_.sim->charger_crowd_limit, env_.sim->charger_crowd_radius);
+                               env_.sim->charger_crowd_limit, env_.sim->charger_crowd_radius, id_);
   if (charger == mapping::invalid_cell) {
     mode_ = Mode::idle;
     return;
   }
+  const RobotId taker = env_.world->charger_taker(charger, class_->aerial);
+  took_booked_charger_ = taker != no_robot && taker != id_;
   if (mode_ != Mode::to_charger) ++env_.world->robot_record(id_).charging_trips;  // a re-choice is the same trip
   env_.world->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::charge), id_, charger, battery_fraction(),
                       ctx.self_logical()});
@@ -1030,10 +1046,20 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
     }
     last_progress_ = tick;
     const CellIndex blocked_cell = path_[path_pos_ + 1];
+    const bool stopped_here_before = remembers_stuck(blocked_cell) > tick;
     remember_stuck(blocked_cell, tick);
-    if (mode_ == Mode::to_charger) {  // that charger is taken: pick another free one
-      go_charge(ctx, leg_target_);
-      return;
+    if (mode_ == Mode::to_charger) {
+      // That charger is taken (another robot stands on it, or has booked it), or a second
+      // livelock at the same cell: pick another free one. Not at the first livelock on the
+      // way to a charger that waits for us: the way is jammed, and going on to the next
+      // charger through the jam costs energy that waiting does not (at 30% of the free
+      // cells, robots went from charger to charger along the edge until they ran flat).
+      const RobotId on = env_.world->occupant(leg_target_, class_->aerial);
+      if ((on != no_robot && on != id_) ||
+          env_.world->charger_taker(leg_target_, class_->aerial) != id_ || stopped_here_before) {
+        go_charge(ctx, leg_target_);
+        return;
+      }
     }
     const Mode moving = mode_;
     const CellIndex target = leg_target_;

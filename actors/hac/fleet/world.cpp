@@ -173,6 +173,7 @@ World::World(std::shared_ptr<const mapping::GridMap> map, const FleetConfig& cfg
   chargers_ = chargers;
   charger_dist_[0] = multi_source_bfs(*map_, chargers, charger_of_[0]);
   charger_dist_[1] = multi_source_bfs(*air_map_, chargers, charger_of_[1]);
+  for (auto& t : charger_taker_) t.assign(map_->size(), no_robot);
   stamp_.assign(map_->size(), 0);
   // Up to 64 M task records (16,384 chunks of 4,096), allocated chunk by chunk as needed.
   task_chunks_.resize(16384);
@@ -288,27 +289,35 @@ std::uint32_t World::charger_distance(CellIndex cell, bool aerial) const {
 CellIndex World::nearest_charger(CellIndex cell, bool aerial) const { return charger_of_[aerial ? 1 : 0][cell]; }
 
 CellIndex World::free_charger(CellIndex cell, bool aerial, CellIndex except, std::size_t candidates,
-                              std::uint32_t crowd_limit, double crowd_radius) const {
+                              std::uint32_t crowd_limit, double crowd_radius, RobotId self) const {
   if (chargers_.empty()) return mapping::invalid_cell;
   thread_local std::vector<std::pair<std::int32_t, CellIndex>> near;
   near.clear();
   for (CellIndex c : chargers_)
     if (c != except) near.emplace_back(map_->manhattan(cell, c), c);
   if (near.empty()) return nearest_charger(cell, aerial);
-  const auto free_and_reachable = [&](CellIndex c) {
-    return !occupied(c, aerial) && distance(cell, c, aerial) != planning::unreachable_distance;
-  };
-  // Past a crowd (a jam along an edge): robots on their way to charge in one ran flat there.
-  if (crowd_limit > 0) {
-    std::sort(near.begin(), near.end());
-    for (const auto& [d, c] : near)
-      if (!crowded(c, crowd_limit, crowd_radius) && free_and_reachable(c)) return c;
-  }
+  std::sort(near.begin(), near.end());
   const std::size_t k = std::min(candidates, near.size());
-  if (crowd_limit == 0)  // else sorted already
-    std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(k), near.end());
-  for (std::size_t i = 0; i < k; ++i)
-    if (free_and_reachable(near[i].second)) return near[i].second;
+  // First a charger nobody else is going to: robots that chose one charger together queued
+  // at it, and went on from one taken charger to the next through the crowd along the edge.
+  for (const bool honour_bookings : {true, false}) {
+    const auto free_and_reachable = [&](CellIndex c) {
+      const RobotId taker = charger_taker(c, aerial);
+      return !occupied(c, aerial) && (!honour_bookings || taker == no_robot || taker == self) &&
+             distance(cell, c, aerial) != planning::unreachable_distance;
+    };
+    // Past a crowd (a jam along an edge): robots on their way to charge in one ran flat there.
+    // Bookings are passed only among the k nearest: at 20 tasks per second, robots whose near
+    // chargers were all booked went for free ones across the map and ran flat on the way.
+    const std::size_t scope = honour_bookings ? k : near.size();
+    if (crowd_limit > 0)
+      for (std::size_t i = 0; i < scope; ++i) {
+        const CellIndex c = near[i].second;
+        if (!crowded(c, crowd_limit, crowd_radius) && free_and_reachable(c)) return c;
+      }
+    for (std::size_t i = 0; i < k; ++i)
+      if (free_and_reachable(near[i].second)) return near[i].second;
+  }
   return near.front().second;
 }
 
@@ -431,6 +440,28 @@ World::Counters World::local_counters() const {
           v(reallocations_), v(radio_messages_), v(radio_lost_), v(radio_relayed_), v(radio_bytes_)};
 }
 
+void World::rebuild_charger_bookings() {
+  const auto books = [&](RobotId r) -> CellIndex {
+    const RobotRecord& rr = robot_records_[r];
+    const bool live =
+        rr.activity == RobotActivity::moving || rr.activity == RobotActivity::charging;
+    return live && !robot_lost(r) ? rr.charger : mapping::invalid_cell;
+  };
+  // A booking stays with its robot while it keeps it; a free charger goes to the lowest id
+  // that books it (two robots may choose one charger in the same tick).
+  for (CellIndex c : chargers_)
+    for (int layer = 0; layer < 2; ++layer) {
+      RobotId& t = charger_taker_[layer][c];
+      if (t != no_robot && (books(t) != c || aerial(t) != (layer == 1))) t = no_robot;
+    }
+  for (RobotId r = 0; r < robot_records_.size(); ++r) {
+    const CellIndex c = books(r);
+    if (c == mapping::invalid_cell || c >= map_->size()) continue;
+    RobotId& t = charger_taker_[aerial(r) ? 1 : 0][c];
+    if (t == no_robot) t = r;
+  }
+}
+
 void World::commit_tick(std::uint64_t k) {
   tick_ = k;
   // The validator: after this tick's moves, no two bodies of one layer share a cell (vertex
@@ -469,6 +500,7 @@ void World::commit_tick(std::uint64_t k) {
   edge_conflicts_ += edge;
   pos_ = next_;
   rebuild_radio();
+  rebuild_charger_bookings();
 
   TickSample s;
   s.tick = k;

@@ -53,6 +53,9 @@ struct RobotRecord {
   RobotActivity activity = RobotActivity::idle;
   float battery = 1;
   TaskId carrying = no_task;  ///< the task whose load is on board
+  /// The charger it is on its way to or charging on (its booking, World::charger_taker),
+  /// invalid_cell if none. Counts only while it is moving or charging.
+  CellIndex charger = mapping::invalid_cell;
 };
 
 /// What the robot's monitor (the edge server of its home zone) saw (written by it only).
@@ -187,10 +190,18 @@ class World {
   /// The nearest charger (of the `candidates` closest by Manhattan distance) that no robot
   /// occupies, as its status beacon reports; the nearest one if all are taken. With
   /// `crowd_limit` > 0, first the nearest free one (of all) with at most `crowd_limit` robots
-  /// within `crowd_radius` cells.
+  /// within `crowd_radius` cells. Before all that, the same choice among the `candidates`
+  /// closest only, passing chargers another robot than `self` has booked (charger_taker).
   CellIndex free_charger(CellIndex cell, bool aerial, CellIndex except = mapping::invalid_cell,
                          std::size_t candidates = 16, std::uint32_t crowd_limit = 0,
-                         double crowd_radius = 0) const;
+                         double crowd_radius = 0, RobotId self = no_robot) const;
+  /// The robot that has booked charger `c` (RobotRecord::charger) as of the last committed
+  /// tick: the one that had it at the tick before if it still books it, else the lowest id
+  /// of those that do; no_robot if none (or `c` is no charger).
+  RobotId charger_taker(CellIndex c, bool aerial) const {
+    const auto& t = charger_taker_[aerial ? 1 : 0];
+    return c < t.size() ? t[c] : no_robot;
+  }
   /// A shortest path (ground or aerial) around the cells in `avoid`; empty if none.
   /// Deterministic.
   planning::GridPath plan(CellIndex from, CellIndex to, bool aerial, std::span<const CellIndex> avoid = {},
@@ -387,6 +398,7 @@ class World {
   EventBuffer& local_events();
   ThreadCache& cache() const;
   void rebuild_radio();
+  void rebuild_charger_bookings();
   void flush_events();
 
   std::uint64_t id_;  ///< unique per World in the process (thread caches key on it)
@@ -409,6 +421,7 @@ class World {
   std::vector<std::uint32_t> charger_dist_[2];
   std::vector<CellIndex> chargers_;
   std::vector<CellIndex> charger_of_[2];
+  std::vector<RobotId> charger_taker_[2];  // by cell; rebuilt by commit_tick from the records
 
   std::vector<RobotRecord> robot_records_;
   std::vector<std::uint8_t> robot_lost_;

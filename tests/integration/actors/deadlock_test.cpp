@@ -3,6 +3,9 @@
 // resolution lets everyone through; the validator sees no conflict at any tick.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <functional>
+
 #include "harness.hpp"
 
 namespace hac::fleet {
@@ -307,17 +310,23 @@ TEST(Parking, AnIdleRobotThatDrainsBelowBatteryLowGoesToCharge) {
   EXPECT_GT(static_cast<double>(h.tick) * h.world->tick_seconds(), 670.0);
 }
 
-// A robot that must charge passes the nearer charger, crowded by four idle robots, for the
-// farther one (sim.charger_crowd_limit, here 3 within 2 cells): at 30% of the free cells,
-// robots on their way to a charger in a jam ran flat there. With the limit off it takes the
-// nearer one.
-TEST(Parking, ARobotGoingToChargePassesACrowdedCharger) {
+/// A robot that, after one task, has 200 J of 1,000 left (below battery_low) and goes to charge.
+RobotClass one_task_then_charge() {
   RobotClass cls = Harness::unit_class();
   cls.battery_capacity = 1000;
   cls.energy_per_cell = 1;
   cls.energy_per_cell_per_kg = 0;
   cls.energy_idle = 0;
-  cls.energy_per_load = 400;  // after one task 200 J are left, below battery_low (250 J)
+  cls.energy_per_load = 400;
+  return cls;
+}
+
+// A robot that must charge passes the nearer charger, crowded by four idle robots, for the
+// farther one (sim.charger_crowd_limit, here 3 within 2 cells): at 30% of the free cells,
+// robots on their way to a charger in a jam ran flat there. With the limit off it takes the
+// nearer one.
+TEST(Parking, ARobotGoingToChargePassesACrowdedCharger) {
+  const RobotClass cls = one_task_then_charge();
   for (const std::uint32_t limit : {3u, 0u}) {
     const auto crowd = [&](FleetConfig& c) {
       c.sim.charger_crowd_limit = limit;
@@ -337,6 +346,98 @@ TEST(Parking, ARobotGoingToChargePassesACrowdedCharger) {
     for (RobotId r = 1; r < 5; ++r) EXPECT_NE(h.at(r), h.at(0));
     EXPECT_EQ(h.world->vertex_conflicts() + h.world->edge_conflicts(), 0u);
   }
+}
+
+/// The cells where robots 0 and 1 first charge, run for up to `limit` ticks (invalid_cell for
+/// one that does not); `each_tick` runs after every tick.
+std::array<CellIndex, 2> where_both_charge(Harness& h, int limit,
+                                           const std::function<void()>& each_tick = {}) {
+  std::array<CellIndex, 2> at{mapping::invalid_cell, mapping::invalid_cell};
+  for (int k = 0; k < limit && (at[0] == mapping::invalid_cell || at[1] == mapping::invalid_cell);
+       ++k) {
+    h.run_ticks(1);
+    if (each_tick) each_tick();
+    for (RobotId r = 0; r < 2; ++r)
+      if (at[r] == mapping::invalid_cell && h.robot(r).mode() == Robot::Mode::charging)
+        at[r] = h.at(r);
+  }
+  return at;
+}
+
+// A robot going to charge books its charger (RobotRecord::charger, World::charger_taker), and
+// another passes a charger that is booked, though nobody stands on it yet. Robot 0 sets out
+// for the charger on the left (6 cells; the right one is 8); robot 1, a few ticks later, is 3
+// cells from it and 9 from the other, and takes the other. Before, robot 1 took the nearer
+// one and got there first, and robot 0 waited behind it, then went on to the other. At 30% of
+// the free cells, robots that chose one charger together queued at it, and went on from one
+// taken charger to the next along the edge until they ran flat (docs/design/phase2.md).
+TEST(Parking, ARobotGoingToChargePassesAChargerAnotherHasBooked) {
+  // clang-format off
+  Harness h({"C.........C",
+             "...........",
+             "..........."},
+            {{2, 4}, {1, 2}}, one_task_then_charge());
+  // clang-format on
+  h.award(0, {2, 4}, {2, 4});
+  ASSERT_TRUE(h.run_until_delivered(1, 10));
+  h.run_ticks(2);
+  ASSERT_EQ(h.robot(0).mode(), Robot::Mode::to_charger);
+  ASSERT_NE(h.at(0), h.map->index({0, 0}));  // not there yet: only booked
+  EXPECT_EQ(h.world->charger_taker(h.map->index({0, 0}), false), 0u);
+  h.award(1, {1, 2}, {1, 2});
+  RobotId right_taker = no_robot;
+  const auto at = where_both_charge(h, 60, [&] {
+    if (right_taker == no_robot) right_taker = h.world->charger_taker(h.map->index({0, 10}), false);
+  });
+  EXPECT_EQ(at[0], h.map->index({0, 0}));
+  EXPECT_EQ(at[1], h.map->index({0, 10}));
+  EXPECT_EQ(right_taker, 1u);
+  EXPECT_EQ(h.world->vertex_conflicts() + h.world->edge_conflicts(), 0u);
+}
+
+// Two robots that choose one charger in the same tick: the booking goes to the lower id,
+// and the other chooses again at its next step, before it has moved towards the first. Both
+// are 5 cells from the charger on the left; robot 1 is 7 from the one on the right.
+TEST(Parking, TwoRobotsThatChooseOneChargerInOneTickTakeTwo) {
+  // clang-format off
+  Harness h({"C.........C",
+             "...........",
+             "..........."},
+            {{2, 3}, {1, 4}}, one_task_then_charge());
+  // clang-format on
+  h.award(0, {2, 3}, {2, 3});
+  h.award(1, {1, 4}, {1, 4});
+  bool one_went_west = false;
+  const auto at = where_both_charge(
+      h, 60, [&] { one_went_west = one_went_west || h.map->cell(h.at(1)).col < 4; });
+  EXPECT_EQ(at[0], h.map->index({0, 0}));
+  EXPECT_EQ(at[1], h.map->index({0, 10}));
+  EXPECT_FALSE(one_went_west);
+  EXPECT_EQ(h.world->vertex_conflicts() + h.world->edge_conflicts(), 0u);
+}
+
+// On its way to a free charger it has booked, a robot stopped for a livelock window waits
+// on (the way is jammed, and going on to the next charger costs energy that waiting does
+// not); stopped a second time at the same cell, it goes to another charger. Here the cell is
+// a crashed robot's, in a one-wide corridor: the robot charges at the far charger, but not
+// before two windows (2 x 40 ticks). Before, it went on to the next charger at the first
+// livelock; at 30% of the free cells, robots went from charger to charger along the edge,
+// through the jam, until they ran flat.
+TEST(Parking, ARobotStoppedOnItsWayToItsChargerWaitsOneLivelockWindowThenGoesToAnother) {
+  Harness h({"C...........C"}, {{0, 4}, {0, 2}}, one_task_then_charge());
+  h.sys->send(h.robots[1], Crash{});
+  h.award(0, {0, 4}, {0, 4});  // then 200 J: to the charger on the left (4 cells; 8 to the right)
+  const std::uint64_t window = h.cfg.reservation.stuck_ticks;
+  std::uint64_t charging_at = 0;
+  for (std::uint64_t k = 0; k < 6 * window && charging_at == 0; ++k) {
+    h.run_ticks(1);
+    if (h.robot(0).mode() == Robot::Mode::charging) charging_at = h.tick;
+  }
+  ASSERT_GT(charging_at, 0u);
+  EXPECT_EQ(h.at(0), h.map->index({0, 12}));
+  EXPECT_GT(charging_at, 2 * window);
+  EXPECT_GE(h.world->livelocks(), 2u);
+  EXPECT_EQ(h.world->vertex_conflicts() + h.world->edge_conflicts(), 0u);
 }
 
 // A boxed-in robot passes a MakeWay on towards the nearest room, here through a robot that

@@ -3,7 +3,8 @@
 // itself, before sim.max_duration), and the validator sees no conflict. The first test ends
 // (in about 1,000 s) before the robots need to charge, and no battery may run flat; the
 // second goes on for about an hour, through the fleet's first rush to the chargers; the
-// third is overloaded, and ends only because flat batteries are swapped (sim.rescue_after).
+// third and fourth are overloaded: one ends because flat batteries are swapped
+// (sim.rescue_after), the other without that, because robots book their chargers.
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -50,12 +51,13 @@ TEST(HighDensity, TheDefaultWarehouseAtThirtyPercentEndsEveryTask) {
 // 10,000 tasks at 4 per second (about what the fleet delivers at this density): about 1,000
 // to 1,300 charging trips. Seeds 5 and 6 are the two of 1 to 10 that stalled before the crowd
 // limit on announcements (7 and 2 tasks open, 75 and 104 batteries flat). When this was
-// written, at seeds 1, 5 and 6: 0, 10 and 8 batteries run flat, every task ended by 3,546,
-// 4,048 and 4,108 s, 9,170, 9,082 and 9,024 on time; 19, 21 and 14 flat before robots going
-// to charge passed crowded chargers. With all the chargers on the top edge, and before a
-// robot short of energy outranked the others, seed 1 stalled at 23,372 s with 317 flat and 19
-// tasks open (docs/design/phase2.md, "Parking" and "Admission"). Robots still run flat: up
-// to 30 of 3,144 are allowed here.
+// written, at seeds 1, 5 and 6: 4, 7 and 4 batteries run flat, every task ended by 3,709,
+// 3,813 and 3,993 s, 9,259, 8,914 and 9,070 on time; 0, 10 and 8 flat before robots booked
+// their chargers, 19, 21 and 14 before they passed crowded chargers. With all the chargers on
+// the top edge, and before a robot short of energy outranked the others, seed 1 stalled at
+// 23,372 s with 317 flat and 19 tasks open (docs/design/phase2.md, "Parking" and "Admission").
+// Robots still run flat: up to 30 of 3,144 are allowed here (up to 22 a run over seeds 1 to
+// 40).
 TEST(HighDensity, TheDefaultWarehouseAtThirtyPercentEndsEveryTaskThroughCharging) {
   for (std::uint64_t seed : {1u, 5u, 6u}) {
     const Results r = thirty_percent(10000, seed);
@@ -74,13 +76,31 @@ TEST(HighDensity, TheDefaultWarehouseAtThirtyPercentEndsEveryTaskThroughCharging
 // 679 batteries flat, nearly all in one quadrant, and stalled with 69 tasks open; the bodies
 // walled off the drops and chargers there (docs/design/phase2.md, "Rescue"). With staff
 // swapping each flat battery 300 s later, when this was written: every task ended by
-// 5,622 s; 161 robots ran flat, and each was swapped once.
+// 5,498 s; 35 robots ran flat, and each was swapped once (161, ended by 5,622 s, before
+// robots booked their chargers).
 TEST(HighDensity, AnOverloadedWarehouseEndsEveryTaskWhenFlatBatteriesAreSwapped) {
   const Results r = thirty_percent(10000, 2, 12, 300);
   EXPECT_EQ(r.tasks_created, 10000u);
   EXPECT_EQ(r.tasks_pending, 0u);
   EXPECT_LT(static_cast<double>(r.ticks) * r.tick_seconds, 3 * 3600.0);
   EXPECT_GT(r.robots_rescued, 0u);  // the case is one where batteries do run flat
+  EXPECT_EQ(r.vertex_conflicts, 0u);
+  EXPECT_EQ(r.edge_conflicts, 0u);
+}
+
+// Five times the rate the fleet delivers, and no battery swapped: robots that ran flat are
+// bodies for good. Seed 2 stalled at 11,465 s with 10 tasks open and 104 batteries flat
+// before robots booked their chargers and waited for a booked one through a livelock window
+// (docs/design/phase2.md, "Booked chargers, and waiting for one"); when this was written it
+// ended every task by 5,791 s, with 19 flat. (Seed 1 at 12 per second still stalls, with 3
+// tasks open: docs/benchmarks.md, "30% of the free cells".)
+TEST(HighDensity, AnOverloadedWarehouseEndsEveryTaskWithoutSwapsOnceChargersAreBooked) {
+  const Results r = thirty_percent(10000, 2, 20);
+  EXPECT_EQ(r.tasks_created, 10000u);
+  EXPECT_EQ(r.tasks_pending, 0u);
+  EXPECT_LT(static_cast<double>(r.ticks) * r.tick_seconds, 3 * 3600.0);
+  EXPECT_EQ(r.robots_rescued, 0u);
+  EXPECT_LE(r.robots_depleted, 60u);
   EXPECT_EQ(r.vertex_conflicts, 0u);
   EXPECT_EQ(r.edge_conflicts, 0u);
 }

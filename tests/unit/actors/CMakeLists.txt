@@ -11,6 +11,7 @@ hac_add_gtest(fleet_unit_tests
     bid_test.cpp
     task_actor_test.cpp
     robot_test.cpp
+    world_test.cpp
     assignment_test.cpp
     wire_size_test.cpp
   LIBS hac::fleet hac::runtime_testing
