@@ -471,18 +471,16 @@ void Robot::start_leg(Context& ctx, CellIndex target, Mode moving, bool around_t
   // Besides this plan's cells to avoid, the cells that stopped us for good lately (a body
   // that never moved: out of battery, crashed, or parked beyond reach of any push).
   // If there is no way round both, the cells of this plan come first (a cycle we yielded
-  // to), then none.
+  // to), then none (World::plan_preferring).
   const std::uint64_t tick = now_tick(ctx);
   std::erase_if(stuck_cells_, [&](const auto& s) { return s.second <= tick; });
-  const std::size_t own = avoid_.size();
+  thread_local std::vector<CellIndex> remembered;
+  remembered.clear();
   for (const auto& [cell, until] : stuck_cells_)
-    if (cell != target && std::find(avoid_.begin(), avoid_.end(), cell) == avoid_.end()) avoid_.push_back(cell);
-  path_ = env_.world->plan(driver_->position(), target, class_->aerial, avoid_, around_traffic);
-  if (path_.empty() && avoid_.size() > own && own > 0) {
-    avoid_.resize(own);
-    path_ = env_.world->plan(driver_->position(), target, class_->aerial, avoid_, around_traffic);
-  }
-  if (path_.empty() && !avoid_.empty()) path_ = env_.world->plan(driver_->position(), target, class_->aerial, {});
+    if (cell != target && std::find(avoid_.begin(), avoid_.end(), cell) == avoid_.end())
+      remembered.push_back(cell);
+  path_ = env_.world->plan_preferring(driver_->position(), target, class_->aerial, avoid_,
+                                      remembered, around_traffic);
   avoid_.clear();
   path_pos_ = 0;
   if (path_.empty()) path_.push_back(driver_->position());  // unreachable: arrive at once, it fails there
@@ -647,6 +645,7 @@ void Robot::on(Context& ctx, const Step& s) {
     case Mode::charging: {
       driver_->charge(ctx, env_.world->tick_seconds() * 4);
       if (battery_fraction() >= 0.95) {
+        env_.world->robot_record(id_).charger = mapping::invalid_cell;  // charged: the booking ends
         if (charge_then_drop_ && current_) {  // charged with the load on board: deliver it
           charge_then_drop_ = false;
           start_leg(ctx, current_->info.drop, Mode::to_drop);

@@ -313,7 +313,7 @@ class Robot {
   static constexpr std::uint32_t max_reroutes = 3;
   bool backing_off_ = false;
   double backoff_after_aside_ = 0;   ///< s to back off once a deadlock step-aside is done
-  bool took_booked_charger_ = false;  ///< every free charger was booked when we chose ours
+  bool took_booked_charger_ = false;  ///< ours was booked by another robot when we chose it
   std::uint32_t backoff_epoch_ = 0;
   std::vector<CellIndex> avoid_;     ///< cells to plan around next (after a Yield)
   std::vector<RobotId> yielded_to_;  ///< the cycle we left: let them pass before going back

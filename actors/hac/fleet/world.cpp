@@ -355,6 +355,20 @@ planning::GridPath World::plan(CellIndex from, CellIndex to, bool aerial, std::s
   return p ? std::move(*p) : planning::GridPath{};
 }
 
+planning::GridPath World::plan_preferring(CellIndex from, CellIndex to, bool aerial,
+                                          std::span<const CellIndex> keep,
+                                          std::span<const CellIndex> prefer,
+                                          bool around_traffic) const {
+  thread_local std::vector<CellIndex> both;
+  both.assign(keep.begin(), keep.end());
+  both.insert(both.end(), prefer.begin(), prefer.end());
+  planning::GridPath path = plan(from, to, aerial, both, around_traffic);
+  if (path.empty() && !keep.empty() && !prefer.empty())
+    path = plan(from, to, aerial, keep, around_traffic);
+  if (path.empty() && !both.empty()) path = plan(from, to, aerial, {});
+  return path;
+}
+
 std::uint32_t World::zone_of(CellIndex c) const {
   const mapping::Cell rc = map_->cell(c);
   return static_cast<std::uint32_t>(rc.row) / zone_size_ * zone_cols_ + static_cast<std::uint32_t>(rc.col) / zone_size_;

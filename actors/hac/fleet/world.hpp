@@ -206,6 +206,13 @@ class World {
   /// Deterministic.
   planning::GridPath plan(CellIndex from, CellIndex to, bool aerial, std::span<const CellIndex> avoid = {},
                           bool around_traffic = false) const;
+  /// plan() around `keep` and `prefer`; if there is no such path, around `keep` alone (when
+  /// both are non-empty); failing that, around nothing and without traffic costs. A robot
+  /// keeps off the cycle it yielded to (`keep`) before the cells of its livelock memory.
+  planning::GridPath plan_preferring(CellIndex from, CellIndex to, bool aerial,
+                                     std::span<const CellIndex> keep,
+                                     std::span<const CellIndex> prefer,
+                                     bool around_traffic = false) const;
 
   // ---- directory of the reservation points and zone servers (set at setup) ----
   void set_cell_ref(CellIndex c, bool aerial, ActorRef ref) { (aerial ? air_cells_ : cells_)[c] = ref; }
