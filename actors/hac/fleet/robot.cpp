@@ -526,12 +526,10 @@ void Robot::on(Context& ctx, const Step& s) {
   if (backing_off_) return;  // BackoffOver restarts the leg
   // Another robot chose our charger in the same tick, and it has the booking: choose again
   // (not if every free charger was booked when we chose: we would only go round them).
-  if (mode_ == Mode::to_charger && !took_booked_charger_) {
-    const RobotId taker = env_.world->charger_taker(leg_target_, class_->aerial);
-    if (taker != no_robot && taker != id_) {
-      go_charge(ctx, leg_target_);
-      return;
-    }
+  if (mode_ == Mode::to_charger && !took_booked_charger_ &&
+      env_.world->booked_by_other(leg_target_, class_->aerial, id_)) {
+    go_charge(ctx, leg_target_);
+    return;
   }
   // On the way to a pickup, every 8 ticks: can we still afford the job? If not (waits and
   // detours cost energy the bid did not foresee), give it back and go charging.
@@ -787,8 +785,7 @@ void Robot::go_charge(Context& ctx, CellIndex except) {
     mode_ = Mode::idle;
     return;
   }
-  const RobotId taker = env_.world->charger_taker(charger, class_->aerial);
-  took_booked_charger_ = taker != no_robot && taker != id_;
+  took_booked_charger_ = env_.world->booked_by_other(charger, class_->aerial, id_);
   if (mode_ != Mode::to_charger) ++env_.world->robot_record(id_).charging_trips;  // a re-choice is the same trip
   env_.world->record({now_s(ctx), static_cast<std::uint8_t>(EventKind::charge), id_, charger, battery_fraction(),
                       ctx.self_logical()});

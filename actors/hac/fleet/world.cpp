@@ -302,8 +302,7 @@ CellIndex World::free_charger(CellIndex cell, bool aerial, CellIndex except, std
   // at it, and went on from one taken charger to the next through the crowd along the edge.
   for (const bool honour_bookings : {true, false}) {
     const auto free_and_reachable = [&](CellIndex c) {
-      const RobotId taker = charger_taker(c, aerial);
-      return !occupied(c, aerial) && (!honour_bookings || taker == no_robot || taker == self) &&
+      return !occupied(c, aerial) && !(honour_bookings && booked_by_other(c, aerial, self)) &&
              distance(cell, c, aerial) != planning::unreachable_distance;
     };
     // Past a crowd (a jam along an edge): robots on their way to charge in one ran flat there.
@@ -464,12 +463,13 @@ void World::rebuild_charger_bookings() {
   // A booking stays with its robot while it keeps it; a free charger goes to the lowest id
   // that books it (two robots may choose one charger in the same tick).
   for (CellIndex c : chargers_)
-    for (int layer = 0; layer < 2; ++layer) {
-      RobotId& t = charger_taker_[layer][c];
-      if (t != no_robot && (books(t) != c || aerial(t) != (layer == 1))) t = no_robot;
+    for (auto& takers : charger_taker_) {
+      RobotId& t = takers[c];
+      if (t != no_robot && books(t) != c) t = no_robot;
     }
   for (RobotId r = 0; r < robot_records_.size(); ++r) {
     const CellIndex c = books(r);
+    // (A record from another process of a split run is not trusted to name a cell.)
     if (c == mapping::invalid_cell || c >= map_->size()) continue;
     RobotId& t = charger_taker_[aerial(r) ? 1 : 0][c];
     if (t == no_robot) t = r;

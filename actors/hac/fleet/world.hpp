@@ -202,6 +202,11 @@ class World {
     const auto& t = charger_taker_[aerial ? 1 : 0];
     return c < t.size() ? t[c] : no_robot;
   }
+  /// Charger `c` is booked (charger_taker) by a robot other than `self`.
+  bool booked_by_other(CellIndex c, bool aerial, RobotId self) const {
+    const RobotId t = charger_taker(c, aerial);
+    return t != no_robot && t != self;
+  }
   /// A shortest path (ground or aerial) around the cells in `avoid`; empty if none.
   /// Deterministic.
   planning::GridPath plan(CellIndex from, CellIndex to, bool aerial, std::span<const CellIndex> avoid = {},

@@ -364,6 +364,15 @@ std::array<CellIndex, 2> where_both_charge(Harness& h, int limit,
   return at;
 }
 
+/// A 3 x 11 room with a charger in each top corner: the booking scenarios below.
+std::vector<std::string> two_chargers_room() {
+  // clang-format off
+  return {"C.........C",
+          "...........",
+          "..........."};
+  // clang-format on
+}
+
 // A robot going to charge books its charger (RobotRecord::charger, World::charger_taker), and
 // another passes a charger that is booked, though nobody stands on it yet. Robot 0 sets out
 // for the charger on the left (6 cells; the right one is 8); robot 1, a few ticks later, is 3
@@ -372,12 +381,7 @@ std::array<CellIndex, 2> where_both_charge(Harness& h, int limit,
 // the free cells, robots that chose one charger together queued at it, and went on from one
 // taken charger to the next along the edge until they ran flat (docs/design/phase2.md).
 TEST(Parking, ARobotGoingToChargePassesAChargerAnotherHasBooked) {
-  // clang-format off
-  Harness h({"C.........C",
-             "...........",
-             "..........."},
-            {{2, 4}, {1, 2}}, one_task_then_charge());
-  // clang-format on
+  Harness h(two_chargers_room(), {{2, 4}, {1, 2}}, one_task_then_charge());
   h.award(0, {2, 4}, {2, 4});
   ASSERT_TRUE(h.run_until_delivered(1, 10));
   h.run_ticks(2);
@@ -399,12 +403,7 @@ TEST(Parking, ARobotGoingToChargePassesAChargerAnotherHasBooked) {
 // and the other chooses again at its next step, before it has moved towards the first. Both
 // are 5 cells from the charger on the left; robot 1 is 7 from the one on the right.
 TEST(Parking, TwoRobotsThatChooseOneChargerInOneTickTakeTwo) {
-  // clang-format off
-  Harness h({"C.........C",
-             "...........",
-             "..........."},
-            {{2, 3}, {1, 4}}, one_task_then_charge());
-  // clang-format on
+  Harness h(two_chargers_room(), {{2, 3}, {1, 4}}, one_task_then_charge());
   h.award(0, {2, 3}, {2, 3});
   h.award(1, {1, 4}, {1, 4});
   bool one_went_west = false;
