@@ -26,7 +26,12 @@ void Cell::on(Context& ctx, const Reserve& r) {
   for (const Request& q : queue_)
     if (q.robot == r.robot && q.ticket > r.ticket) return;
   if (r.robot == holder_) {
-    // Already the holder (a duplicate, or a re-request after a re-plan): confirm.
+    // Already the holder (a duplicate, or a re-request after a re-plan): confirm. A body
+    // that asks is no body: alive after all, or a new incarnation after a swap.
+    if (holder_failed_) {
+      holder_failed_ = false;
+      tell_waiters(ctx);
+    }
     holder_ticket_ = r.ticket;
     holder_priority_ = r.priority;
     tell(ctx, ctx.sender(), r.robot, Granted{index_, r.robot, stamp(), r.ticket});
@@ -43,7 +48,8 @@ void Cell::on(Context& ctx, const Reserve& r) {
   const auto pos = static_cast<std::uint32_t>(
       std::find_if(queue_.begin(), queue_.end(), [&](const Request& q) { return q.robot == r.robot; }) -
       queue_.begin());
-  tell(ctx, ctx.sender(), r.robot, Waiting{index_, r.robot, holder_, holder_priority_, pos, stamp(), r.ticket});
+  tell(ctx, ctx.sender(), r.robot,
+       Waiting{index_, r.robot, holder_, holder_priority_, pos, stamp(), r.ticket, holder_failed_});
 }
 
 void Cell::on(Context& ctx, const Release& r) {
@@ -70,7 +76,17 @@ void Cell::on(Context& ctx, const Purge& p) {
   // for silence (a robot enters no cell without recent HeartbeatAcks, so a cut-off one stands
   // still by then), for a grant of that incarnation or older; or lost with its process (a
   // split run). A delay verdict leaves grants alone: that robot still moves.
-  if (p.robot != holder_ || p.body == index_) return;
+  if (p.robot != holder_) return;
+  if (p.body == index_) {
+    // Its body stands here. Declared failed for silence, it has stopped (HeartbeatAck): tell
+    // the waiters it is a body, so that they plan round it rather than wait. The grant
+    // stays (the verdict may be false).
+    if (p.grants && (holder_ticket_ >> 24) <= p.incarnation && !holder_failed_) {
+      holder_failed_ = true;
+      tell_waiters(ctx);
+    }
+    return;
+  }
   const bool stopped = p.grants && (holder_ticket_ >> 24) <= p.incarnation;
   if (!stopped && !(world_ != nullptr && world_->robot_lost(p.robot))) return;
   hand_over(ctx);
@@ -78,6 +94,7 @@ void Cell::on(Context& ctx, const Purge& p) {
 
 void Cell::hand_over(Context& ctx) {
   holder_ = no_robot;
+  holder_failed_ = false;
   holder_ref_ = ActorRef{};
   grant_next(ctx);
   if (holder_ != no_robot) tell_waiters(ctx);
@@ -97,7 +114,9 @@ void Cell::grant_next(Context& ctx) {
 void Cell::tell_waiters(Context& ctx) {
   // The holder changed: every waiter's wait-for edge now points at the new holder.
   for (std::uint32_t i = 0; i < queue_.size(); ++i)
-    tell(ctx, queue_[i].ref, queue_[i].robot, Waiting{index_, queue_[i].robot, holder_, holder_priority_, i, stamp(), queue_[i].ticket});
+    tell(ctx, queue_[i].ref, queue_[i].robot,
+         Waiting{index_, queue_[i].robot, holder_, holder_priority_, i, stamp(), queue_[i].ticket,
+                 holder_failed_});
 }
 
 }  // namespace hac::fleet

@@ -33,6 +33,7 @@ class Cell {
 
   CellIndex index() const { return index_; }
   RobotId holder() const { return holder_; }
+  bool holder_failed() const { return holder_failed_; }
   std::size_t queued() const { return queue_.size(); }
   std::uint64_t lamport() const { return lamport_; }
 
@@ -58,6 +59,11 @@ class Cell {
   ActorRef holder_ref_;
   std::uint32_t holder_ticket_ = 0;
   float holder_priority_ = 0;
+  /// The holder was declared failed for silence while standing here (Purge with this cell as
+  /// its body): waiters are told it is a body (Waiting::holder_failed). Cleared when the
+  /// holder asks for the cell again (alive after all, or back with a swapped battery) or
+  /// lets it go.
+  bool holder_failed_ = false;
   std::vector<Request> queue_;  ///< sorted; usually 0-3 entries
   std::uint64_t lamport_ = 0;
   World* world_ = nullptr;

@@ -172,6 +172,9 @@ struct Waiting {
   std::uint32_t position = 0;    ///< place in the queue, 0 = next
   std::uint64_t lamport = 0;
   std::uint32_t ticket = 0;
+  /// The holder stands in the cell and its monitor has declared it failed for silence (a
+  /// Purge naming the cell as its body): a body, until it asks for the cell again or leaves.
+  bool holder_failed = false;
 };
 
 // ---- Phase 2: distributed deadlock detection (Chandy, Misra, Haas 1983) ---------------

@@ -469,7 +469,8 @@ void Robot::start_leg(Context& ctx, CellIndex target, Mode moving, bool around_t
     rec.charger = mapping::invalid_cell;
   }
   // Besides this plan's cells to avoid, the cells that stopped us for good lately (a body
-  // that never moved: out of battery, crashed, or parked beyond reach of any push).
+  // that never moved: out of battery, crashed, or parked beyond reach of any push), and the
+  // cells their cell actors told us a body holds (body_cells_).
   // If there is no way round both, the cells of this plan come first (a cycle we yielded
   // to), then none (World::plan_preferring).
   const std::uint64_t tick = now_tick(ctx);
@@ -478,6 +479,11 @@ void Robot::start_leg(Context& ctx, CellIndex target, Mode moving, bool around_t
   remembered.clear();
   for (const auto& [cell, until] : stuck_cells_)
     if (cell != target && std::find(avoid_.begin(), avoid_.end(), cell) == avoid_.end())
+      remembered.push_back(cell);
+  for (const CellIndex cell : body_cells_)
+    if (cell != target &&
+        std::find(remembered.begin(), remembered.end(), cell) == remembered.end() &&
+        std::find(avoid_.begin(), avoid_.end(), cell) == avoid_.end())
       remembered.push_back(cell);
   path_ = env_.world->plan_preferring(driver_->position(), target, class_->aerial, avoid_,
                                       remembered, around_traffic);
@@ -922,6 +928,7 @@ void Robot::on(Context& ctx, const Granted& g) {
     send_release(ctx, g.cell, g.ticket);
     return;
   }
+  learn_body(g.cell, false);
   it->granted = true;
   it->replied = true;
   it->holder = id_;
@@ -935,12 +942,47 @@ void Robot::on(Context& ctx, const Granted& g) {
 
 void Robot::on(Context& ctx, const Waiting& w) {
   receive_stamp(w.lamport);
+  const bool news = learn_body(w.cell, w.holder_failed && w.holder != id_);
   auto it = std::find_if(claims_.begin(), claims_.end(),
                          [&](const Claim& k) { return k.cell == w.cell && k.ticket == w.ticket; });
   if (it == claims_.end() || it->granted) return;
   it->holder = w.holder;
   it->replied = true;
+  // A body on our pickup or drop: nobody can do this job while it is there (as on a yes to
+  // a BodyQuery, which this answers sooner, and without the robot being in sight).
+  if (w.holder_failed && w.holder != id_ && w.cell == leg_target_ && current_ &&
+      (mode_ == Mode::to_pickup || mode_ == Mode::to_drop)) {
+    give_up_blocked_job(ctx);
+    return;
+  }
+  if (w.holder_failed && w.holder != id_ && w.cell == leg_target_ && mode_ == Mode::to_charger) {
+    go_charge(ctx, leg_target_);  // a body on our charger: another one
+    return;
+  }
+  // A body on the way ahead: plan round it now (and round every body we know of), rather
+  // than wait for a livelock window to find it, and forget it again ten windows later.
+  if (news && w.cell != leg_target_ && !backing_off_ &&
+      (going(mode_) || mode_ == Mode::making_way)) {
+    start_leg(ctx, leg_target_, mode_);
+    return;
+  }
   if (is_next(it->cell) && w.holder != no_robot && w.holder != id_) block_on(ctx, w.holder);
+}
+
+bool Robot::learn_body(CellIndex cell, bool body) {
+  const auto it = std::find(body_cells_.begin(), body_cells_.end(), cell);
+  if (!body) {
+    if (it != body_cells_.end()) body_cells_.erase(it);
+    return false;
+  }
+  if (it != body_cells_.end()) return false;
+  if (body_cells_.size() >= max_body_cells) body_cells_.erase(body_cells_.begin());
+  body_cells_.push_back(cell);
+  return true;
+}
+
+bool Robot::knows_body(CellIndex c) const {
+  return std::find(body_cells_.begin(), body_cells_.end(), c) != body_cells_.end();
 }
 
 void Robot::block_on(Context& ctx, RobotId holder) {

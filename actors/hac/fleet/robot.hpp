@@ -121,6 +121,8 @@ class Robot {
   /// A cell whose robot took relay_patience pushes without moving or answering (a body):
   /// pushes go round it until `tick` (0 if none).
   std::uint64_t remembers_silent(CellIndex c) const;
+  /// A cell a cell actor told us a body holds (Waiting::holder_failed): plans go round it.
+  bool knows_body(CellIndex c) const;
 
  private:
   /// A cell of the path ahead: requested, and perhaps granted.
@@ -234,6 +236,14 @@ class Robot {
   void remember_stuck(CellIndex cell, std::uint64_t tick);
   /// Cells whose robot neither moved nor answered relay_patience pushes: pushes go round them.
   CellMemory silent_cells_;
+  /// Cells whose holder its monitor declared failed (Waiting::holder_failed): bodies. Plans
+  /// go round them like round stuck cells, but they are not forgotten with time: only when
+  /// the cell says otherwise (a Waiting without the flag, or a Granted). At most
+  /// max_body_cells, the oldest forgotten first.
+  std::vector<CellIndex> body_cells_;
+  static constexpr std::size_t max_body_cells = 64;
+  /// Learns from a cell's reply whether a body holds it; true if that is news.
+  bool learn_body(CellIndex cell, bool body);
   static constexpr std::size_t max_stuck_cells = 8;
   static constexpr std::uint64_t stuck_memory = 10;  ///< in livelock windows (stuck_ticks)
   /// The nearest plain floor cell nobody stands in, searched through occupied cells too (the

@@ -606,24 +606,85 @@ TEST(MakeWay, ARobotInAQueuePassesAPushFromBehindOnToTheOneAhead) {
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }
 
-// A drop held by a body: robot 1 crashed on it. Robot 0, loaded, waits in front of it. At
-// each livelock window it sees the same robot there; after three (3 K ticks) it asks robot
-// 1's monitor, which has declared it failed (its heartbeats stopped), and gives the job up as
+/// Runs until robot 0 gives its job back (at most 6 livelock windows), and checks that it
+/// gave it up as blocked: nothing delivered, nothing queued, the load set down, no conflict.
+void run_until_given_up_as_blocked(Harness& h) {
+  for (std::uint64_t i = 0; i < 6 * h.cfg.reservation.stuck_ticks && h.given_back.empty(); ++i) h.run_ticks(1);
+  ASSERT_EQ(h.given_back.size(), 1u);
+  EXPECT_TRUE(h.given_back[0].blocked);
+  EXPECT_TRUE(h.delivered.empty());
+  EXPECT_EQ(h.robot(0).queued(), 0u);
+  EXPECT_EQ(h.world->robot_record(0).carrying, no_task);
+  EXPECT_EQ(h.world->vertex_conflicts() + h.world->edge_conflicts(), 0u);
+}
+
+// A drop held by a body: robot 1 crashed on it. Robot 0, loaded, waits in front of it.
+// Once robot 1's monitor has declared it failed (its heartbeats stopped), the drop's cell
+// tells robot 0 a body holds it (Waiting::holder_failed), and robot 0 gives the job up as
 // blocked (its task expires: TaskActor.GivenBackAsBlockedItExpires), sets the load down and
-// is free for the next job. Before, it waited there until the horizon.
+// is free for the next job, before its first livelock window. Before, it waited there
+// until the horizon; then, until three windows had passed (the rule of the next test).
 TEST(Livelock, ADropHeldByABodyIsGivenUpAsBlocked) {
   Harness h({"......D"}, {{0, 0}, {0, 6}}, Harness::unit_class(), 1, 1,
             [](FleetConfig& c) { c.faults.heartbeats = true; });
   h.sys->send(h.robots[1], Crash{});
   h.award(0, {0, 1}, {0, 6});
+  run_until_given_up_as_blocked(h);
+  EXPECT_LT(h.tick, h.cfg.reservation.stuck_ticks);
+  EXPECT_EQ(h.world->livelocks(), 0u);
+}
+
+// The same drop, with a second body in front of it (robot 2), so robot 0 never asks the
+// drop's cell. At each livelock window it sees the same robot on its drop, 1 cell beyond
+// the body it waits for; after three (3 K ticks) it asks robot 1's monitor, which has
+// declared it failed, and gives the job up as blocked (BodyQuery, BodyReply).
+TEST(Livelock, ADropHeldByABodyOutOfReachIsGivenUpAfterThreeWindows) {
+  Harness h({"......D"}, {{0, 0}, {0, 6}, {0, 5}}, Harness::unit_class(), 1, 1,
+            [](FleetConfig& c) { c.faults.heartbeats = true; });
+  h.sys->send(h.robots[1], Crash{});
+  h.sys->send(h.robots[2], Crash{});
+  h.award(0, {0, 1}, {0, 6});
+  run_until_given_up_as_blocked(h);
+  EXPECT_GE(h.tick, 4 * h.cfg.reservation.stuck_ticks);  // the first sighting is at the first livelock, K ticks in
+  EXPECT_TRUE(h.robot(0).knows_body(h.map->index({0, 5})));
+}
+
+// A body in the short way: robot 1 crashed in the top row, between robot 0 and its drop.
+// The way round is 6 cells longer, more than the 4 a reroute adds for a robot it senses, so
+// a reroute keeps robot 0 waiting in front of it. Once robot 1's monitor declares it failed
+// (its heartbeats stopped), its cell tells robot 0 it is a body (Waiting::holder_failed):
+// robot 0 plans round it at once, well inside its livelock window (before, it waited K
+// ticks, and forgot the cell ten windows later). It keeps knowing it: far more than ten
+// windows later, its next trip that way plans round the body from the start.
+TEST(Livelock, ABodyTheMonitorDeclaredFailedIsPlannedRoundAtOnceAndNotForgotten) {
+  // clang-format off
+  Harness h({"........D",
+             ".@@@@@@@.",
+             ".@@@@@@@.",
+             "........."},
+            {{0, 0}, {0, 4}}, Harness::unit_class(), 1, 1, [](FleetConfig& c) { c.faults.heartbeats = true; });
+  // clang-format on
+  h.sys->send(h.robots[1], Crash{});
+  const CellIndex body = h.map->index({0, 4});
   const std::uint64_t k = h.cfg.reservation.stuck_ticks;
-  for (std::uint64_t i = 0; i < 6 * k && h.given_back.empty(); ++i) h.run_ticks(1);
-  ASSERT_EQ(h.given_back.size(), 1u);
-  EXPECT_TRUE(h.given_back[0].blocked);
-  EXPECT_GE(h.tick, 4 * k);  // the first sighting is at the first livelock, K ticks in
-  EXPECT_TRUE(h.delivered.empty());
-  EXPECT_EQ(h.robot(0).queued(), 0u);
-  EXPECT_EQ(h.world->robot_record(0).carrying, no_task);
+  h.award(0, {0, 0}, {0, 8});
+  ASSERT_TRUE(h.run_until_delivered(1, k));
+  EXPECT_EQ(h.world->livelocks(), 0u);
+  EXPECT_TRUE(h.robot(0).knows_body(body));
+  EXPECT_EQ(h.robot(0).remembers_stuck(body), 0u);  // no livelock told it
+  h.run_ticks(12 * k);
+  EXPECT_TRUE(h.robot(0).knows_body(body));
+  // Back to the left end and again to the drop: round the body both ways, never waiting.
+  h.award(0, {0, 0}, {0, 8});
+  bool next_to_body = false;
+  for (std::uint64_t i = 0; i < 3 * k && h.delivered.size() < 2; ++i) {
+    h.run_ticks(1);
+    const mapping::Cell at = h.map->cell(h.at(0));
+    next_to_body = next_to_body || (at.row == 0 && (at.col == 3 || at.col == 5));
+  }
+  ASSERT_EQ(h.delivered.size(), 2u);
+  EXPECT_FALSE(next_to_body);
+  EXPECT_EQ(h.world->livelocks(), 0u);
   EXPECT_EQ(h.world->vertex_conflicts() + h.world->edge_conflicts(), 0u);
 }
 

@@ -261,9 +261,55 @@ TEST(CellActor, APurgeFreesTheGrantOnlyAfterASilenceVerdictAndOnlyOfThatIncarnat
   b.fx.expect<Waiting>().to(b.robots[2]);  // its wait-for edge now points at robot 1
   EXPECT_EQ(b.state().holder(), 1u);
   purge(Purge{1, here, true, 0});  // robot 1 stands here: its body keeps the cell
+  b.fx.expect<Waiting>().to(b.robots[2]).with([](const Waiting& w) {
+    return w.holder == 1 && w.holder_failed;
+  });
   EXPECT_TRUE(b.fx.no_mail_left());
   EXPECT_EQ(b.state().holder(), 1u);
   EXPECT_EQ(b.state().queued(), 1u);
+}
+
+/// A holder declared failed for silence while it stands in the cell is a body: every waiter
+/// is told so at once, and so is every later one (Waiting::holder_failed). A delay verdict
+/// does not make a body (that robot still moves), nor does a verdict on an older
+/// incarnation than the grant's. The holder asking again (alive after all, or back with a
+/// swapped battery) ends it, and the waiters are told.
+TEST(CellActor, AHolderDeclaredFailedInItsCellIsABodyUntilItAsksAgain) {
+  Bench b(3, 0);  // robot 0 stands here from the start (ticket 0, incarnation 0)
+  auto purge = [&](Purge p) {
+    b.fx.sys.send(b.cell, p);
+    b.fx.expect<Purge>().to(b.cell);
+  };
+  b.reserve(1, 1, 1);
+  b.fx.expect<Waiting>().to(b.robots[1]).with([](const Waiting& w) {
+    return w.holder == 0 && !w.holder_failed;
+  });
+  purge(Purge{0, here, /*grants=*/false, 0});  // a delay verdict
+  EXPECT_TRUE(b.fx.no_mail_left());
+  EXPECT_FALSE(b.state().holder_failed());
+  purge(Purge{0, here, true, 0});  // silence, and its body stands here
+  b.fx.expect<Waiting>().to(b.robots[1]).with([](const Waiting& w) {
+    return w.holder == 0 && w.holder_failed;
+  });
+  EXPECT_TRUE(b.fx.no_mail_left());
+  EXPECT_TRUE(b.state().holder_failed());
+  EXPECT_EQ(b.state().holder(), 0u);  // the grant stays: the verdict may be false
+  purge(Purge{0, here, true, 0});     // the same verdict again changes nothing
+  EXPECT_TRUE(b.fx.no_mail_left());
+  b.reserve(2, 2, 1);
+  b.fx.expect<Waiting>().to(b.robots[2]).with([](const Waiting& w) { return w.holder_failed; });
+  b.reserve(0, 3, (1u << 24) + 1);  // the body asks again, as its next incarnation
+  b.fx.expect<Waiting>().to(b.robots[1]).with([](const Waiting& w) {
+    return w.holder == 0 && !w.holder_failed;
+  });
+  b.fx.expect<Waiting>().to(b.robots[2]).with([](const Waiting& w) {
+    return w.holder == 0 && !w.holder_failed;
+  });
+  b.fx.expect<Granted>().to(b.robots[0]);
+  EXPECT_FALSE(b.state().holder_failed());
+  purge(Purge{0, here, true, 0});  // a verdict on the old incarnation: not a body now
+  EXPECT_TRUE(b.fx.no_mail_left());
+  EXPECT_FALSE(b.state().holder_failed());
 }
 
 TEST(CellActor, HolderReRequestIsConfirmedAndMovesTheTicket) {
