@@ -236,6 +236,8 @@ class Robot {
   void remember_stuck(CellIndex cell, std::uint64_t tick);
   /// Cells whose robot neither moved nor answered relay_patience pushes: pushes go round them.
   CellMemory silent_cells_;
+  static constexpr std::size_t max_stuck_cells = 8;
+  static constexpr std::uint64_t stuck_memory = 10;  ///< in livelock windows (stuck_ticks)
   /// Cells whose holder its monitor declared failed (Waiting::holder_failed): bodies. Plans
   /// go round them like round stuck cells, but they are not forgotten with time: only when
   /// the cell says otherwise (a Waiting without the flag, or a Granted). At most
@@ -244,8 +246,6 @@ class Robot {
   static constexpr std::size_t max_body_cells = 64;
   /// Learns from a cell's reply whether a body holds it; true if that is news.
   bool learn_body(CellIndex cell, bool body);
-  static constexpr std::size_t max_stuck_cells = 8;
-  static constexpr std::uint64_t stuck_memory = 10;  ///< in livelock windows (stuck_ticks)
   /// The nearest plain floor cell nobody stands in, searched through occupied cells too (the
   /// way there is reserved like any other) but not through `wall`; invalid_cell if none is
   /// close.
