@@ -77,17 +77,17 @@ void Cell::on(Context& ctx, const Purge& p) {
   // still by then), for a grant of that incarnation or older; or lost with its process (a
   // split run). A delay verdict leaves grants alone: that robot still moves.
   if (p.robot != holder_) return;
+  const bool stopped = p.grants && (holder_ticket_ >> 24) <= p.incarnation;
   if (p.body == index_) {
     // Its body stands here. Declared failed for silence, it has stopped (HeartbeatAck): tell
     // the waiters it is a body, so that they plan round it rather than wait. The grant
     // stays (the verdict may be false).
-    if (p.grants && (holder_ticket_ >> 24) <= p.incarnation && !holder_failed_) {
+    if (stopped && !holder_failed_) {
       holder_failed_ = true;
       tell_waiters(ctx);
     }
     return;
   }
-  const bool stopped = p.grants && (holder_ticket_ >> 24) <= p.incarnation;
   if (!stopped && !(world_ != nullptr && world_->robot_lost(p.robot))) return;
   hand_over(ctx);
 }

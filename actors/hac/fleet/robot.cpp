@@ -477,14 +477,12 @@ void Robot::start_leg(Context& ctx, CellIndex target, Mode moving, bool around_t
   std::erase_if(stuck_cells_, [&](const auto& s) { return s.second <= tick; });
   thread_local std::vector<CellIndex> remembered;
   remembered.clear();
-  for (const auto& [cell, until] : stuck_cells_)
+  const auto also_round = [&](CellIndex cell) {  // a cell in both memories may come twice
     if (cell != target && std::find(avoid_.begin(), avoid_.end(), cell) == avoid_.end())
       remembered.push_back(cell);
-  for (const CellIndex cell : body_cells_)
-    if (cell != target &&
-        std::find(remembered.begin(), remembered.end(), cell) == remembered.end() &&
-        std::find(avoid_.begin(), avoid_.end(), cell) == avoid_.end())
-      remembered.push_back(cell);
+  };
+  for (const auto& [cell, until] : stuck_cells_) also_round(cell);
+  for (const CellIndex cell : body_cells_) also_round(cell);
   path_ = env_.world->plan_preferring(driver_->position(), target, class_->aerial, avoid_,
                                       remembered, around_traffic);
   avoid_.clear();
@@ -942,22 +940,24 @@ void Robot::on(Context& ctx, const Granted& g) {
 
 void Robot::on(Context& ctx, const Waiting& w) {
   receive_stamp(w.lamport);
-  const bool news = learn_body(w.cell, w.holder_failed && w.holder != id_);
+  const bool body = w.holder_failed && w.holder != id_;
+  const bool news = learn_body(w.cell, body);
   auto it = std::find_if(claims_.begin(), claims_.end(),
                          [&](const Claim& k) { return k.cell == w.cell && k.ticket == w.ticket; });
   if (it == claims_.end() || it->granted) return;
   it->holder = w.holder;
   it->replied = true;
-  // A body on our pickup or drop: nobody can do this job while it is there (as on a yes to
-  // a BodyQuery, which this answers sooner, and without the robot being in sight).
-  if (w.holder_failed && w.holder != id_ && w.cell == leg_target_ && current_ &&
-      (mode_ == Mode::to_pickup || mode_ == Mode::to_drop)) {
-    give_up_blocked_job(ctx);
-    return;
-  }
-  if (w.holder_failed && w.holder != id_ && w.cell == leg_target_ && mode_ == Mode::to_charger) {
-    go_charge(ctx, leg_target_);  // a body on our charger: another one
-    return;
+  if (body && w.cell == leg_target_) {
+    // A body on our pickup or drop: nobody can do this job while it is there (as on a yes
+    // to a BodyQuery, which this answers sooner, and without the robot being in sight).
+    if (current_ && (mode_ == Mode::to_pickup || mode_ == Mode::to_drop)) {
+      give_up_blocked_job(ctx);
+      return;
+    }
+    if (mode_ == Mode::to_charger) {
+      go_charge(ctx, leg_target_);  // a body on our charger: another one
+      return;
+    }
   }
   // A body on the way ahead: plan round it now (and round every body we know of), rather
   // than wait for a livelock window to find it, and forget it again ten windows later.
