@@ -1074,14 +1074,20 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
   // cell that blocks us after a backoff. Again every K ticks while it lasts (what blocks us
   // may be a body that will never move: a robot out of battery, or crashed).
   // Moving without coming closer counts too, over a longer window: pushed back and forth.
-  // Not while the robot we wait for answers our pushes by clearing the way (it answers the
-  // next push, sent every 2 make_way_delay ticks): we move as it moves, and turning back
-  // then wastes the way we came (a robot sent the long way round a ring turned back at the
-  // far end each time, while the idle robots it pushed there were still moving).
-  const bool way_clearing = blocked_ && clearing_heard_tick_ != 0 &&
-                            tick <= clearing_heard_tick_ + 2 * std::uint64_t{p.make_way_delay} + 1;
-  const bool no_closer = going(mode_) && leg_target_ == goal_ && !way_clearing &&
-                         tick - goal_since_ >= 2 * std::uint64_t{p.stuck_ticks};
+  // Near the goal, while the robot we wait for answers our pushes by clearing the way, that
+  // window is twice as long: we move as it moves, and turning back then wastes the way we
+  // came (a robot sent the long way round a ring turned back before its drop each time,
+  // while the idle robots it pushed there were still moving). Clearing: an answer to one of
+  // our last two pushes (they go every 2 make_way_delay ticks, and a new wait pushes first
+  // after make_way_delay). Near: no farther than a push reaches (max_make_way_hops robots).
+  // Not for ever: robots that step aside and back again answer `clearing` too.
+  const bool way_clearing =
+      blocked_ && clearing_heard_tick_ != 0 &&
+      tick <= clearing_heard_tick_ + 4 * std::uint64_t{p.make_way_delay} + 1 &&
+      path_.size() - 1 - path_pos_ <= max_make_way_hops;
+  const bool no_closer =
+      going(mode_) && leg_target_ == goal_ &&
+      tick - goal_since_ >= (way_clearing ? 4 : 2) * std::uint64_t{p.stuck_ticks};
   if (tick - last_progress_ >= p.stuck_ticks || no_closer) {
     goal_since_ = tick;
     env_.world->count_livelock();

@@ -527,13 +527,14 @@ FleetConfig completion_case(std::uint64_t seed, int index) {
 /// (a 7 x 8 warehouse, two 2 x 6 shelf blocks in a one-wide ring with a one-wide aisle
 /// between them, 9 robots, 19 tasks, whole-path reservation) and case 1,221 of seed 1001 (a
 /// 4 x 22 warehouse, three 2 x 6 blocks side by side with one-wide aisles, 12 robots). The
-/// rule: the goal clock (no step closer for 2 K ticks is a livelock) waits while the robot
-/// we wait for answers our pushes by clearing the way (MakeWayHeard::clearing). A loaded
+/// rule: near the goal, the goal clock (no step closer for 2 K ticks is a livelock) runs
+/// twice as long while the robot we wait for answers our pushes by clearing the way
+/// (MakeWayHeard::clearing). A loaded
 /// robot sent the long way round the ring by a livelock was farther from its goal at every
 /// step of the detour than its best so far, so at the far end, where idle robots stood
 /// before its drop, the goal clock ran out while they were still stepping aside for it, and
 /// it turned back, every 160 and every 80 to 90 ticks until the horizon (2 and 1 tasks
-/// pending). With the rule every task ends, within 6 minutes (239 and 359 s).
+/// pending). With the rule every task ends, within 6 minutes (190 and 316 s).
 TEST(ReservationCompletion, TheLongWayRoundCasesEnd) {
   for (const auto& [seed, index] : {std::pair{832ull, 1879}, std::pair{1001ull, 1221}}) {
     SCOPED_TRACE("seed " + std::to_string(seed) + ", case " + std::to_string(index));
