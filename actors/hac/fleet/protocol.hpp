@@ -247,9 +247,6 @@ struct MakeWay {
 struct MakeWayHeard {
   static constexpr std::string_view hac_type_name = "fleet.MakeWayHeard";
   RobotId from = no_robot;
-  /// Clearing the way for the push: stepping aside or passing it on. False: on its own way,
-  /// leaving by itself (it does not give way).
-  bool clearing = true;
 };
 
 /// Resolver -> edge server of its zone: a long cycle; reallocate the victim's task.

@@ -1074,21 +1074,7 @@ void Robot::while_blocked(Context& ctx, std::uint64_t tick) {
   // cell that blocks us after a backoff. Again every K ticks while it lasts (what blocks us
   // may be a body that will never move: a robot out of battery, or crashed).
   // Moving without coming closer counts too, over a longer window: pushed back and forth.
-  // Near the goal, while the robot we wait for answers our pushes by clearing the way, that
-  // window is twice as long: we move as it moves, and turning back then wastes the way we
-  // came (a robot sent the long way round a ring turned back before its drop each time,
-  // while the idle robots it pushed there were still moving). Clearing: an answer to one of
-  // our last two pushes (they go every 2 make_way_delay ticks, and a new wait pushes first
-  // after make_way_delay). Near: no farther than a push reaches (max_make_way_hops robots).
-  // Not for ever: robots that step aside and back again answer `clearing` too.
-  const bool way_clearing =
-      blocked_ && clearing_heard_tick_ != 0 &&
-      tick <= clearing_heard_tick_ + 4 * std::uint64_t{p.make_way_delay} + 1 &&
-      path_.size() - 1 - path_pos_ <= max_make_way_hops;
-  const bool no_closer =
-      going(mode_) && leg_target_ == goal_ &&
-      tick - goal_since_ >= (way_clearing ? 4 : 2) * std::uint64_t{p.stuck_ticks};
-  if (tick - last_progress_ >= p.stuck_ticks || no_closer) {
+  if (tick - last_progress_ >= p.stuck_ticks || (going(mode_) && leg_target_ == goal_ && tick - goal_since_ >= 2 * std::uint64_t{p.stuck_ticks})) {
     goal_since_ = tick;
     env_.world->count_livelock();
     watch_destination(ctx, tick);
@@ -1553,9 +1539,7 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   // way (we leave by ourselves). A body, a robot that stays put on purpose (handling,
   // charging), or one boxed in with nobody to pass the push to says nothing, and after
   // relay_patience pushes the pusher goes round it.
-  const auto heard = [&](bool clearing = true) {
-    radio(ctx, env_.world->robot_ref(m.from), MakeWayHeard{id_, clearing}, m.from_cell);
-  };
+  const auto heard = [&] { radio(ctx, env_.world->robot_ref(m.from), MakeWayHeard{id_}, m.from_cell); };
   // Waiting in a queue for the very cell the requester needs after ours: stepping aside
   // would not let the requester pass (it would wait for that cell next, and the two of us
   // would take turns at the head of the queue, pushing each other back for ever). Pass the
@@ -1579,8 +1563,7 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   // request, gives way (priority inheritance); handling and charging robots stay.
   if (!idle && !refuge_in_the_way && !(moving && blocked_ && m.priority > effective_priority(tick)) &&
       mode_ != Mode::making_way) {
-    if (moving && (!blocked_ || tick - blocked_since_ < env_.reservation->stuck_ticks))
-      heard(false);  // not stuck
+    if (moving && (!blocked_ || tick - blocked_since_ < env_.reservation->stuck_ticks)) heard();  // not stuck
     return;
   }
   if (mode_ == Mode::making_way && !blocked_) {  // already stepping aside
@@ -1675,9 +1658,8 @@ void Robot::on(Context& ctx, const MakeWay& m) {
   }
 }
 
-void Robot::on(Context& ctx, const MakeWayHeard& h) {
+void Robot::on(Context&, const MakeWayHeard& h) {
   if (h.from == relayed_to_) relay_heard_ = true;
-  if (h.clearing && h.from == blocker_) clearing_heard_tick_ = now_tick(ctx);
 }
 
 void Robot::on(Context& ctx, const CostQuery& q) {

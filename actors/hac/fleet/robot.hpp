@@ -203,9 +203,6 @@ class Robot {
   /// later without answering.
   RobotId relayed_to_ = no_robot;
   bool relay_heard_ = false;
-  /// The tick our blocker last answered our push with MakeWayHeard{clearing}: it is stepping
-  /// aside or passing the push on, so our way is clearing (0: never).
-  std::uint64_t clearing_heard_tick_ = 0;
   CellIndex relayed_cell_ = mapping::invalid_cell;
   std::uint64_t relayed_tick_ = 0;
   std::uint32_t relay_failures_ = 0;

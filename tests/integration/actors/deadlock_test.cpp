@@ -486,56 +486,6 @@ TEST(MakeWay, ALiveChainThatCannotMoveYetIsNotTakenForBodies) {
   EXPECT_EQ(h.world->edge_conflicts(), 0u);
 }
 
-/// Stands in for a robot: keeps the answers to its pushes.
-struct HeardLog {
-  using Handles = hac::Handles<MakeWayHeard>;
-  std::vector<MakeWayHeard>* heard;
-  void on(const MakeWayHeard& h) { heard->push_back(h); }
-};
-
-// A pushed robot says whether it clears the way: robot 1, idle, steps aside and answers
-// `clearing`; robot 2, loaded and on its way, leaves by itself and answers without it. The
-// requester's goal clock waits only on the first kind (Robot::while_blocked,
-// ReservationCompletion.TheLongWayRoundCasesEnd).
-TEST(MakeWay, APushedRobotSaysWhetherItClearsTheWay) {
-  // clang-format off
-  Harness h({"@@.@@@@@@@",
-             "..........",
-             "@@@@@@@@@@"},
-            {{1, 0}, {1, 2}, {1, 5}});
-  // clang-format on
-  std::vector<MakeWayHeard> heard;
-  h.world->set_robot_ref(0, h.sys->spawn<HeardLog>(&heard));  // robot 0's answers come here
-  MakeWay push;
-  push.from = 0;
-  push.priority = 1;
-  push.from_cell = h.map->index({1, 1});
-  push.avoid[0] = h.map->index({1, 2});
-  push.avoid[1] = h.map->index({1, 3});
-  push.avoid_count = 2;
-  const auto answer_of = [&](RobotId r) {  // pushes robot r; its answer
-    const std::size_t before = heard.size();
-    h.sys->send(h.robots[r], push);
-    h.run_ticks(3);
-    EXPECT_EQ(heard.size(), before + 1);
-    return heard.size() > before ? heard.back() : MakeWayHeard{};
-  };
-  const MakeWayHeard idle = answer_of(1);
-  EXPECT_EQ(idle.from, 1u);
-  EXPECT_TRUE(idle.clearing);
-  EXPECT_NE(h.at(1), h.map->index({1, 2}));
-  h.award(2, {1, 9}, {1, 9}, 0.9f);
-  h.run_ticks(1);
-  ASSERT_NE(h.at(2), h.map->index({1, 9}));
-  for (std::int32_t k = 0; k < 5; ++k)
-    push.avoid[k] = h.map->index({1, 5 + k});  // wherever it is on its way
-  push.avoid_count = 5;
-  const MakeWayHeard busy = answer_of(2);
-  EXPECT_EQ(busy.from, 2u);
-  EXPECT_FALSE(busy.clearing);
-  EXPECT_EQ(h.world->vertex_conflicts(), 0u);
-}
-
 // A push that reaches a robot after it has left the requester's way (it stands on none of
 // the cells sent, and holds none) is ignored: stepping aside again could only take it back
 // into the way. One that finds it on the way moves it.

@@ -493,57 +493,6 @@ TEST(ReservationCompletion, TheStalePushCaseEnds) {
   expect_every_task_ends(ring_case(2, 5, 1, {.robots = 5, .tasks = 28, .rate = 20, .window = 2, .zone_size = 4, .seed = 36496}));
 }
 
-/// One case of a completion set: a generated warehouse and a fleet on it.
-struct CompletionCase {
-  FleetConfig cfg;
-  std::size_t cells = 0;  ///< passable cells of the warehouse
-};
-
-/// The next case drawn from `rng` (fixed_rng points at it).
-CompletionCase next_completion_case(SplitMix64& rng) {
-  const mapping::WarehouseParams wp = random_warehouse();
-  auto map = mapping::generate_warehouse(wp);
-  EXPECT_TRUE(map.has_value());
-  if (!map) return {};
-  CompletionCase c{random_fleet(map->passable_count(), /*ground_only=*/rng.below(2) == 0),
-                   map->passable_count()};
-  c.cfg.map.kind = MapSource::Kind::generated;
-  c.cfg.map.warehouse = wp;
-  return c;
-}
-
-/// Case `index` (from 0) of the completion set of seed `seed` (HAC_COMPLETION_SEED), drawn
-/// again: the generators alone, no run before it.
-FleetConfig completion_case(std::uint64_t seed, int index) {
-  SplitMix64 rng(seed);
-  fixed_rng = &rng;
-  CompletionCase c;
-  for (int i = 0; i <= index; ++i) c = next_completion_case(rng);
-  fixed_rng = nullptr;
-  return c.cfg;
-}
-
-/// Two cases of the completion sets N = 801 to 1200 that never ended: case 1,879 of seed 832
-/// (a 7 x 8 warehouse, two 2 x 6 shelf blocks in a one-wide ring with a one-wide aisle
-/// between them, 9 robots, 19 tasks, whole-path reservation) and case 1,221 of seed 1001 (a
-/// 4 x 22 warehouse, three 2 x 6 blocks side by side with one-wide aisles, 12 robots). The
-/// rule: near the goal, the goal clock (no step closer for 2 K ticks is a livelock) runs
-/// twice as long while the robot we wait for answers our pushes by clearing the way
-/// (MakeWayHeard::clearing). A loaded
-/// robot sent the long way round the ring by a livelock was farther from its goal at every
-/// step of the detour than its best so far, so at the far end, where idle robots stood
-/// before its drop, the goal clock ran out while they were still stepping aside for it, and
-/// it turned back, every 160 and every 80 to 90 ticks until the horizon (2 and 1 tasks
-/// pending). With the rule every task ends, within 6 minutes (190 and 316 s).
-TEST(ReservationCompletion, TheLongWayRoundCasesEnd) {
-  for (const auto& [seed, index] : {std::pair{832ull, 1879}, std::pair{1001ull, 1221}}) {
-    SCOPED_TRACE("seed " + std::to_string(seed) + ", case " + std::to_string(index));
-    const Results r = expect_every_task_ends(completion_case(seed, index));
-    EXPECT_GE(r.livelocks, 1u);
-    EXPECT_LT(r.sim_seconds, 450.0);
-  }
-}
-
 /// Eventual completion, measured on a fixed set of cases. Phase 2 does not guarantee it on
 /// every map (docs/design/phase2.md, "What this does not do": on one-wide rings a few robots
 /// can keep giving way to each other until the horizon); this replays 300 generated
@@ -561,9 +510,12 @@ TEST(ReservationCompletion, AtLeast99PercentOfFixedRandomWarehouseRunsEndEveryTa
   int finished = 0, runs = 0;
   std::string unfinished;
   for (; runs < total; ++runs) {
-    const CompletionCase c = next_completion_case(rng);
-    const FleetConfig& cfg = c.cfg;
-    const mapping::WarehouseParams& wp = cfg.map.warehouse;
+    const mapping::WarehouseParams wp = random_warehouse();
+    auto map = mapping::generate_warehouse(wp);
+    ASSERT_TRUE(map.has_value());
+    FleetConfig cfg = random_fleet(map->passable_count(), /*ground_only=*/rng.below(2) == 0);
+    cfg.map.kind = MapSource::Kind::generated;
+    cfg.map.warehouse = wp;
     auto out = run_simulation(cfg);
     ASSERT_TRUE(out.has_value());
     const Results& r = out->results;
@@ -575,9 +527,8 @@ TEST(ReservationCompletion, AtLeast99PercentOfFixedRandomWarehouseRunsEndEveryTa
       // HAC_UNFINISHED_DIR=dir: each unfinished case's configuration, for `hacfrl run --config`.
       if (const char* dir = std::getenv("HAC_UNFINISHED_DIR"); dir != nullptr && *dir != '\0')
         std::ofstream(std::filesystem::path(dir) / ("case-" + std::to_string(runs) + ".yaml")) << dump_config_yaml(cfg);
-      unfinished += " [" + std::to_string(cfg.robots) + " robots, " + std::to_string(c.cells) +
-                    " cells, aisle " + std::to_string(wp.aisle_width) + ", pending " +
-                    std::to_string(r.tasks_pending) + "]";
+      unfinished += " [" + std::to_string(cfg.robots) + " robots, " + std::to_string(map->passable_count()) +
+                    " cells, aisle " + std::to_string(wp.aisle_width) + ", pending " + std::to_string(r.tasks_pending) + "]";
     }
   }
   fixed_rng = nullptr;
