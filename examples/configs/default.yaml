@@ -13,8 +13,9 @@ map:                             # where the map comes from
     border_width: 3              # free corridor around the blocks, cells (>= 1)
     pick_stations: 400           # pick cells spread over the shelf faces
     drop_stations: 64            # drop cells, alternately on the left and right edge
-    chargers: 120                # charger cells along the top (and bottom) edge
-    charger_edges: 2             # 1: chargers on the top edge; 2: half top, half bottom
+    chargers: 120                # charger cells (at most one bay a block)
+    charger_bays: true           # true: chargers in bays cut into block corners over the map; false: on the edges
+    charger_edges: 2             # without bays, 1: chargers on the top edge; 2: half top, half bottom
     name: hac_warehouse          # map name, as reported in the results
 robots: 1000                     # robots in the fleet
 robot_classes:                   # robot kinds, mixed by share (a list replaces the defaults)
@@ -137,6 +138,7 @@ sim:                             # simulation
   rescue_after: 0                # s after a robot runs flat that its battery is swapped where it stands (it comes back full); 0 = never
   charger_crowd_limit: 20        # robots within charger_crowd_radius of a charger above which a robot going to charge passes it for a farther one; 0 = never
   charger_crowd_radius: 5        # cells, for charger_crowd_limit
+  charger_clearance: 10          # cells from every charger that a robot which has charged parks (it falls back to the nearest plain cell if none is near); 0 = the nearest plain cell
   dispatch_period: 1             # s between rounds of greedy / optimal
 output: results.json             # results JSON ("" = none); wall stats go to <stem>.wall.json
 trace: ""                        # JSON Lines trace of every tick ("" = none)

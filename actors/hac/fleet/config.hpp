@@ -146,6 +146,9 @@ struct SimParams {
   /// within charger_crowd_radius cells for the nearest one that has fewer. 0 = never.
   std::uint32_t charger_crowd_limit = 20;
   double charger_crowd_radius = 5.0;  ///< cells
+  /// A robot that has charged and has nothing to do parks at least this many cells from every
+  /// charger (within 1,024 cells searched; else the nearest plain cell). 0 = the nearest.
+  std::uint32_t charger_clearance = 10;
   double dispatch_period = 1.0;  ///< s between rounds of the central allocators
 
   /// s at which a run ends at the latest: duration, or max_duration when duration is 0.

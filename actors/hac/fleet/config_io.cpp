@@ -224,8 +224,11 @@ void fields(V& v, W& w) {
   v.leaf("border_width", w.border_width, "free corridor around the blocks, cells (>= 1)");
   v.leaf("pick_stations", w.pick_stations, "pick cells spread over the shelf faces");
   v.leaf("drop_stations", w.drop_stations, "drop cells, alternately on the left and right edge");
-  v.leaf("chargers", w.chargers, "charger cells along the top (and bottom) edge");
-  v.leaf("charger_edges", w.charger_edges, "1: chargers on the top edge; 2: half top, half bottom");
+  v.leaf("chargers", w.chargers, "charger cells (at most one bay a block)");
+  v.leaf("charger_bays", w.charger_bays,
+         "true: chargers in bays cut into block corners over the map; false: on the edges");
+  v.leaf("charger_edges", w.charger_edges,
+         "without bays, 1: chargers on the top edge; 2: half top, half bottom");
   v.leaf("name", w.name, "map name, as reported in the results");
 }
 
@@ -368,6 +371,9 @@ void fields(V& v, S& s) {
          "passes it for a farther one; 0 = never");
   v.leaf("charger_crowd_radius", s.charger_crowd_radius, "cells, for charger_crowd_limit",
          positive);
+  v.leaf("charger_clearance", s.charger_clearance,
+         "cells from every charger that a robot which has charged parks (it falls back to the "
+         "nearest plain cell if none is near); 0 = the nearest plain cell");
   v.leaf("dispatch_period", s.dispatch_period, "s between rounds of greedy / optimal", positive);
 }
 

@@ -1489,7 +1489,8 @@ void Robot::leave_station(Context& ctx) {
       made_way_for_ != no_robot && tick <= made_way_until_ ? env_.world->position(made_way_for_) : mapping::invalid_cell;
   // Off a charger: park clear of the chargers' lane, or the robots that charged fill it
   // and those that come to charge must push through them (some run dry on the way).
-  const CellIndex spot = parking_cell(wall, here == mapping::Terrain::charger ? charger_clearance : 0);
+  const CellIndex spot =
+      parking_cell(wall, here == mapping::Terrain::charger ? env_.sim->charger_clearance : 0);
   if (spot != mapping::invalid_cell) {
     if (wall != mapping::invalid_cell) avoid_.assign(1, wall);
     park(ctx, spot);

@@ -250,7 +250,6 @@ class Robot {
   /// way there is reserved like any other) but not through `wall`; invalid_cell if none is
   /// close.
   CellIndex parking_cell(CellIndex wall, std::uint32_t min_charger_distance = 0) const;
-  static constexpr std::uint32_t charger_clearance = 10;  ///< cells from any charger, leaving one
   /// The robot we last made way for, and until which tick we do not park back through it.
   RobotId made_way_for_ = no_robot;
   std::uint64_t made_way_until_ = 0;

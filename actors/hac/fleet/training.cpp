@@ -21,7 +21,8 @@ FleetConfig TrainConfig::training_episode() {
   c.map.warehouse.pick_stations = 60;
   c.map.warehouse.drop_stations = 12;
   c.map.warehouse.chargers = 20;
-  c.map.warehouse.charger_edges = 1;  // the layout of docs/learning.md's trainings (top edge)
+  c.map.warehouse.charger_bays = false;  // the layout of docs/learning.md's trainings:
+  c.map.warehouse.charger_edges = 1;     // the top edge
   c.map.warehouse.name = "hac_training";
   c.robots = 60;
   c.tasks.count = 360;

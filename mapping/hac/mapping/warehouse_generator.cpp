@@ -70,15 +70,23 @@ std::expected<void, LoadError> validate_warehouse_params(const WarehouseParams& 
                           std::to_string(e.cols) + " cells, more than " +
                           std::to_string(max_map_cells));
   }
-  if (p.charger_edges != 1 && p.charger_edges != 2)
-    return bad("charger_edges",
-               "must be 1 (top) or 2 (top and bottom), is " + std::to_string(p.charger_edges));
-  const std::int64_t charger_slots = p.charger_edges * (e.cols - 2 * std::int64_t{p.border_width});
-  if (p.chargers > charger_slots)
-    return bad("chargers",
-               std::to_string(p.chargers) + " chargers do not fit on the " +
-                   std::to_string(charger_slots) +
-                   (p.charger_edges == 1 ? " top-edge cells" : " top- and bottom-edge cells"));
+  if (p.charger_bays) {
+    const std::int64_t blocks = std::int64_t{p.shelf_block_rows} * p.shelf_block_cols;
+    if (p.chargers > blocks)
+      return bad("chargers", std::to_string(p.chargers) + " charger bays do not fit in the " +
+                                 std::to_string(blocks) + " shelf blocks (one bay a block)");
+  } else {
+    if (p.charger_edges != 1 && p.charger_edges != 2)
+      return bad("charger_edges",
+                 "must be 1 (top) or 2 (top and bottom), is " + std::to_string(p.charger_edges));
+    const std::int64_t charger_slots =
+        p.charger_edges * (e.cols - 2 * std::int64_t{p.border_width});
+    if (p.chargers > charger_slots)
+      return bad("chargers",
+                 std::to_string(p.chargers) + " chargers do not fit on the " +
+                     std::to_string(charger_slots) +
+                     (p.charger_edges == 1 ? " top-edge cells" : " top- and bottom-edge cells"));
+  }
   const std::int64_t drop_slots = 2 * (e.rows - 2 * std::int64_t{p.border_width});
   if (p.drop_stations > drop_slots)
     return bad("drop_stations", std::to_string(p.drop_stations) +
@@ -95,12 +103,17 @@ std::expected<GridMap, LoadError> generate_warehouse(const WarehouseParams& p) {
   const std::int32_t b = p.border_width;
   GridMap map(rows, cols, p.name);
 
+  const auto block_corner = [&](std::int64_t block) {
+    const auto br = static_cast<std::int32_t>(block / p.shelf_block_cols);
+    const auto bc = static_cast<std::int32_t>(block % p.shelf_block_cols);
+    return Cell{b + br * (p.shelf_block_height + p.aisle_width),
+                b + bc * (p.shelf_block_width + p.aisle_width)};
+  };
   for (std::int32_t br = 0; br < p.shelf_block_rows; ++br)
     for (std::int32_t bc = 0; bc < p.shelf_block_cols; ++bc) {
-      const std::int32_t top = b + br * (p.shelf_block_height + p.aisle_width);
-      const std::int32_t left = b + bc * (p.shelf_block_width + p.aisle_width);
-      for (std::int32_t r = top; r < top + p.shelf_block_height; ++r)
-        for (std::int32_t c = left; c < left + p.shelf_block_width; ++c)
+      const Cell corner = block_corner(std::int64_t{br} * p.shelf_block_cols + bc);
+      for (std::int32_t r = corner.row; r < corner.row + p.shelf_block_height; ++r)
+        for (std::int32_t c = corner.col; c < corner.col + p.shelf_block_width; ++c)
           map.set_terrain(map.index({r, c}), Terrain::obstacle);
     }
 
@@ -114,9 +127,20 @@ std::expected<GridMap, LoadError> generate_warehouse(const WarehouseParams& p) {
       map.set_terrain(map.index(along_row ? Cell{line, at} : Cell{at, line}), t);
     }
   };
-  const std::int64_t top_chargers = p.charger_edges == 1 ? p.chargers : (p.chargers + 1) / 2;
-  place_on_edge(true, 0, top_chargers, Terrain::charger);
-  place_on_edge(true, rows - 1, p.chargers - top_chargers, Terrain::charger);
+  if (p.charger_bays) {
+    // One bay in each of `chargers` blocks spread evenly in row-major order, at the block's
+    // top-left corner and its bottom-right corner in turn: the bay opens on two aisles.
+    const std::int64_t blocks = std::int64_t{p.shelf_block_rows} * p.shelf_block_cols;
+    for (std::int64_t i = 0; i < p.chargers; ++i) {
+      Cell at = block_corner(spread(i, p.chargers, blocks));
+      if (i % 2 == 1) at = {at.row + p.shelf_block_height - 1, at.col + p.shelf_block_width - 1};
+      map.set_terrain(map.index(at), Terrain::charger);
+    }
+  } else {
+    const std::int64_t top_chargers = p.charger_edges == 1 ? p.chargers : (p.chargers + 1) / 2;
+    place_on_edge(true, 0, top_chargers, Terrain::charger);
+    place_on_edge(true, rows - 1, p.chargers - top_chargers, Terrain::charger);
+  }
   place_on_edge(false, 0, (p.drop_stations + 1) / 2, Terrain::drop);
   place_on_edge(false, cols - 1, p.drop_stations / 2, Terrain::drop);
 

@@ -1,23 +1,24 @@
 #pragma once
 /// \file
 /// A deterministic generator of warehouse layouts: a grid of solid shelf blocks separated by
-/// aisles, ringed by a corridor, with drop stations on the left and right edges, chargers along
-/// the top and bottom edges (or the top edge only) and pick stations on shelf faces. 3 x 3
-/// blocks of 2 x 5, aisle 1, border 2, 6 picks, 4 drops, 4 chargers on two edges (the output of
+/// aisles, ringed by a corridor, with drop stations on the left and right edges, pick stations
+/// on shelf faces and chargers in bays cut into the corners of blocks spread over the map (or,
+/// with charger_bays false, along the top and bottom edges, or the top edge only). 3 x 3 blocks
+/// of 2 x 5, aisle 1, border 2, 6 picks, 4 drops, 4 charger bays (the output of
 /// write_movingai_map):
 ///
-///     ......C.......C......      C  charger: top and bottom edge, between the border corners
-///     ..........E..........      @  shelf block (shelf_block_height x shelf_block_width)
-///     ..@@@@@.@@@@@.@@@@@..      E  pick station: a free cell beside a shelf
-///     ..@@@@@.@@@@@E@@@@@..      S  drop station: left and right edges, alternately
-///     S...............E...S
-///     ..@@@@@.@@@@@.@@@@@..
-///     ..@@@@@.@@@@@.@@@@@..
-///     .....E...............
-///     S.@@@@@.@@@@@E@@@@@.S
-///     ..@@@@@.@@@@@.@@@@@..
-///     ...........E.........
-///     ......C.......C......
+///     .....................
+///     ..........E..........
+///     ..@@@@@.C@@@@.@@@@@..      C  charger: a bay cut into a block corner
+///     ..@@@@@.@@@@@E@@@@@..      @  shelf block (shelf_block_height x shelf_block_width)
+///     S...............E...S      E  pick station: a free cell beside a shelf
+///     ..@@@@@.@@@@@.C@@@@..      S  drop station: left and right edges, alternately
+///     ..@@@@C.@@@@@.@@@@@..
+///     ....E................
+///     S.@@@@@E@@@@@.@@@@@.S
+///     ..@@@@@.@@@@C.@@@@@..
+///     ..........E..........
+///     .....................
 ///
 /// Every free cell reaches every other one (aisles and border are at least one cell wide).
 
@@ -40,19 +41,27 @@ struct WarehouseParams {
   std::int32_t border_width = 3;        ///< free corridor between the blocks and the edges (>= 1)
   std::int32_t pick_stations = 400;     ///< Terrain::pick cells, spread over the shelf faces
   std::int32_t drop_stations = 64;      ///< Terrain::drop cells, alternately left and right edge
-  std::int32_t chargers = 120;          ///< Terrain::charger cells along the top (and bottom) edge
-  /// 1: every charger on the top edge; 2: half on the top edge, half on the bottom (the top
-  /// takes the odd one). Two edges halve the way to a charger and the crowd at each edge.
+  std::int32_t chargers = 120;          ///< Terrain::charger cells, in bays or on the edges
+  /// Without bays: 1, every charger on the top edge; 2, half on the top edge, half on the
+  /// bottom (the top takes the odd one). Two edges halve the way to a charger and the crowd.
   std::int32_t charger_edges = 2;
+  /// true: the chargers stand in bays cut into shelf blocks spread evenly over the map (in
+  /// row-major order), one corner cell of a block each, top-left and bottom-right in turn;
+  /// charger_edges is then not read. A robot charging in a bay stands in no aisle, and the
+  /// way to a charger is short from anywhere (docs/design/phase2.md, "Charger bays").
+  /// false: on the edges.
+  bool charger_bays = true;
   std::string name = "hac_warehouse";   ///< GridMap::name()
 };
 
-/// 100 x 172 cells, 336 blocks of 2 x 10 shelves, 10,480 passable cells: 1,000 robots (the
-/// HAC-FRL fleet size) fill 9.5% of them, a working density for a warehouse fleet.
+/// 100 x 172 cells, 336 blocks of 2 x 10 shelves, 120 of them with a charger bay, 10,600
+/// passable cells: 1,000 robots (the HAC-FRL fleet size) fill 9.4% of them, a working density
+/// for a warehouse fleet.
 WarehouseParams default_warehouse_params();
 
 /// Checks the parameters: positive sizes, at most max_map_cells cells, charger_edges 1 or 2,
-/// chargers <= charger_edges * (cols - 2 * border) (the edge cells between the border corners),
+/// chargers <= charger_edges * (cols - 2 * border) (the edge cells between the border corners)
+/// or, with charger_bays, chargers <= the number of shelf blocks,
 /// drops <= 2 * (rows - 2 * border).
 /// LoadErrc::bad_param, `field` names the parameter. (generate_warehouse additionally checks
 /// that the pick stations fit on the shelf faces.)

@@ -67,9 +67,11 @@ TEST_F(Procs, SameResultsInOneTwoAndFourProcesses) {
 TEST_F(Procs, SameResultsWithCrashesComebacksRadioAndDrones) {
   // Crashed robots come back as new actors (their addresses travel between the processes),
   // batteries drain and those that run flat are swapped (new actors too), the radio loses
-  // and delays messages, drones fly in their own layer.
+  // and delays messages, drones fly in their own layer. The chargers are on the edges: with
+  // the default bays no battery of this fleet ran flat, and swaps are what is tested.
   const std::string args =
-      "--robots 80 --tasks 200 --rate 3 --seed 3 --robot-mix "
+      "--robots 80 --tasks 200 --rate 3 --seed 3 --set map.warehouse.charger_bays=false "
+      "--robot-mix "
       "agv:0.6,fast:0.15,heavy:0.1,drone:0.15 "
       "--set faults.crash_fraction=0.3 --set faults.recover_after=15 --set faults.crash_start=5 "
       "--set faults.crash_end=40 --set faults.drain_fraction=0.1 --set network.enabled=true "

@@ -97,7 +97,8 @@ mapping::WarehouseParams random_warehouse(int min_blocks = 1, int max_blocks = 3
   const std::int32_t cols = 2 * p.border_width + p.shelf_block_cols * p.shelf_block_width +
                             (p.shelf_block_cols - 1) * p.aisle_width;
   p.chargers = draw<std::int32_t>(1, std::min(4, cols - 2 * p.border_width) + 1);
-  p.charger_edges = 1;  // the top edge, as in the cases (and seeds) this file was measured on
+  p.charger_bays = false;  // on the top edge, as in the cases (and seeds) this file was
+  p.charger_edges = 1;     // measured on
   p.drop_stations = draw<std::int32_t>(1, std::min(4, 2 * (rows - 2 * p.border_width)) + 1);
   p.pick_stations = draw<std::int32_t>(1, 7);
   p.name = "rc_warehouse";
@@ -377,7 +378,8 @@ FleetConfig ring_case(std::int32_t height, std::int32_t width, std::int32_t char
   w.pick_stations = f.picks;
   w.drop_stations = 1;
   w.chargers = chargers;
-  w.charger_edges = 1;  // on the top edge: the cases below were found on that layout
+  w.charger_bays = false;  // on the top edge: the cases below were found on that layout
+  w.charger_edges = 1;
   cfg.robots = f.robots;
   if (f.ground_only) cfg.classes = ground_classes();
   cfg.tasks.count = f.tasks;

@@ -701,7 +701,7 @@ TEST_F(Cli, ExperimentBadOptionsExitWithTwo) {
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.out.find("faults (Phase 3 sweeps"), std::string::npos) << help.out;
   EXPECT_NE(help.out.find("policy (a learned bid adjustment"), std::string::npos) << help.out;
-  expect_bad_input("experiment --points 100000", "robots do not fit on the 10480 free cells");
+  expect_bad_input("experiment --points 100000", "robots do not fit on the 10600 free cells");
   expect_bad_input("experiment --duration 0", "--duration: must be greater than 0");
   expect_bad_input("experiment --out no_dir/x.csv", "directory no_dir does not exist");
   expect_bad_input("experiment --set reservation.delta=1",

@@ -28,13 +28,14 @@ TEST(WarehouseGenerator, DefaultFitsAThousandRobots) {
   EXPECT_EQ(map->cols(), 172);
   EXPECT_EQ(map->name(), "hac_warehouse");
   const std::size_t free_cells = map->passable_count();
-  EXPECT_EQ(free_cells, 10480u);       // 17200 cells - 336 blocks x 20 shelves
+  EXPECT_EQ(free_cells, 10600u);       // 17200 cells - 336 blocks x 20 shelves + 120 charger bays
   EXPECT_LE(1000u * 10u, free_cells);  // 1000 robots take at most 10% of the free cells
   EXPECT_TRUE(is_connected(*map));
 }
 
-TEST(WarehouseGenerator, PlacesExactlyTheStationsAskedFor) {
-  const WarehouseParams p = default_warehouse_params();
+TEST(WarehouseGenerator, PlacesExactlyTheStationsAskedForOnTheEdges) {
+  WarehouseParams p = default_warehouse_params();
+  p.charger_bays = false;
   const auto map = generate_warehouse(p);
   ASSERT_TRUE(map.has_value());
   const TerrainCounts c = count_terrain(*map);
@@ -67,6 +68,7 @@ TEST(WarehouseGenerator, PlacesExactlyTheStationsAskedFor) {
 
 TEST(WarehouseGenerator, OneChargerEdgeIsTheTopEdge) {
   WarehouseParams p = default_warehouse_params();
+  p.charger_bays = false;
   p.charger_edges = 1;
   p.chargers = 7;
   const auto map = generate_warehouse(p);
@@ -80,6 +82,67 @@ TEST(WarehouseGenerator, OneChargerEdgeIsTheTopEdge) {
   for (CellIndex i : two->cells_of(Terrain::charger)) top += two->cell(i).row == 0 ? 1 : 0;
   EXPECT_EQ(top, 4u);
   EXPECT_EQ(count_terrain(*two)[Terrain::charger], 7u);
+}
+
+// A bay is a block's corner cell: shelves on its two inner sides, aisle on its two outer
+// ones, so a robot charging there stands in no aisle. Bays alternate between the top-left
+// and the bottom-right corner of blocks spread over the whole map.
+TEST(WarehouseGenerator, ChargerBaysAreBlockCornersSpreadOverTheMap) {
+  const WarehouseParams p = default_warehouse_params();  // bays, the default
+  ASSERT_TRUE(p.charger_bays);
+  const auto map = generate_warehouse(p);
+  ASSERT_TRUE(map.has_value()) << map.error().message();
+  const TerrainCounts c = count_terrain(*map);
+  EXPECT_EQ(c[Terrain::charger], 120u);
+  EXPECT_EQ(c[Terrain::obstacle], 6720u - 120u);  // each bay is cut out of a shelf block
+  EXPECT_EQ(map->passable_count(), 10600u);
+  EXPECT_TRUE(is_connected(*map));
+  const std::int32_t pitch_r = p.shelf_block_height + p.aisle_width;
+  const std::int32_t pitch_c = p.shelf_block_width + p.aisle_width;
+  std::size_t top_left = 0, bottom_right = 0, on_edge = 0;
+  std::vector<bool> block_row_used(static_cast<std::size_t>(p.shelf_block_rows), false);
+  for (CellIndex i : map->cells_of(Terrain::charger)) {
+    const Cell at = map->cell(i);
+    const std::int32_t r = at.row - p.border_width, col = at.col - p.border_width;
+    ASSERT_GE(r, 0) << i;
+    ASSERT_GE(col, 0) << i;
+    const std::int32_t in_r = r % pitch_r, in_c = col % pitch_c;
+    if (in_r == 0 && in_c == 0) ++top_left;
+    if (in_r == p.shelf_block_height - 1 && in_c == p.shelf_block_width - 1) ++bottom_right;
+    block_row_used[static_cast<std::size_t>(r / pitch_r)] = true;
+    std::size_t shelves = 0, open = 0;
+    for (Cell n : {Cell{at.row - 1, at.col}, Cell{at.row + 1, at.col}, Cell{at.row, at.col - 1},
+                   Cell{at.row, at.col + 1}}) {
+      ASSERT_TRUE(map->in_bounds(n));
+      (map->terrain(map->index(n)) == Terrain::obstacle ? shelves : open) += 1;
+    }
+    EXPECT_EQ(shelves, 2u) << i;
+    EXPECT_EQ(open, 2u) << i;
+    if (at.row == 0 || at.row == map->rows() - 1) ++on_edge;
+  }
+  EXPECT_EQ(top_left, 60u);
+  EXPECT_EQ(bottom_right, 60u);
+  EXPECT_EQ(on_edge, 0u);
+  EXPECT_TRUE(std::ranges::all_of(block_row_used, [](bool u) { return u; }));
+  EXPECT_EQ(c[Terrain::pick], static_cast<std::size_t>(p.pick_stations));
+  EXPECT_EQ(c[Terrain::drop], static_cast<std::size_t>(p.drop_stations));
+}
+
+TEST(WarehouseGenerator, ChargerBaysFitOneABlock) {
+  WarehouseParams p = default_warehouse_params();
+  p.charger_bays = true;
+  p.charger_edges = 7;  // not read with bays
+  p.chargers = 336;     // every block
+  const auto all = generate_warehouse(p);
+  ASSERT_TRUE(all.has_value()) << all.error().message();
+  EXPECT_EQ(count_terrain(*all)[Terrain::charger], 336u);
+  EXPECT_TRUE(is_connected(*all));
+  p.chargers = 337;
+  const auto more = generate_warehouse(p);
+  ASSERT_FALSE(more.has_value());
+  EXPECT_EQ(more.error().field, "chargers");
+  EXPECT_NE(more.error().message().find("336 shelf blocks"), std::string::npos)
+      << more.error().message();
 }
 
 TEST(WarehouseGenerator, IsDeterministic) {
@@ -142,18 +205,18 @@ TEST(WarehouseGenerator, TheHeaderPictureIsItsOutput) {
   write_movingai_map(*map, out);
   EXPECT_EQ(out.str(),
             "type octile\nheight 12\nwidth 21\nmap\n"
-            "......C.......C......\n"
+            ".....................\n"
             "..........E..........\n"
-            "..@@@@@.@@@@@.@@@@@..\n"
+            "..@@@@@.C@@@@.@@@@@..\n"
             "..@@@@@.@@@@@E@@@@@..\n"
             "S...............E...S\n"
-            "..@@@@@.@@@@@.@@@@@..\n"
-            "..@@@@@.@@@@@.@@@@@..\n"
-            ".....E...............\n"
-            "S.@@@@@.@@@@@E@@@@@.S\n"
-            "..@@@@@.@@@@@.@@@@@..\n"
-            "...........E.........\n"
-            "......C.......C......\n");
+            "..@@@@@.@@@@@.C@@@@..\n"
+            "..@@@@C.@@@@@.@@@@@..\n"
+            "....E................\n"
+            "S.@@@@@E@@@@@.@@@@@.S\n"
+            "..@@@@@.@@@@C.@@@@@..\n"
+            "..........E..........\n"
+            ".....................\n");
 }
 
 TEST(WarehouseGenerator, EveryShapeIsConnected) {
@@ -171,14 +234,19 @@ TEST(WarehouseGenerator, EveryShapeIsConnected) {
           p.pick_stations = 5;
           p.drop_stations = 3;
           p.chargers = 2;
-          const auto map = generate_warehouse(p);
-          ASSERT_TRUE(map.has_value()) << map.error().message();
-          EXPECT_TRUE(is_connected(*map)) << aisle << " " << border << " " << h << " " << w;
-          const TerrainCounts c = count_terrain(*map);
-          EXPECT_EQ(c[Terrain::obstacle], static_cast<std::size_t>(12 * h * w));
-          EXPECT_EQ(c[Terrain::pick], 5u);
-          EXPECT_EQ(c[Terrain::drop], 3u);
-          EXPECT_EQ(c[Terrain::charger], 2u);
+          for (bool bays : {false, true}) {
+            p.charger_bays = bays;
+            const auto map = generate_warehouse(p);
+            ASSERT_TRUE(map.has_value()) << map.error().message();
+            EXPECT_TRUE(is_connected(*map))
+                << aisle << " " << border << " " << h << " " << w << " " << bays;
+            const TerrainCounts c = count_terrain(*map);
+            // a bay is cut out of a block, even when that takes the whole block (1 x 1)
+            EXPECT_EQ(c[Terrain::obstacle], static_cast<std::size_t>(12 * h * w - (bays ? 2 : 0)));
+            EXPECT_EQ(c[Terrain::pick], 5u);
+            EXPECT_EQ(c[Terrain::drop], 3u);
+            EXPECT_EQ(c[Terrain::charger], 2u);
+          }
         }
 }
 
@@ -253,16 +321,32 @@ INSTANTIATE_TEST_SUITE_P(
                   "shelf_block_width"},
         BadParams{"too_tall_blocks", [](WarehouseParams& p) { p.shelf_block_height = 100000; },
                   "shelf_block_height"},
-        BadParams{"too_many_chargers", [](WarehouseParams& p) { p.chargers = 333; }, "chargers"},
+        BadParams{"too_many_charger_bays", [](WarehouseParams& p) { p.chargers = 337; },
+                  "chargers"},
+        BadParams{"too_many_chargers_on_the_edges",
+                  [](WarehouseParams& p) {
+                    p.charger_bays = false;
+                    p.chargers = 333;
+                  },
+                  "chargers"},
         BadParams{"too_many_chargers_on_one_edge",
                   [](WarehouseParams& p) {
+                    p.charger_bays = false;
                     p.charger_edges = 1;
                     p.chargers = 167;
                   },
                   "chargers"},
-        BadParams{"three_charger_edges", [](WarehouseParams& p) { p.charger_edges = 3; },
+        BadParams{"three_charger_edges",
+                  [](WarehouseParams& p) {
+                    p.charger_bays = false;
+                    p.charger_edges = 3;
+                  },
                   "charger_edges"},
-        BadParams{"no_charger_edge", [](WarehouseParams& p) { p.charger_edges = 0; },
+        BadParams{"no_charger_edge",
+                  [](WarehouseParams& p) {
+                    p.charger_bays = false;
+                    p.charger_edges = 0;
+                  },
                   "charger_edges"},
         BadParams{"too_many_drops", [](WarehouseParams& p) { p.drop_stations = 189; },
                   "drop_stations"},
@@ -272,6 +356,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(WarehouseGenerator, StationLimitsAreInclusive) {
   WarehouseParams p = default_warehouse_params();
+  p.charger_bays = false;
   p.chargers = 332;       // 2 edges * (cols - 2 * border): every cell between the corners
   p.drop_stations = 188;  // 2 * (rows - 2 * border)
   const auto map = generate_warehouse(p);
