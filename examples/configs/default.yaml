@@ -13,7 +13,7 @@ map:                             # where the map comes from
     border_width: 3              # free corridor around the blocks, cells (>= 1)
     pick_stations: 400           # pick cells spread over the shelf faces
     drop_stations: 64            # drop cells, alternately on the left and right edge
-    chargers: 120                # charger cells (at most one bay a block)
+    chargers: 120                # charger cells (at most one bay per block)
     charger_bays: true           # true: chargers in bays cut into block corners over the map; false: on the edges
     charger_edges: 2             # without bays, 1: chargers on the top edge; 2: half top, half bottom
     name: hac_warehouse          # map name, as reported in the results

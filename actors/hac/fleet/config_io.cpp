@@ -224,7 +224,7 @@ void fields(V& v, W& w) {
   v.leaf("border_width", w.border_width, "free corridor around the blocks, cells (>= 1)");
   v.leaf("pick_stations", w.pick_stations, "pick cells spread over the shelf faces");
   v.leaf("drop_stations", w.drop_stations, "drop cells, alternately on the left and right edge");
-  v.leaf("chargers", w.chargers, "charger cells (at most one bay a block)");
+  v.leaf("chargers", w.chargers, "charger cells (at most one bay per block)");
   v.leaf("charger_bays", w.charger_bays,
          "true: chargers in bays cut into block corners over the map; false: on the edges");
   v.leaf("charger_edges", w.charger_edges,

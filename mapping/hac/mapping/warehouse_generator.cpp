@@ -74,7 +74,8 @@ std::expected<void, LoadError> validate_warehouse_params(const WarehouseParams& 
     const std::int64_t blocks = std::int64_t{p.shelf_block_rows} * p.shelf_block_cols;
     if (p.chargers > blocks)
       return bad("chargers", std::to_string(p.chargers) + " charger bays do not fit in the " +
-                                 std::to_string(blocks) + " shelf blocks (one bay a block)");
+                                 std::to_string(blocks) +
+                                 " shelf blocks (at most one bay per block)");
   } else {
     if (p.charger_edges != 1 && p.charger_edges != 2)
       return bad("charger_edges",
@@ -103,7 +104,8 @@ std::expected<GridMap, LoadError> generate_warehouse(const WarehouseParams& p) {
   const std::int32_t b = p.border_width;
   GridMap map(rows, cols, p.name);
 
-  const auto block_corner = [&](std::int64_t block) {
+  // The top-left cell of block `block` (row-major).
+  const auto block_top_left = [&](std::int64_t block) {
     const auto br = static_cast<std::int32_t>(block / p.shelf_block_cols);
     const auto bc = static_cast<std::int32_t>(block % p.shelf_block_cols);
     return Cell{b + br * (p.shelf_block_height + p.aisle_width),
@@ -111,7 +113,7 @@ std::expected<GridMap, LoadError> generate_warehouse(const WarehouseParams& p) {
   };
   for (std::int32_t br = 0; br < p.shelf_block_rows; ++br)
     for (std::int32_t bc = 0; bc < p.shelf_block_cols; ++bc) {
-      const Cell corner = block_corner(std::int64_t{br} * p.shelf_block_cols + bc);
+      const Cell corner = block_top_left(std::int64_t{br} * p.shelf_block_cols + bc);
       for (std::int32_t r = corner.row; r < corner.row + p.shelf_block_height; ++r)
         for (std::int32_t c = corner.col; c < corner.col + p.shelf_block_width; ++c)
           map.set_terrain(map.index({r, c}), Terrain::obstacle);
@@ -132,7 +134,7 @@ std::expected<GridMap, LoadError> generate_warehouse(const WarehouseParams& p) {
     // top-left corner and its bottom-right corner in turn: the bay opens on two aisles.
     const std::int64_t blocks = std::int64_t{p.shelf_block_rows} * p.shelf_block_cols;
     for (std::int64_t i = 0; i < p.chargers; ++i) {
-      Cell at = block_corner(spread(i, p.chargers, blocks));
+      Cell at = block_top_left(spread(i, p.chargers, blocks));
       if (i % 2 == 1) at = {at.row + p.shelf_block_height - 1, at.col + p.shelf_block_width - 1};
       map.set_terrain(map.index(at), Terrain::charger);
     }

@@ -128,7 +128,7 @@ TEST(WarehouseGenerator, ChargerBaysAreBlockCornersSpreadOverTheMap) {
   EXPECT_EQ(c[Terrain::drop], static_cast<std::size_t>(p.drop_stations));
 }
 
-TEST(WarehouseGenerator, ChargerBaysFitOneABlock) {
+TEST(WarehouseGenerator, ChargerBaysFitOnePerBlock) {
   WarehouseParams p = default_warehouse_params();
   p.charger_bays = true;
   p.charger_edges = 7;  // not read with bays
