@@ -15,6 +15,7 @@ map:                             # where the map comes from
     drop_stations: 64            # drop cells, alternately on the left and right edge
     chargers: 120                # charger cells (at most one bay per block)
     charger_bays: true           # true: chargers in bays cut into block corners over the map; false: on the edges
+    charger_bay_shift: 0         # with bays: block columns each block row's bays move along from the row above's
     charger_edges: 2             # without bays, 1: chargers on the top edge; 2: half top, half bottom
     name: hac_warehouse          # map name, as reported in the results
 robots: 1000                     # robots in the fleet

@@ -227,6 +227,8 @@ void fields(V& v, W& w) {
   v.leaf("chargers", w.chargers, "charger cells (at most one bay per block)");
   v.leaf("charger_bays", w.charger_bays,
          "true: chargers in bays cut into block corners over the map; false: on the edges");
+  v.leaf("charger_bay_shift", w.charger_bay_shift,
+         "with bays: block columns each block row's bays move along from the row above's");
   v.leaf("charger_edges", w.charger_edges,
          "without bays, 1: chargers on the top edge; 2: half top, half bottom");
   v.leaf("name", w.name, "map name, as reported in the results");

@@ -71,6 +71,10 @@ std::expected<void, LoadError> validate_warehouse_params(const WarehouseParams& 
                           std::to_string(max_map_cells));
   }
   if (p.charger_bays) {
+    if (p.charger_bay_shift < 0 || p.charger_bay_shift >= p.shelf_block_cols)
+      return bad("charger_bay_shift", "must be in [0, shelf_block_cols - 1] = [0, " +
+                                          std::to_string(p.shelf_block_cols - 1) + "], is " +
+                                          std::to_string(p.charger_bay_shift));
     const std::int64_t blocks = std::int64_t{p.shelf_block_rows} * p.shelf_block_cols;
     if (p.chargers > blocks)
       return bad("chargers", std::to_string(p.chargers) + " charger bays do not fit in the " +
@@ -131,10 +135,15 @@ std::expected<GridMap, LoadError> generate_warehouse(const WarehouseParams& p) {
   };
   if (p.charger_bays) {
     // One bay in each of `chargers` blocks spread evenly in row-major order, at the block's
-    // top-left corner and its bottom-right corner in turn: the bay opens on two aisles.
+    // top-left corner and its bottom-right corner in turn: the bay opens on two aisles. Each
+    // block row's choice moves charger_bay_shift columns further along the row than the
+    // row above's (wrapping round).
     const std::int64_t blocks = std::int64_t{p.shelf_block_rows} * p.shelf_block_cols;
     for (std::int64_t i = 0; i < p.chargers; ++i) {
-      Cell at = block_top_left(spread(i, p.chargers, blocks));
+      const std::int64_t block = spread(i, p.chargers, blocks);
+      const std::int64_t row = block / p.shelf_block_cols;
+      const std::int64_t col = (block + row * p.charger_bay_shift) % p.shelf_block_cols;
+      Cell at = block_top_left(row * p.shelf_block_cols + col);
       if (i % 2 == 1) at = {at.row + p.shelf_block_height - 1, at.col + p.shelf_block_width - 1};
       map.set_terrain(map.index(at), Terrain::charger);
     }

@@ -45,12 +45,19 @@ struct WarehouseParams {
   /// Without bays: 1, every charger on the top edge; 2, half on the top edge, half on the
   /// bottom (the top takes the odd one). Two edges halve the way to a charger and the crowd.
   std::int32_t charger_edges = 2;
-  /// true: the chargers stand in bays cut into shelf blocks spread evenly over the map (in
-  /// row-major order), one corner cell of a block each, top-left and bottom-right in turn;
+  /// true: the chargers stand in bays cut into shelf blocks spread evenly in row-major order
+  /// (then shifted along each row by charger_bay_shift), one corner cell of a block each,
+  /// top-left and bottom-right in turn;
   /// charger_edges is then not read. A robot charging in a bay stands in no aisle, and the
   /// way to a charger is short from anywhere (docs/design/phase2.md, "Charger bays").
   /// false: on the edges.
   bool charger_bays = true;
+  /// With bays: each block row's bays sit this many block columns further along the row than
+  /// the row above's (wrapping round; 0 to shelf_block_cols - 1). With 0 and the defaults,
+  /// 120 bays in 24 rows of 14 blocks fall in the same 5 block columns in every row; 5 (about
+  /// 0.382 of a row, a golden-ratio step) puts 8 or 9 in each of the 14 (docs/design/phase2.md,
+  /// "Charger bays").
+  std::int32_t charger_bay_shift = 0;
   std::string name = "hac_warehouse";   ///< GridMap::name()
 };
 

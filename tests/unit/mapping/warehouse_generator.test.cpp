@@ -86,7 +86,9 @@ TEST(WarehouseGenerator, OneChargerEdgeIsTheTopEdge) {
 
 // A bay is a block's corner cell: shelves on its two inner sides, aisle on its two outer
 // ones, so a robot charging there stands in no aisle. Bays alternate between the top-left
-// and the bottom-right corner of blocks spread over the whole map.
+// and the bottom-right corner of blocks spread in row-major order: every block row has some.
+// With the defaults they fall in 5 of the 14 block columns; charger_bay_shift 5 spreads them
+// over all 14.
 TEST(WarehouseGenerator, ChargerBaysAreBlockCornersSpreadOverTheMap) {
   const WarehouseParams p = default_warehouse_params();  // bays, the default
   ASSERT_TRUE(p.charger_bays);
@@ -100,7 +102,8 @@ TEST(WarehouseGenerator, ChargerBaysAreBlockCornersSpreadOverTheMap) {
   const std::int32_t pitch_r = p.shelf_block_height + p.aisle_width;
   const std::int32_t pitch_c = p.shelf_block_width + p.aisle_width;
   std::size_t top_left = 0, bottom_right = 0, on_edge = 0;
-  std::vector<bool> block_row_used(static_cast<std::size_t>(p.shelf_block_rows), false);
+  std::vector<std::size_t> per_row(static_cast<std::size_t>(p.shelf_block_rows), 0);
+  std::vector<std::size_t> per_col(static_cast<std::size_t>(p.shelf_block_cols), 0);
   for (CellIndex i : map->cells_of(Terrain::charger)) {
     const Cell at = map->cell(i);
     const std::int32_t r = at.row - p.border_width, col = at.col - p.border_width;
@@ -109,7 +112,8 @@ TEST(WarehouseGenerator, ChargerBaysAreBlockCornersSpreadOverTheMap) {
     const std::int32_t in_r = r % pitch_r, in_c = col % pitch_c;
     if (in_r == 0 && in_c == 0) ++top_left;
     if (in_r == p.shelf_block_height - 1 && in_c == p.shelf_block_width - 1) ++bottom_right;
-    block_row_used[static_cast<std::size_t>(r / pitch_r)] = true;
+    per_row[static_cast<std::size_t>(r / pitch_r)] += 1;
+    per_col[static_cast<std::size_t>(col / pitch_c)] += 1;
     std::size_t shelves = 0, open = 0;
     for (Cell n : {Cell{at.row - 1, at.col}, Cell{at.row + 1, at.col}, Cell{at.row, at.col - 1},
                    Cell{at.row, at.col + 1}}) {
@@ -123,9 +127,32 @@ TEST(WarehouseGenerator, ChargerBaysAreBlockCornersSpreadOverTheMap) {
   EXPECT_EQ(top_left, 60u);
   EXPECT_EQ(bottom_right, 60u);
   EXPECT_EQ(on_edge, 0u);
-  EXPECT_TRUE(std::ranges::all_of(block_row_used, [](bool u) { return u; }));
+  // 120 bays: 5 in each of the 24 block rows, 24 in each of 5 block columns.
+  EXPECT_TRUE(std::ranges::all_of(per_row, [](std::size_t n) { return n == 5; }));
+  EXPECT_EQ(std::ranges::count(per_col, 24u), 5);
+  EXPECT_EQ(std::ranges::count(per_col, 0u), 9);
   EXPECT_EQ(c[Terrain::pick], static_cast<std::size_t>(p.pick_stations));
   EXPECT_EQ(c[Terrain::drop], static_cast<std::size_t>(p.drop_stations));
+}
+
+TEST(WarehouseGenerator, ShiftedChargerBaysFillEveryBlockColumn) {
+  WarehouseParams p = default_warehouse_params();
+  p.charger_bay_shift = 5;
+  const auto map = generate_warehouse(p);
+  ASSERT_TRUE(map.has_value()) << map.error().message();
+  ASSERT_EQ(count_terrain(*map)[Terrain::charger], 120u);
+  EXPECT_TRUE(is_connected(*map));
+  const std::int32_t pitch_r = p.shelf_block_height + p.aisle_width;
+  const std::int32_t pitch_c = p.shelf_block_width + p.aisle_width;
+  std::vector<std::size_t> per_row(static_cast<std::size_t>(p.shelf_block_rows), 0);
+  std::vector<std::size_t> per_col(static_cast<std::size_t>(p.shelf_block_cols), 0);
+  for (CellIndex i : map->cells_of(Terrain::charger)) {
+    const Cell at = map->cell(i);
+    per_row[static_cast<std::size_t>((at.row - p.border_width) / pitch_r)] += 1;
+    per_col[static_cast<std::size_t>((at.col - p.border_width) / pitch_c)] += 1;
+  }
+  EXPECT_TRUE(std::ranges::all_of(per_row, [](std::size_t n) { return n == 5; }));
+  EXPECT_TRUE(std::ranges::all_of(per_col, [](std::size_t n) { return n == 8 || n == 9; }));
 }
 
 TEST(WarehouseGenerator, ChargerBaysFitOnePerBlock) {
@@ -323,6 +350,10 @@ INSTANTIATE_TEST_SUITE_P(
                   "shelf_block_height"},
         BadParams{"too_many_charger_bays", [](WarehouseParams& p) { p.chargers = 337; },
                   "chargers"},
+        BadParams{"negative_bay_shift", [](WarehouseParams& p) { p.charger_bay_shift = -1; },
+                  "charger_bay_shift"},
+        BadParams{"bay_shift_of_a_whole_row", [](WarehouseParams& p) { p.charger_bay_shift = 14; },
+                  "charger_bay_shift"},
         BadParams{"too_many_chargers_on_the_edges",
                   [](WarehouseParams& p) {
                     p.charger_bays = false;
