@@ -89,7 +89,7 @@ TEST(WarehouseGenerator, OneChargerEdgeIsTheTopEdge) {
 // and the bottom-right corner of blocks spread in row-major order: every block row has some.
 // With the defaults they fall in 5 of the 14 block columns; charger_bay_shift 5 spreads them
 // over all 14.
-TEST(WarehouseGenerator, ChargerBaysAreBlockCornersSpreadOverTheMap) {
+TEST(WarehouseGenerator, ChargerBaysAreBlockCornersInEveryBlockRow) {
   const WarehouseParams p = default_warehouse_params();  // bays, the default
   ASSERT_TRUE(p.charger_bays);
   const auto map = generate_warehouse(p);
