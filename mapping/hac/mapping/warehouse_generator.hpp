@@ -2,9 +2,9 @@
 /// \file
 /// A deterministic generator of warehouse layouts: a grid of solid shelf blocks separated by
 /// aisles, ringed by a corridor, with drop stations on the left and right edges, pick stations
-/// on shelf faces and chargers in bays cut into the corners of blocks spread over the map (or,
-/// with charger_bays false, along the top and bottom edges, or the top edge only). 3 x 3 blocks
-/// of 2 x 5, aisle 1, border 2, 6 picks, 4 drops, 4 charger bays (the output of
+/// on shelf faces and chargers in bays cut into the corners of blocks spread in row-major
+/// order (or, with charger_bays false, along the top and bottom edges, or the top edge only).
+/// 3 x 3 blocks of 2 x 5, aisle 1, border 2, 6 picks, 4 drops, 4 charger bays (the output of
 /// write_movingai_map):
 ///
 ///     .....................
@@ -47,10 +47,9 @@ struct WarehouseParams {
   std::int32_t charger_edges = 2;
   /// true: the chargers stand in bays cut into shelf blocks spread evenly in row-major order
   /// (then shifted along each row by charger_bay_shift), one corner cell of a block each,
-  /// top-left and bottom-right in turn;
-  /// charger_edges is then not read. A robot charging in a bay stands in no aisle, and the
-  /// way to a charger is short from anywhere (docs/design/phase2.md, "Charger bays").
-  /// false: on the edges.
+  /// top-left and bottom-right in turn; charger_edges is then not read. A robot charging in
+  /// a bay stands in no aisle, and the way to a charger is short from anywhere
+  /// (docs/design/phase2.md, "Charger bays"). false: on the edges.
   bool charger_bays = true;
   /// With bays: each block row's bays sit this many block columns further along the row than
   /// the row above's (wrapping round; 0 to shelf_block_cols - 1). With 0 and the defaults,
