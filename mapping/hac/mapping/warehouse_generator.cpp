@@ -108,16 +108,14 @@ std::expected<GridMap, LoadError> generate_warehouse(const WarehouseParams& p) {
   const std::int32_t b = p.border_width;
   GridMap map(rows, cols, p.name);
 
-  // The top-left cell of block `block` (row-major).
-  const auto block_top_left = [&](std::int64_t block) {
-    const auto br = static_cast<std::int32_t>(block / p.shelf_block_cols);
-    const auto bc = static_cast<std::int32_t>(block % p.shelf_block_cols);
-    return Cell{b + br * (p.shelf_block_height + p.aisle_width),
-                b + bc * (p.shelf_block_width + p.aisle_width)};
+  // The top-left cell of the block in block row `br`, block column `bc`.
+  const auto block_top_left = [&](std::int64_t br, std::int64_t bc) {
+    return Cell{static_cast<std::int32_t>(b + br * (p.shelf_block_height + p.aisle_width)),
+                static_cast<std::int32_t>(b + bc * (p.shelf_block_width + p.aisle_width))};
   };
   for (std::int32_t br = 0; br < p.shelf_block_rows; ++br)
     for (std::int32_t bc = 0; bc < p.shelf_block_cols; ++bc) {
-      const Cell corner = block_top_left(std::int64_t{br} * p.shelf_block_cols + bc);
+      const Cell corner = block_top_left(br, bc);
       for (std::int32_t r = corner.row; r < corner.row + p.shelf_block_height; ++r)
         for (std::int32_t c = corner.col; c < corner.col + p.shelf_block_width; ++c)
           map.set_terrain(map.index({r, c}), Terrain::obstacle);
@@ -143,7 +141,7 @@ std::expected<GridMap, LoadError> generate_warehouse(const WarehouseParams& p) {
       const std::int64_t block = spread(i, p.chargers, blocks);
       const std::int64_t row = block / p.shelf_block_cols;
       const std::int64_t col = (block + row * p.charger_bay_shift) % p.shelf_block_cols;
-      Cell at = block_top_left(row * p.shelf_block_cols + col);
+      Cell at = block_top_left(row, col);
       if (i % 2 == 1) at = {at.row + p.shelf_block_height - 1, at.col + p.shelf_block_width - 1};
       map.set_terrain(map.index(at), Terrain::charger);
     }

@@ -4,12 +4,32 @@
 
 #include <algorithm>
 #include <sstream>
+#include <vector>
 
 #include "hac/mapping/map_stats.hpp"
 #include "hac/mapping/movingai.hpp"
 
 namespace hac::mapping {
 namespace {
+
+/// Chargers in each block row and in each block column of a generated layout with bays.
+struct BaysPerBlockLine {
+  std::vector<std::size_t> row;
+  std::vector<std::size_t> col;
+};
+
+BaysPerBlockLine bays_per_block_line(const GridMap& map, const WarehouseParams& p) {
+  BaysPerBlockLine n{std::vector<std::size_t>(static_cast<std::size_t>(p.shelf_block_rows), 0),
+                     std::vector<std::size_t>(static_cast<std::size_t>(p.shelf_block_cols), 0)};
+  for (CellIndex i : map.cells_of(Terrain::charger)) {
+    const Cell at = map.cell(i);
+    n.row[static_cast<std::size_t>((at.row - p.border_width) /
+                                   (p.shelf_block_height + p.aisle_width))] += 1;
+    n.col[static_cast<std::size_t>((at.col - p.border_width) /
+                                   (p.shelf_block_width + p.aisle_width))] += 1;
+  }
+  return n;
+}
 
 bool beside_obstacle(const GridMap& map, CellIndex i) {
   const Cell c = map.cell(i);
@@ -102,8 +122,6 @@ TEST(WarehouseGenerator, ChargerBaysAreBlockCornersInEveryBlockRow) {
   const std::int32_t pitch_r = p.shelf_block_height + p.aisle_width;
   const std::int32_t pitch_c = p.shelf_block_width + p.aisle_width;
   std::size_t top_left = 0, bottom_right = 0, on_edge = 0;
-  std::vector<std::size_t> per_row(static_cast<std::size_t>(p.shelf_block_rows), 0);
-  std::vector<std::size_t> per_col(static_cast<std::size_t>(p.shelf_block_cols), 0);
   for (CellIndex i : map->cells_of(Terrain::charger)) {
     const Cell at = map->cell(i);
     const std::int32_t r = at.row - p.border_width, col = at.col - p.border_width;
@@ -112,8 +130,6 @@ TEST(WarehouseGenerator, ChargerBaysAreBlockCornersInEveryBlockRow) {
     const std::int32_t in_r = r % pitch_r, in_c = col % pitch_c;
     if (in_r == 0 && in_c == 0) ++top_left;
     if (in_r == p.shelf_block_height - 1 && in_c == p.shelf_block_width - 1) ++bottom_right;
-    per_row[static_cast<std::size_t>(r / pitch_r)] += 1;
-    per_col[static_cast<std::size_t>(col / pitch_c)] += 1;
     std::size_t shelves = 0, open = 0;
     for (Cell n : {Cell{at.row - 1, at.col}, Cell{at.row + 1, at.col}, Cell{at.row, at.col - 1},
                    Cell{at.row, at.col + 1}}) {
@@ -128,9 +144,10 @@ TEST(WarehouseGenerator, ChargerBaysAreBlockCornersInEveryBlockRow) {
   EXPECT_EQ(bottom_right, 60u);
   EXPECT_EQ(on_edge, 0u);
   // 120 bays: 5 in each of the 24 block rows, 24 in each of 5 block columns.
-  EXPECT_TRUE(std::ranges::all_of(per_row, [](std::size_t n) { return n == 5; }));
-  EXPECT_EQ(std::ranges::count(per_col, 24u), 5);
-  EXPECT_EQ(std::ranges::count(per_col, 0u), 9);
+  const BaysPerBlockLine per = bays_per_block_line(*map, p);
+  EXPECT_TRUE(std::ranges::all_of(per.row, [](std::size_t n) { return n == 5; }));
+  EXPECT_EQ(std::ranges::count(per.col, 24u), 5);
+  EXPECT_EQ(std::ranges::count(per.col, 0u), 9);
   EXPECT_EQ(c[Terrain::pick], static_cast<std::size_t>(p.pick_stations));
   EXPECT_EQ(c[Terrain::drop], static_cast<std::size_t>(p.drop_stations));
 }
@@ -142,17 +159,9 @@ TEST(WarehouseGenerator, ShiftedChargerBaysFillEveryBlockColumn) {
   ASSERT_TRUE(map.has_value()) << map.error().message();
   ASSERT_EQ(count_terrain(*map)[Terrain::charger], 120u);
   EXPECT_TRUE(is_connected(*map));
-  const std::int32_t pitch_r = p.shelf_block_height + p.aisle_width;
-  const std::int32_t pitch_c = p.shelf_block_width + p.aisle_width;
-  std::vector<std::size_t> per_row(static_cast<std::size_t>(p.shelf_block_rows), 0);
-  std::vector<std::size_t> per_col(static_cast<std::size_t>(p.shelf_block_cols), 0);
-  for (CellIndex i : map->cells_of(Terrain::charger)) {
-    const Cell at = map->cell(i);
-    per_row[static_cast<std::size_t>((at.row - p.border_width) / pitch_r)] += 1;
-    per_col[static_cast<std::size_t>((at.col - p.border_width) / pitch_c)] += 1;
-  }
-  EXPECT_TRUE(std::ranges::all_of(per_row, [](std::size_t n) { return n == 5; }));
-  EXPECT_TRUE(std::ranges::all_of(per_col, [](std::size_t n) { return n == 8 || n == 9; }));
+  const BaysPerBlockLine per = bays_per_block_line(*map, p);
+  EXPECT_TRUE(std::ranges::all_of(per.row, [](std::size_t n) { return n == 5; }));
+  EXPECT_TRUE(std::ranges::all_of(per.col, [](std::size_t n) { return n == 8 || n == 9; }));
 }
 
 TEST(WarehouseGenerator, ChargerBaysFitOnePerBlock) {
